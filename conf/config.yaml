@@ -1,0 +1,31 @@
+# Primary config. Each group holds one component's values (its schema and ranges live in
+# src/mts/schema.py); an experiment is added on top with +experiment=NAME (conf/experiment/).
+defaults:
+  - scene: table1
+  - camera: array9
+  - renderer: tiny
+  - segmentation: hsv_red
+  - controller: mts3d
+  - trials: default
+  - paths: default
+  - _self_
+
+task: baseline
+progress: true  # progress bars on stderr
+
+hydra:
+  job:
+    name: mts
+    chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [experiment]
+  run:
+    dir: outputs/${oc.select:hydra.runtime.choices.experiment,adhoc}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${oc.select:hydra.runtime.choices.experiment,adhoc}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}
+  callbacks:
+    validate:
+      # Checks every value before Hydra creates the run folder, so bad input writes nothing.
+      _target_: mts.experiments.callbacks.ValidateOnStart

@@ -1,0 +1,1 @@
+cache_dir: outputs/cache   # datasets and trained models, keyed by fingerprint

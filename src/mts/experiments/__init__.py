@@ -1,0 +1,1 @@
+"""Hydra entry points, orchestration and caching: `python -m mts.experiments +experiment=NAME`."""

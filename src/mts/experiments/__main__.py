@@ -1,0 +1,46 @@
+"""Command line: `python -m mts.experiments +experiment=NAME [key=value ...]` (also `mts ...`)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import hydra
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig
+
+# conf/ sits at the repository root, beside src/ (the package is installed in editable mode).
+CONF_DIR = Path(__file__).resolve().parents[3] / "conf"
+
+
+def available_experiments() -> list[str]:
+    return sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
+
+
+def check_experiment_names(argv: list[str]) -> None:
+    """Fail in one line, listing what exists, when +experiment= names an unknown experiment."""
+    known = available_experiments()
+    for arg in argv:
+        key, _, value = arg.partition("=")
+        if key.lstrip("+~") != "experiment" or not value:
+            continue
+        for name in value.split(","):
+            if name not in known:
+                print(f"mts: unknown experiment '{name}'; available: {', '.join(known)}", file=sys.stderr)
+                sys.exit(2)
+
+
+@hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
+def hydra_entry(cfg: DictConfig) -> float:
+    from mts.experiments.app import run
+
+    return run(cfg, Path(HydraConfig.get().runtime.output_dir))
+
+
+def main() -> None:
+    check_experiment_names(sys.argv[1:])
+    hydra_entry()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,31 @@
+"""Hydra callbacks of the experiments."""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig
+
+from mts.schema import ConfigError, validate_config
+
+
+def exit_on_config_error(cfg: DictConfig) -> None:
+    """Validate, or print the one-line reason and exit with status 2."""
+    try:
+        validate_config(cfg)
+    except ConfigError as err:
+        print(f"mts: config error: {err}", file=sys.stderr)
+        # SystemExit passes through Hydra's callback guard (it only catches Exception).
+        sys.exit(2)
+
+
+class ValidateOnStart(Callback):
+    """Runs before Hydra creates the output folder, so a bad value leaves nothing behind."""
+
+    def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
+        exit_on_config_error(config)
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        exit_on_config_error(config)

@@ -1,0 +1,76 @@
+"""One servoing episode: render, observe, stop or move, and record every step."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mts.control.orientation import centring_rotation
+from mts.control.sources import GradientSource
+from mts.control.stopping import StopRule
+from mts.geometry import Pose, array_poses
+from mts.schema import CameraConfig, ControllerConfig
+from mts.sim.scene import Scene
+
+
+@dataclass
+class StepRecord:
+    step: int
+    pose: Pose  # reference camera, where the image was taken
+    fruit_size: float
+    centroid: tuple[float, float] | None
+    grad: np.ndarray | None  # measured at this same pose; None when the fruit was lost
+    rotation: np.ndarray  # orientation delta applied after this step (camera frame rot. vector)
+    image: np.ndarray | None = None  # the reference image, kept only on request
+
+
+@dataclass
+class EpisodeResult:
+    method: str
+    records: list[StepRecord]
+    stop_reason: str
+    stage_seconds: list[dict[str, float]] = field(default_factory=list)  # one dict per step
+
+    @property
+    def steps(self) -> int:
+        """Guidance steps: the number of moves made (the last record is the final pose)."""
+        return self.records[-1].step
+
+    @property
+    def final_pose(self) -> Pose:
+        return self.records[-1].pose
+
+
+def run_episode(scene: Scene, source: GradientSource, start: Pose, controller: ControllerConfig,
+                camera: CameraConfig, grad_window: int, keep_images: bool = False) -> EpisodeResult:
+    """Servo from `start` until a stop rule fires; `grad_window` is N of the running mean."""
+    stop = StopRule(controller.grad_stop, grad_window, controller.size_stop, controller.max_steps)
+    fov = np.deg2rad(camera.fov_deg)
+    records: list[StepRecord] = []
+    timings: list[dict[str, float]] = []
+    pose = start
+    step = 0
+    while True:
+        t0 = time.perf_counter()
+        images = [scene.render(p) for p in array_poses(pose, source.offsets)]
+        t1 = time.perf_counter()
+        obs = source.observe(images)
+        t2 = time.perf_counter()
+        rotation = centring_rotation(obs.reference.centroid, camera.image_size, fov,
+                                     controller.orientation_gain, controller.min_rotation)
+        grad_norm = None if obs.grad is None else float(np.linalg.norm(obs.grad))
+        reason = stop.update(step, obs.reference.size, grad_norm)
+        if reason is None:
+            next_pose = pose.moved(controller.step_gain * obs.grad, rotation)
+        t3 = time.perf_counter()
+        records.append(StepRecord(
+            step=step, pose=pose, fruit_size=obs.reference.size, centroid=obs.reference.centroid,
+            grad=obs.grad, rotation=rotation,
+            image=images[source.reference_index] if keep_images else None))
+        timings.append({"render": t1 - t0, **obs.stage_seconds, "update": t3 - t2, "total": t3 - t0})
+        if reason is not None:
+            return EpisodeResult(source.method, records, reason, timings)
+        pose = next_pose
+        step += 1

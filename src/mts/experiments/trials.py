@@ -1,0 +1,116 @@
+"""Eligible random scenes and the trial rows drawn from their episodes."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from typing import Iterator
+
+from mts.experiments.episode import EpisodeResult
+from mts.geometry import camera_array_offsets
+from mts.control.sources import ArraySource
+from mts.schema import RootConfig
+from mts.sim.scene import Scene, draw_layout
+from mts.vision.segmentation import FruitSegmenter
+
+NOT_OCCLUDED = "not_occluded"
+FULLY_HIDDEN = "fully_hidden"
+
+
+@dataclass
+class Trial:
+    index: int
+    scene: Scene
+    start_occlusion: float
+
+
+def scene_for_seed(cfg: RootConfig, seed: int) -> Scene:
+    return Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, seed))
+
+
+def eligibility(cfg: RootConfig, scene: Scene, segmenter: FruitSegmenter) -> tuple[str | None, float]:
+    """(skip reason or None, start occlusion) of a scene's start pose, from the simulator masks."""
+    start = scene.layout.start
+    occlusion = scene.occlusion(start)
+    if occlusion < cfg.trials.min_occlusion:
+        return NOT_OCCLUDED, occlusion
+    if occlusion > cfg.trials.max_occlusion or not segmenter(scene.render(start)).found:
+        return FULLY_HIDDEN, occlusion
+    return None, occlusion
+
+
+def eligible_trials(cfg: RootConfig, first_seed: int, skipped: Counter) -> Iterator[Trial]:
+    """Scenes with seeds first_seed, first_seed + 1, ... whose start is partly occluded.
+
+    Ineligible seeds are counted in `skipped` by reason. The caller closes each trial's scene.
+    Raises RuntimeError after trials.max_candidates seeds, so a bad calibration cannot spin forever.
+    """
+    segmenter = FruitSegmenter(cfg.segmentation)
+    index = 0
+    for seed in range(first_seed, first_seed + cfg.trials.max_candidates):
+        scene = scene_for_seed(cfg, seed)
+        reason, occlusion = eligibility(cfg, scene, segmenter)
+        if reason is None:
+            yield Trial(index=index, scene=scene, start_occlusion=occlusion)
+            index += 1
+        else:
+            skipped[reason] += 1
+            scene.close()
+    raise RuntimeError(
+        f"only {index} eligible scenes among {cfg.trials.max_candidates} seeds from {first_seed} "
+        f"(skipped: {dict(skipped)}); raise trials.max_candidates or check the scene sizes")
+
+
+def array_source(cfg: RootConfig) -> ArraySource:
+    offsets = camera_array_offsets(cfg.camera.radius, cfg.camera.angle_step_deg)
+    return ArraySource(offsets, FruitSegmenter(cfg.segmentation), cfg.controller.w1, cfg.controller.w2)
+
+
+def trial_row(trial: Trial, result: EpisodeResult, final_occlusion: float) -> dict:
+    """One row of trials.csv (sizes as fractions of the image)."""
+    scene = trial.scene
+    first, last = result.records[0], result.records[-1]
+    fruit = scene.cfg.fruit.position
+    return {
+        "trial": trial.index,
+        "scene_seed": scene.layout.seed,
+        "method": result.method,
+        "steps": result.steps,
+        "stop_reason": result.stop_reason,
+        "start_size": first.fruit_size,
+        "final_size": last.fruit_size,
+        "start_occlusion": trial.start_occlusion,
+        "final_occlusion": final_occlusion,
+        "start_x": first.pose.position[0], "start_y": first.pose.position[1], "start_z": first.pose.position[2],
+        "final_x": last.pose.position[0], "final_y": last.pose.position[1], "final_z": last.pose.position[2],
+        "leaf_x": scene.layout.leaf_position[0], "leaf_y": scene.layout.leaf_position[1],
+        "leaf_z": scene.layout.leaf_position[2], "leaf_angle": scene.layout.leaf_angle,
+        "fruit_x": fruit[0], "fruit_y": fruit[1], "fruit_z": fruit[2],
+    }
+
+
+def trajectory_rows(trial_index: int, result: EpisodeResult) -> list[dict]:
+    """Rows of trajectories.csv: one per recorded step (grad NaN where the fruit was lost)."""
+    nan = float("nan")
+    rows = []
+    for rec in result.records:
+        grad = rec.grad if rec.grad is not None else [nan, nan, nan]
+        q = rec.pose.quaternion_xyzw()
+        rows.append({
+            "trial": trial_index, "method": result.method, "step": rec.step,
+            "x": rec.pose.position[0], "y": rec.pose.position[1], "z": rec.pose.position[2],
+            "qx": q[0], "qy": q[1], "qz": q[2], "qw": q[3],
+            "fruit_size": rec.fruit_size,
+            "grad_x": grad[0], "grad_y": grad[1], "grad_z": grad[2],
+            "grad_norm": nan if rec.grad is None else float((rec.grad ** 2).sum() ** 0.5),
+            "drot_x": rec.rotation[0], "drot_y": rec.rotation[1],
+        })
+    return rows
+
+
+def timing_rows(trial_index: int, result: EpisodeResult) -> list[dict]:
+    """Rows of timings.csv, long format: one per step and stage, in milliseconds."""
+    return [
+        {"trial": trial_index, "method": result.method, "step": step, "stage": stage, "ms": seconds * 1e3}
+        for step, stages in enumerate(result.stage_seconds) for stage, seconds in stages.items()
+    ]

@@ -1,0 +1,86 @@
+"""Procedural triangle meshes for the scene: a lobed sweet pepper, its stem, a leaf blade.
+
+Each function returns (vertices (N, 3), indices (M*3,)) in the object's own frame, ready for
+pybullet's `createVisualShape(GEOM_MESH, vertices=..., indices=...)`. They are generated at run
+time from config values, so a size change needs no asset file.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _grid_indices(rows: int, cols: int, wrap_cols: bool) -> np.ndarray:
+    """Two triangles per cell of a rows x cols vertex grid (row-major)."""
+    tris = []
+    last_col = cols if wrap_cols else cols - 1
+    for i in range(rows - 1):
+        for j in range(last_col):
+            a = i * cols + j
+            b = i * cols + (j + 1) % cols
+            c = (i + 1) * cols + j
+            d = (i + 1) * cols + (j + 1) % cols
+            tris += [a, c, b, b, c, d]
+    return np.asarray(tris, dtype=np.int32)
+
+
+def double_sided(indices: np.ndarray) -> np.ndarray:
+    """Append every triangle with reversed winding, so thin surfaces render from both sides."""
+    tris = indices.reshape(-1, 3)
+    return np.concatenate([tris, tris[:, ::-1]]).reshape(-1).astype(np.int32)
+
+
+def sweet_pepper(width: float, height: float, lobes: int, lobe_depth: float,
+                 rings: int = 28, segments: int = 48) -> tuple[np.ndarray, np.ndarray]:
+    """A bell-pepper body centred at the origin, axis along +z (stem end up).
+
+    Broad shoulders narrowing towards a blunt, lobed bottom; `lobes` ridges run top to bottom.
+    """
+    verts = []
+    for i in range(rings + 1):
+        theta = np.pi * i / rings  # 0 at the top pole, pi at the bottom
+        taper = 1.0 - 0.18 * (theta / np.pi) ** 2  # wider shoulders than bottom
+        flat_top = 1.0 - 0.22 * np.exp(-((theta / 0.45) ** 2))  # the dimple round the stem
+        for j in range(segments):
+            phi = 2.0 * np.pi * j / segments
+            lobe = 1.0 + lobe_depth * np.cos(lobes * phi) * np.sin(theta) ** 0.5
+            r = 0.5 * width * np.sin(theta) ** 0.85 * taper * lobe
+            z = 0.5 * height * np.cos(theta) * flat_top
+            verts.append([r * np.cos(phi), r * np.sin(phi), z])
+    # Rows 0 and `rings` collapse to the poles; degenerate triangles there are harmless.
+    return np.asarray(verts), _grid_indices(rings + 1, segments, wrap_cols=True)
+
+
+def cylinder(radius: float, length: float, segments: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """A capped cylinder along +z from z=0 to z=length."""
+    verts = []
+    for z in (0.0, length):
+        for j in range(segments):
+            phi = 2.0 * np.pi * j / segments
+            verts.append([radius * np.cos(phi), radius * np.sin(phi), z])
+    side = _grid_indices(2, segments, wrap_cols=True)
+    verts += [[0.0, 0.0, 0.0], [0.0, 0.0, length]]
+    bottom, top = 2 * segments, 2 * segments + 1
+    caps = []
+    for j in range(segments):
+        k = (j + 1) % segments
+        caps += [bottom, k, j, top, segments + j, segments + k]
+    return np.asarray(verts), double_sided(np.concatenate([side, np.asarray(caps, dtype=np.int32)]))
+
+
+def leaf_blade(length: float, width: float, cup: float,
+               stations: int = 30, across: int = 9) -> tuple[np.ndarray, np.ndarray]:
+    """A lanceolate leaf blade centred at the origin in the local x-y plane, normal along +z.
+
+    The outline is widest a little below the middle and pointed at the tip; the blade is cupped
+    (edges raised by `cup`) and gently arched along its length, like a real pepper leaf.
+    """
+    verts = []
+    for i in range(stations + 1):
+        s = i / stations  # 0 at the base, 1 at the tip
+        half_width = 0.5 * width * np.sin(np.pi * s ** 0.8) ** 0.9
+        arch = 0.25 * cup * np.sin(np.pi * s)
+        for j in range(across):
+            t = -1.0 + 2.0 * j / (across - 1)
+            verts.append([(s - 0.5) * length, t * half_width, cup * t * t - arch])
+    return np.asarray(verts), double_sided(_grid_indices(stations + 1, across, wrap_cols=False))

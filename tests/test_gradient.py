@@ -1,0 +1,46 @@
+import numpy as np
+import pytest
+
+from mts.control.gradient import ArrayGradient, relative_differences
+from mts.geometry import REFERENCE_INDEX, camera_array_offsets
+
+
+@pytest.mark.parametrize("radius, angle", [(0.07, 30.0), (0.12, 30.0), (0.05, 20.0)])
+def test_linear_field_is_recovered_exactly(radius, angle):
+    offsets = camera_array_offsets(radius, angle)
+    estimator = ArrayGradient(offsets, w1=1.0, w2=0.0)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        g = rng.normal(scale=20.0, size=3)
+        p0 = rng.uniform(0.005, 0.3)
+        sizes = p0 * (1.0 + offsets @ g)  # relative change is linear in the offset
+        np.testing.assert_allclose(estimator(sizes, np.ones(9)), g, rtol=0, atol=1e-9)
+
+
+def test_mobility_term_is_in_the_code_path():
+    offsets = camera_array_offsets(0.07, 30.0)
+    g_p, g_m = np.array([3.0, -2.0, 5.0]), np.array([-1.0, 4.0, 0.5])
+    sizes, mobility = 0.02 * (1 + offsets @ g_p), 0.8 * (1 + offsets @ g_m)
+    est = ArrayGradient(offsets, w1=0.7, w2=0.3)
+    np.testing.assert_allclose(est(sizes, mobility), 0.7 * g_p + 0.3 * g_m, atol=1e-9)
+    # a constant mobility (no arm) contributes nothing
+    np.testing.assert_allclose(est(sizes, np.ones(9)), 0.7 * g_p, atol=1e-9)
+
+
+def test_relative_differences_ignore_empty_views():
+    values = np.array([0.0, 0.2, 0.1, 0.1, 0.1, 0.3, 0.1, 0.1, 0.05])
+    d = relative_differences(values)
+    assert d.shape == (8,)
+    assert d[0] == 0.0  # p_i = 0: the view lost the fruit, no information
+    assert d[1] == pytest.approx(1.0)
+    assert d[-1] == pytest.approx(-0.5)
+    values[REFERENCE_INDEX] = 0.0
+    assert not relative_differences(values).any()
+
+
+def test_bigger_fruit_to_the_right_pulls_the_camera_right():
+    offsets = camera_array_offsets(0.07, 30.0)
+    sizes = np.full(9, 0.02)
+    sizes[[2, 5, 8]] = 0.03  # the a=+1 column (image right) sees more fruit
+    grad = ArrayGradient(offsets, 1.0, 0.0)(sizes, np.ones(9))
+    assert grad[0] > 0 and abs(grad[1]) < 1e-9
