@@ -1,8 +1,8 @@
 """Procedural triangle meshes for the scene: a lobed sweet pepper, its stem, a leaf blade.
 
-Each function returns (vertices (N, 3), indices (M*3,)) in the object's own frame, ready for
-pybullet's `createVisualShape(GEOM_MESH, vertices=..., indices=...)`. They are generated at run
-time from config values, so a size change needs no asset file.
+Each function returns (vertices (N, 3), indices (M*3,)) in the object's own frame. They are
+generated from config values at run time and handed to pybullet as Wavefront OBJ files with
+per-vertex normals (`obj_text`): pybullet's EGL renderer cannot take in-memory vertex arrays.
 """
 
 from __future__ import annotations
@@ -24,10 +24,30 @@ def _grid_indices(rows: int, cols: int, wrap_cols: bool) -> np.ndarray:
     return np.asarray(tris, dtype=np.int32)
 
 
-def double_sided(indices: np.ndarray) -> np.ndarray:
-    """Append every triangle with reversed winding, so thin surfaces render from both sides."""
+def double_sided(vertices: np.ndarray, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A back face for every triangle, on its own copy of the vertices so its normals face out."""
+    back = indices.reshape(-1, 3)[:, ::-1] + len(vertices)
+    return np.concatenate([vertices, vertices]), np.concatenate([indices, back.reshape(-1)]).astype(np.int32)
+
+
+def vertex_normals(vertices: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """Area-weighted average of the normals of the triangles around each vertex."""
     tris = indices.reshape(-1, 3)
-    return np.concatenate([tris, tris[:, ::-1]]).reshape(-1).astype(np.int32)
+    faces = np.cross(vertices[tris[:, 1]] - vertices[tris[:, 0]], vertices[tris[:, 2]] - vertices[tris[:, 0]])
+    normals = np.zeros_like(vertices)
+    for corner in range(3):
+        np.add.at(normals, tris[:, corner], faces)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.where(length > 1e-12, normals / np.maximum(length, 1e-12), [0.0, 0.0, 1.0])
+
+
+def obj_text(vertices: np.ndarray, indices: np.ndarray) -> str:
+    """The mesh as Wavefront OBJ text with normals (fixed formatting: same mesh, same bytes)."""
+    normals = vertex_normals(vertices, indices)
+    lines = [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in vertices]
+    lines += [f"vn {x:.6f} {y:.6f} {z:.6f}" for x, y, z in normals]
+    lines += [f"f {a}//{a} {b}//{b} {c}//{c}" for a, b, c in indices.reshape(-1, 3) + 1]
+    return "\n".join(lines) + "\n"
 
 
 def sweet_pepper(width: float, height: float, lobes: int, lobe_depth: float,
@@ -58,14 +78,15 @@ def cylinder(radius: float, length: float, segments: int = 16) -> tuple[np.ndarr
         for j in range(segments):
             phi = 2.0 * np.pi * j / segments
             verts.append([radius * np.cos(phi), radius * np.sin(phi), z])
-    side = _grid_indices(2, segments, wrap_cols=True)
     verts += [[0.0, 0.0, 0.0], [0.0, 0.0, length]]
     bottom, top = 2 * segments, 2 * segments + 1
     caps = []
     for j in range(segments):
         k = (j + 1) % segments
         caps += [bottom, k, j, top, segments + j, segments + k]
-    return np.asarray(verts), double_sided(np.concatenate([side, np.asarray(caps, dtype=np.int32)]))
+    # Triangles wind counter-clockwise seen from outside, so the normals face out.
+    side = _grid_indices(2, segments, wrap_cols=True).reshape(-1, 3)[:, ::-1].reshape(-1)
+    return np.asarray(verts), np.concatenate([side, np.asarray(caps, dtype=np.int32)])
 
 
 def leaf_blade(length: float, width: float, cup: float,
@@ -83,4 +104,4 @@ def leaf_blade(length: float, width: float, cup: float,
         for j in range(across):
             t = -1.0 + 2.0 * j / (across - 1)
             verts.append([(s - 0.5) * length, t * half_width, cup * t * t - arch])
-    return np.asarray(verts), double_sided(_grid_indices(stations + 1, across, wrap_cols=False))
+    return double_sided(np.asarray(verts), _grid_indices(stations + 1, across, wrap_cols=False))

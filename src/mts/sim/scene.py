@@ -8,10 +8,13 @@ randomness comes from the scene seed through an explicit numpy Generator (`draw_
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import pkgutil
 import sys
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pybullet as pb
@@ -36,6 +39,19 @@ def _quiet_stdout():
         finally:
             os.dup2(saved, 1)
             os.close(saved)
+
+
+def mesh_file(vertices: np.ndarray, indices: np.ndarray) -> Path:
+    """The mesh as an OBJ file named by its content, written once per machine (atomically)."""
+    text = meshes.obj_text(vertices, indices)
+    folder = Path(tempfile.gettempdir()) / f"mts-meshes-{os.getuid()}"
+    path = folder / f"{hashlib.sha1(text.encode()).hexdigest()[:16]}.obj"
+    if not path.exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = folder / f".{path.name}.{os.getpid()}.tmp"
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    return path
 
 
 @dataclass(frozen=True)
@@ -107,9 +123,8 @@ class Scene:
 
     def _body(self, mesh: tuple[np.ndarray, np.ndarray], color: list[float],
               position: np.ndarray, rotation: np.ndarray = np.eye(3)) -> int:
-        vertices, indices = mesh
         shape = self.client.createVisualShape(
-            pb.GEOM_MESH, vertices=vertices.tolist(), indices=indices.tolist(), rgbaColor=[*color, 1.0])
+            pb.GEOM_MESH, fileName=str(mesh_file(*mesh)), meshScale=[1.0, 1.0, 1.0], rgbaColor=[*color, 1.0])
         return self.client.createMultiBody(
             baseMass=0, baseVisualShapeIndex=shape, basePosition=list(position),
             baseOrientation=list(matrix_to_quaternion_xyzw(rotation)))
