@@ -7,6 +7,7 @@ defaults:
   - segmentation: hsv_red
   - controller: mts3d
   - trials: default
+  - dataset: paper
   - paths: default
   - _self_
 

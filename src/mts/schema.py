@@ -3,6 +3,7 @@
 Hydra composes the YAML under `conf/`; `validate_config` then merges the result onto these
 dataclasses (wrong types and unknown keys fail there) and checks every range. Every failure is
 a single-line `ConfigError` naming the full key, raised before any simulation or file writing.
+Values live in the YAML files only (the schemas have no defaults), so there is one source.
 The schemas are not registered in Hydra's ConfigStore on purpose: Hydra reports its own
 compose-time errors over several lines, and we want one line for every bad value.
 """
@@ -10,7 +11,9 @@ compose-time errors over several lines, and we want one line for every bad value
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
@@ -206,14 +209,60 @@ class TrialsConfig:
 
 
 @dataclass
+class DatasetConfig:
+    n_trajectories: int  # eligible 3DMTS trajectories to record (paper: 55)
+    seed: int  # first scene seed of the data; evaluation seeds must never reach this range
+    # Samples per trajectory (paper: 30) = the first step + n_early + n_middle + n_last.
+    samples_per_trajectory: int
+    early_steps: list[int]  # 1-based step window the early samples are drawn from (paper: 2-15)
+    n_early: int
+    n_middle: int
+    n_last: int
+    val_fraction: float  # share of the validation split (paper: 0.3)
+    split_by: str  # sample: at random over samples (paper); trajectory: whole trajectories
+    workers: int  # simulation worker processes; the dataset is the same for any number
+
+    def check(self, key: str) -> None:
+        _require(1 <= self.n_trajectories <= 100000, f"{key}.n_trajectories", self.n_trajectories,
+                 "must lie in [1, 100000]")
+        _require(self.seed >= 0, f"{key}.seed", self.seed, "must be >= 0")
+        _require(self.samples_per_trajectory >= 2, f"{key}.samples_per_trajectory",
+                 self.samples_per_trajectory, "must be >= 2")
+        _range(self.early_steps, f"{key}.early_steps", 2)
+        for name in ("n_early", "n_middle", "n_last"):
+            _require(getattr(self, name) >= 0, f"{key}.{name}", getattr(self, name), "must be >= 0")
+        window = self.early_steps[1] - self.early_steps[0] + 1
+        _require(self.n_early <= window, f"{key}.n_early", self.n_early,
+                 f"must not exceed the {window} steps of {key}.early_steps")
+        total = 1 + self.n_early + self.n_middle + self.n_last
+        _require(total == self.samples_per_trajectory, f"{key}.samples_per_trajectory",
+                 self.samples_per_trajectory,
+                 f"must equal 1 + n_early + n_middle + n_last = {total}")
+        _unit_interval(self.val_fraction, f"{key}.val_fraction", open_low=True, open_high=True)
+        _require(self.split_by in ("sample", "trajectory"), f"{key}.split_by", self.split_by,
+                 "must be 'sample' or 'trajectory'")
+        _require(1 <= self.workers <= 256, f"{key}.workers", self.workers, "must lie in [1, 256]")
+
+
+@dataclass
 class PathsConfig:
     cache_dir: str
 
     def check(self, key: str) -> None:
         _require(bool(self.cache_dir), f"{key}.cache_dir", self.cache_dir, "must not be empty")
+        _require(_creatable_dir(Path(self.cache_dir)), f"{key}.cache_dir", self.cache_dir,
+                 "must be a writable folder (or creatable inside one)")
 
 
-TASKS = ("baseline",)
+def _creatable_dir(path: Path) -> bool:
+    """The folder exists and is writable, or its nearest existing ancestor is a writable folder."""
+    path = path.absolute()
+    while not path.exists():
+        path = path.parent
+    return path.is_dir() and os.access(path, os.W_OK | os.X_OK)
+
+
+TASKS = ("baseline", "datagen")
 
 
 @dataclass
@@ -225,12 +274,13 @@ class RootConfig:
     segmentation: SegmentationConfig
     controller: ControllerConfig
     trials: TrialsConfig
+    dataset: DatasetConfig
     paths: PathsConfig
     progress: bool  # progress bars on stderr
 
     def check(self) -> None:
         _require(self.task in TASKS, "task", self.task, f"must be one of {', '.join(TASKS)}")
-        for name in ("scene", "camera", "renderer", "segmentation", "controller", "trials", "paths"):
+        for name in ("scene", "camera", "renderer", "segmentation", "controller", "trials", "dataset", "paths"):
             getattr(self, name).check(name)
 
 

@@ -19,8 +19,15 @@ def _baseline(cfg: RootConfig, out_dir: Path) -> float:
     return run_baseline(cfg, out_dir)
 
 
+def _datagen(cfg: RootConfig, out_dir: Path) -> float:
+    from mts.experiments.datagen import run_datagen
+
+    return run_datagen(cfg, out_dir)
+
+
 TASK_RUNNERS: dict[str, Callable[[RootConfig, Path], float]] = {
     "baseline": _baseline,
+    "datagen": _datagen,
 }
 
 

@@ -1,0 +1,12 @@
+# The training data of paper section 3.1: 55 eligible 3DMTS trajectories, 30 samples each,
+# split 70:30 at random into 1155 train / 495 validation samples.
+n_trajectories: 55
+seed: 100000              # scene seeds 100000, 100001, ...; evaluation seeds stay below
+samples_per_trajectory: 30
+early_steps: [2, 15]      # 1-based; step 1 is the start image
+n_early: 14
+n_middle: 5
+n_last: 10
+val_fraction: 0.3
+split_by: sample          # sample (paper) or trajectory (whole trajectories on one side)
+workers: 1                # simulation processes; any number gives the same bytes

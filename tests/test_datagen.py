@@ -1,0 +1,140 @@
+"""Dataset generation: sampling rule, splits, cache reuse, determinism, resume, parallelism."""
+
+import filecmp
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from conftest import TINY, compose_config
+from mts.experiments.datagen import dataset_fingerprint, ensure_dataset
+
+TINY_DATA = [*TINY, "+experiment=datagen", "dataset.n_trajectories=3", "dataset.samples_per_trajectory=6",
+             "dataset.n_early=2", "dataset.n_middle=1", "dataset.n_last=2"]
+
+
+def _config(cache: Path, *extra: str):
+    return compose_config([*TINY_DATA, f"paths.cache_dir={cache}", *extra])
+
+
+def _assert_same_dataset(a: Path, b: Path) -> None:
+    for name in ("samples.csv", "trajectories.csv", "dataset.json"):
+        assert filecmp.cmp(a / name, b / name, shallow=False), name
+    images = sorted(p.relative_to(a) for p in a.glob("*/*.png"))
+    assert images == sorted(p.relative_to(b) for p in b.glob("*/*.png"))
+    _, mismatch, errors = filecmp.cmpfiles(a, b, [str(p) for p in images], shallow=False)
+    assert not mismatch and not errors
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    path, hit = ensure_dataset(_config(tmp_path_factory.mktemp("ref_cache")))
+    assert not hit
+    return path
+
+
+def test_layout_counts_and_sampling_rule(reference):
+    samples = pd.read_csv(reference / "samples.csv")
+    meta = json.loads((reference / "dataset.json").read_text())
+    assert len(samples) == 18 and meta["n_samples"] == 18 and meta["n_trajectories"] == 3
+    assert (meta["n_train"], meta["n_val"]) == (13, 5)  # round(0.3 * 18) = 5 validation samples
+    assert {"sample_id", "trajectory_id", "scene_seed", "step", "split", "image", "grad_x", "grad_y", "grad_z",
+            "drot_x", "drot_y", "fruit_size", "x", "y", "z", "qx", "qy", "qz", "qw"} <= set(samples.columns)
+    steps = pd.read_csv(reference / "trajectories.csv")
+    for trajectory_id, rows in samples.groupby("trajectory_id"):
+        n = len(steps[steps.trajectory_id == trajectory_id])
+        picked = rows.step.tolist()
+        assert picked[0] == 0 and picked[-2:] == [n - 2, n - 1]  # the first step and the last two
+        assert all(1 <= s <= 14 for s in picked[1:3])  # early: 1-based steps 2-15
+        assert 15 <= picked[3] < n - 2  # middle
+    for image in samples.image:
+        assert (reference / image).stat().st_size > 0
+    assert meta["scene_seeds"] == sorted(meta["scene_seeds"]) and min(meta["scene_seeds"]) >= 100000
+    assert (reference / "dataset_preview.png").stat().st_size > 0
+    assert not (reference / "seeds").exists()  # working files are gone
+
+
+def test_same_config_gives_the_same_bytes_and_the_cache_is_reused(reference, tmp_path):
+    cfg = _config(tmp_path)
+    path, hit = ensure_dataset(cfg)
+    _assert_same_dataset(reference, path)
+    again, hit = ensure_dataset(cfg)
+    assert hit and again == path
+    assert path.name == dataset_fingerprint(cfg)
+    # values that change the content change the fingerprint; workers and progress do not
+    assert dataset_fingerprint(_config(tmp_path, "dataset.val_fraction=0.4")) != path.name
+    assert dataset_fingerprint(_config(tmp_path, "dataset.workers=2", "progress=true")) == path.name
+
+
+def test_two_workers_give_the_serial_bytes(reference, tmp_path):
+    path, _ = ensure_dataset(_config(tmp_path, "dataset.workers=2"))
+    _assert_same_dataset(reference, path)
+
+
+def _datagen_cli(cache: Path) -> subprocess.Popen:
+    overrides = [*TINY_DATA, f"paths.cache_dir={cache}", f"hydra.run.dir={cache}/run_{time.time_ns()}"]
+    return subprocess.Popen([sys.executable, "-m", "mts.experiments", *overrides],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+
+def test_killed_run_resumes_to_the_same_bytes(reference, tmp_path):
+    proc = _datagen_cli(tmp_path)
+    seeds = tmp_path / "datasets" / f".{reference.name}.partial" / "seeds"
+    deadline = time.time() + 120
+    while len(list(seeds.glob("*/done.json"))) < 3 and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run finished before it could be interrupted"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (tmp_path / "datasets" / reference.name).exists()  # nothing looks complete
+    finished = len(list(seeds.glob("*/done.json")))
+    path, hit = ensure_dataset(_config(tmp_path))
+    assert not hit and finished >= 3
+    _assert_same_dataset(reference, path)
+
+
+def test_concurrent_runs_on_one_fingerprint_do_not_corrupt_each_other(reference, tmp_path):
+    procs = [_datagen_cli(tmp_path) for _ in range(2)]
+    for proc in procs:
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0, err.decode()[-2000:]
+    _assert_same_dataset(reference, tmp_path / "datasets" / reference.name)
+
+
+def test_split_by_trajectory_keeps_trajectories_whole(tmp_path):
+    path, _ = ensure_dataset(_config(tmp_path, "dataset.split_by=trajectory"))
+    samples = pd.read_csv(path / "samples.csv")
+    assert (samples.groupby("trajectory_id").split.nunique() == 1).all()
+    assert set(samples.split) == {"train", "val"}
+
+
+@pytest.mark.parametrize("override, key", [
+    ("dataset.n_trajectories=0", "dataset.n_trajectories"),
+    ("dataset.n_trajectories=-4", "dataset.n_trajectories"),
+    ("dataset.val_fraction=1.0", "dataset.val_fraction"),
+    ("dataset.val_fraction=0", "dataset.val_fraction"),
+    ("dataset.n_early=20", "dataset.n_early"),  # more than the 14 steps of the early window
+    ("dataset.n_last=9", "dataset.samples_per_trajectory"),  # windows add up to more than 6
+])
+def test_bad_dataset_values_fail_before_simulating(tmp_path, override, key):
+    result = subprocess.run([sys.executable, "-m", "mts.experiments", *TINY_DATA, override,
+                             f"paths.cache_dir={tmp_path}/cache"], cwd=tmp_path, capture_output=True, text=True)
+    assert result.returncode == 2
+    message = result.stderr.strip()
+    assert "\n" not in message and key in message, message
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unwritable_cache_folder_fails_before_simulating(tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    result = subprocess.run([sys.executable, "-m", "mts.experiments", *TINY_DATA,
+                             f"paths.cache_dir={blocker}/cache"], cwd=tmp_path, capture_output=True, text=True)
+    assert result.returncode == 2 and "paths.cache_dir" in result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
