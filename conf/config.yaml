@@ -8,11 +8,15 @@ defaults:
   - controller: mts3d
   - trials: default
   - dataset: paper
+  - model: resnet18
+  - train: paper
+  - evaluation: default
   - paths: default
   - _self_
 
 task: baseline
 progress: true  # progress bars on stderr
+paper_series: []  # task=paper: experiment files of the series to run
 
 hydra:
   job:
@@ -20,7 +24,7 @@ hydra:
     chdir: false
     config:
       override_dirname:
-        exclude_keys: [experiment]
+        exclude_keys: [experiment, paths.cache_dir, train.dataset_dir, evaluation.checkpoint, model.weights_path]
   run:
     dir: outputs/${oc.select:hydra.runtime.choices.experiment,adhoc}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

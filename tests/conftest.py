@@ -12,6 +12,11 @@ REPO = Path(__file__).resolve().parents[1]
 
 # Small but real: 128 px images keep the renders cheap; the servo behaviour is scale-free.
 TINY = ["camera.image_size=128", "progress=false"]
+# A tiny dataset: three trajectories of six samples each (13 train / 5 validation).
+TINY_DATA = [*TINY, "dataset.n_trajectories=3", "dataset.samples_per_trajectory=6",
+             "dataset.n_early=2", "dataset.n_middle=1", "dataset.n_last=2"]
+# A tiny training run on it: small CNN input, small batches, one epoch.
+TINY_TRAIN = ["model.input_size=64", "train.batch_size=4", "train.epochs=1"]
 
 
 def compose_raw(overrides: list[str] | None = None):
@@ -26,3 +31,13 @@ def compose_config(overrides: list[str] | None = None) -> RootConfig:
 @pytest.fixture(scope="session")
 def table1() -> RootConfig:
     return compose_config()
+
+
+@pytest.fixture(scope="session")
+def tiny_dataset(tmp_path_factory) -> Path:
+    """The tiny dataset, built once per test session in its own cache."""
+    from mts.experiments.datagen import ensure_dataset
+
+    cache = tmp_path_factory.mktemp("tiny_cache")
+    path, _ = ensure_dataset(compose_config([*TINY_DATA, f"paths.cache_dir={cache}"]))
+    return path

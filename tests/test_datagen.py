@@ -12,11 +12,11 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from conftest import TINY, compose_config
+from conftest import TINY_DATA as TINY_DATASET
+from conftest import compose_config
 from mts.experiments.datagen import dataset_fingerprint, ensure_dataset
 
-TINY_DATA = [*TINY, "+experiment=datagen", "dataset.n_trajectories=3", "dataset.samples_per_trajectory=6",
-             "dataset.n_early=2", "dataset.n_middle=1", "dataset.n_last=2"]
+TINY_DATA = [*TINY_DATASET, "+experiment=datagen"]
 
 
 def _config(cache: Path, *extra: str):
@@ -33,10 +33,8 @@ def _assert_same_dataset(a: Path, b: Path) -> None:
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory):
-    path, hit = ensure_dataset(_config(tmp_path_factory.mktemp("ref_cache")))
-    assert not hit
-    return path
+def reference(tiny_dataset):
+    return tiny_dataset
 
 
 def test_layout_counts_and_sampling_rule(reference):

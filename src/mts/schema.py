@@ -245,6 +245,85 @@ class DatasetConfig:
 
 
 @dataclass
+class ModelConfig:
+    n_outputs: int  # regressed values: 3 = (grad_x, grad_y, grad_z)
+    pretrained: str  # auto: ImageNet weights if found locally, else random init; true: required; false: never
+    weights_path: str | None  # an explicit ResNet18 ImageNet weight file; null = the torch hub cache
+    input_size: int  # the CNN input, px (images are resized to it)
+
+    def __post_init__(self) -> None:
+        # YAML and the command line read true/false as booleans; the schema keeps the words.
+        self.pretrained = str(self.pretrained).lower()
+
+    def check(self, key: str) -> None:
+        _require(1 <= self.n_outputs <= 3, f"{key}.n_outputs", self.n_outputs, "must lie in [1, 3]")
+        _require(self.pretrained in ("auto", "true", "false"), f"{key}.pretrained", self.pretrained,
+                 "must be auto, true or false")
+        _require(32 <= self.input_size <= 1024, f"{key}.input_size", self.input_size, "must lie in [32, 1024]")
+        if self.pretrained == "true":
+            from mts.models.weights import find_weights, missing_weights_message
+
+            try:
+                find_weights("true", self.weights_path)
+            except FileNotFoundError:
+                raise ConfigError(f"{key}.pretrained=true: {missing_weights_message(self.weights_path)}") from None
+
+
+@dataclass
+class TrainConfig:
+    epochs: int  # paper Table 2: 50 (search range 25-100)
+    batch_size: int  # 64 (40-128)
+    lr: float  # 1e-5 (1e-7 to 1e-3)
+    momentum: float
+    lr_decay_epoch: int  # the lr is multiplied by lr_decay_factor after this many epochs
+    lr_decay_factor: float
+    jitter_px: int  # random translation of training images, px (0-10)
+    precision: str  # auto: bf16-mixed where the hardware does it well, else 32-true
+    seed: int
+    dataset_dir: str | None  # train on this existing dataset folder instead of generating one
+    limit_train_batches: float  # < 1 for smoke runs: fraction of batches per epoch
+    limit_val_batches: float
+
+    def check(self, key: str) -> None:
+        _require(1 <= self.epochs <= 10000, f"{key}.epochs", self.epochs, "must lie in [1, 10000]")
+        _require(1 <= self.batch_size <= 4096, f"{key}.batch_size", self.batch_size, "must lie in [1, 4096]")
+        _require(0 < self.lr < 1, f"{key}.lr", self.lr, "must lie in (0, 1)")
+        _unit_interval(self.momentum, f"{key}.momentum", open_high=True)
+        _require(self.lr_decay_epoch >= 1, f"{key}.lr_decay_epoch", self.lr_decay_epoch, "must be >= 1")
+        _unit_interval(self.lr_decay_factor, f"{key}.lr_decay_factor", open_low=True)
+        _require(0 <= self.jitter_px <= 64, f"{key}.jitter_px", self.jitter_px, "must lie in [0, 64]")
+        _require(self.precision in ("auto", "bf16-mixed", "32-true"), f"{key}.precision", self.precision,
+                 "must be auto, bf16-mixed or 32-true")
+        _require(self.seed >= 0, f"{key}.seed", self.seed, "must be >= 0")
+        if self.dataset_dir is not None:
+            _require((Path(self.dataset_dir) / "samples.csv").is_file(), f"{key}.dataset_dir", self.dataset_dir,
+                     "must be a dataset folder holding samples.csv")
+        _unit_interval(self.limit_train_batches, f"{key}.limit_train_batches", open_low=True)
+        _unit_interval(self.limit_val_batches, f"{key}.limit_val_batches", open_low=True)
+
+
+@dataclass
+class EvaluationConfig:
+    series: str  # series1 (Table 1 start) or series2 (random start offset)
+    examples: list[int]  # trials shown as Ex 1-4 in Table 3 and Fig. 4 (Series 1)
+    checkpoint: str | None  # evaluate this trained checkpoint instead of the cached pipeline model
+    grad_window: int  # N of the running-mean stop rule for Deep-3DMTS (reference doc: 3)
+    device: str  # where the CNN runs: auto (GPU if present), cpu or cuda
+
+    def check(self, key: str) -> None:
+        _require(self.series in ("series1", "series2"), f"{key}.series", self.series,
+                 "must be series1 or series2")
+        _require(all(e >= 0 for e in self.examples), f"{key}.examples", list(self.examples),
+                 "trial indices must be >= 0")
+        if self.checkpoint is not None:
+            _require(Path(self.checkpoint).is_file(), f"{key}.checkpoint", self.checkpoint,
+                     "must be an existing checkpoint file")
+        _require(self.grad_window >= 1, f"{key}.grad_window", self.grad_window, "must be >= 1")
+        _require(self.device in ("auto", "cpu", "cuda"), f"{key}.device", self.device,
+                 "must be auto, cpu or cuda")
+
+
+@dataclass
 class PathsConfig:
     cache_dir: str
 
@@ -262,7 +341,7 @@ def _creatable_dir(path: Path) -> bool:
     return path.is_dir() and os.access(path, os.W_OK | os.X_OK)
 
 
-TASKS = ("baseline", "datagen")
+TASKS = ("baseline", "datagen", "finetune", "series", "paper")
 
 
 @dataclass
@@ -275,13 +354,26 @@ class RootConfig:
     controller: ControllerConfig
     trials: TrialsConfig
     dataset: DatasetConfig
+    model: ModelConfig
+    train: TrainConfig
+    evaluation: EvaluationConfig
     paths: PathsConfig
     progress: bool  # progress bars on stderr
+    paper_series: list[str]  # for task=paper: the experiment files of the series to run
+
+    def check_paper(self) -> None:
+        from mts.experiments.__main__ import available_experiments
+
+        known = available_experiments()
+        for name in self.paper_series:
+            _require(name in known, "paper_series", name, f"must name experiments among {', '.join(known)}")
 
     def check(self) -> None:
         _require(self.task in TASKS, "task", self.task, f"must be one of {', '.join(TASKS)}")
-        for name in ("scene", "camera", "renderer", "segmentation", "controller", "trials", "dataset", "paths"):
+        for name in ("scene", "camera", "renderer", "segmentation", "controller", "trials", "dataset",
+                     "model", "train", "evaluation", "paths"):
             getattr(self, name).check(name)
+        self.check_paper()
 
 
 def validate_config(cfg: DictConfig | dict) -> RootConfig:

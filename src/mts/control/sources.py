@@ -63,3 +63,24 @@ class ArraySource:
             grad = self.estimator(sizes, self.mobility(len(blobs)))
         t2 = time.perf_counter()
         return Observation(grad=grad, reference=reference, stage_seconds={"segment": t1 - t0, "gradient": t2 - t1})
+
+
+class CnnSource:
+    """Deep-3DMTS: one reference image, the CNN's gradient; segmentation only for the
+    orientation step, the stop rules and the metrics."""
+
+    method = "deep_3dmts"
+
+    def __init__(self, predict: Callable[[np.ndarray], tuple[np.ndarray, dict[str, float]]],
+                 segmenter: FruitSegmenter) -> None:
+        self.offsets = np.zeros((1, 3))
+        self.reference_index = 0
+        self.predict = predict  # rgb -> (gradient, seconds per stage); torch lives behind it
+        self.segmenter = segmenter
+
+    def observe(self, images: list[np.ndarray]) -> Observation:
+        grad, stages = self.predict(images[0])
+        t0 = time.perf_counter()
+        reference = self.segmenter(images[0])
+        stages = {**stages, "segment": time.perf_counter() - t0}
+        return Observation(grad=grad if reference.found else None, reference=reference, stage_seconds=stages)

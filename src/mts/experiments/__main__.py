@@ -7,6 +7,7 @@ from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig
 
 # conf/ sits at the repository root, beside src/ (the package is installed in editable mode).
@@ -32,9 +33,11 @@ def check_experiment_names(argv: list[str]) -> None:
 
 @hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="config")
 def hydra_entry(cfg: DictConfig) -> float:
-    from mts.experiments.app import run
+    from mts.experiments.app import run_job
 
-    return run(cfg, Path(HydraConfig.get().runtime.output_dir))
+    hydra_cfg = HydraConfig.get()
+    return run_job(cfg, Path(hydra_cfg.runtime.output_dir), list(hydra_cfg.overrides.task),
+                   multirun=hydra_cfg.mode == RunMode.MULTIRUN)
 
 
 def main() -> None:

@@ -29,3 +29,14 @@ class ValidateOnStart(Callback):
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         exit_on_config_error(config)
+
+
+class Table2Writer(Callback):
+    """At the end of a fine-tuning sweep, gather every job into table2.csv/.md and a plot."""
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from pathlib import Path
+
+        from mts.analysis.table2 import write_table2
+
+        write_table2(Path(config.hydra.sweep.dir))

@@ -1,0 +1,1 @@
+"""The Deep-3DMTS CNN (torch and Lightning; never pybullet)."""

@@ -1,0 +1,26 @@
+# @package _global_
+# The whole Table 3 pipeline in miniature (tiny dataset, one epoch, two trials): a quick check
+# that every stage, table and figure works. Its numbers mean nothing.
+task: series
+progress: false
+camera:
+  image_size: 128
+dataset:
+  n_trajectories: 3
+  samples_per_trajectory: 6
+  n_early: 2
+  n_middle: 1
+  n_last: 2
+model:
+  input_size: 64
+train:
+  epochs: 1
+  batch_size: 4
+trials:
+  n_trials: 2
+  seed: 1000
+controller:
+  max_steps: 60
+evaluation:
+  series: series1
+  examples: [0, 1]

@@ -1,0 +1,42 @@
+"""`fig3_loss.png/.pdf`: train and validation MSE per epoch, as the paper's Fig. 3.
+
+Drawn from `csv/metrics.csv` and `metrics.json` alone.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+
+from mts.analysis.plotting import save_figure
+
+PAPER_FINAL_TRAIN_MSE = 0.552
+PAPER_FINAL_VAL_MSE = 1.896
+
+
+def draw_loss_figure(model_dir: Path) -> list[Path]:
+    from mts.experiments.finetune import epoch_table
+
+    table = epoch_table(model_dir / "csv" / "metrics.csv")
+    meta = json.loads((model_dir / "metrics.json").read_text())
+    epochs = table.epoch + 1
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    ax.plot(epochs, table["train/mse"], label="train MSE", color="tab:blue")
+    ax.plot(epochs, table["val/mse"], label="validation MSE", color="tab:orange")
+    last = epochs.iloc[-1]
+    ax.scatter([last], [PAPER_FINAL_TRAIN_MSE], marker="*", s=120, color="tab:blue", edgecolor="black",
+               zorder=5, label=f"paper final train ({PAPER_FINAL_TRAIN_MSE})")
+    ax.scatter([last], [PAPER_FINAL_VAL_MSE], marker="*", s=120, color="tab:orange", edgecolor="black",
+               zorder=5, label=f"paper final validation ({PAPER_FINAL_VAL_MSE})")
+    ax.set_yscale("log")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("MSE per element [(1/m)²]")
+    init = "ImageNet-pretrained" if meta["pretrained"] else "random init (no ImageNet weights)"
+    final = meta["final"]
+    ax.set_title(f"Fine-tuning loss: {init}, {meta['precision']}\n"
+                 f"final train {final['train/mse']:.3f}, validation {final['val/mse']:.3f}", fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return save_figure(fig, model_dir, "fig3_loss")

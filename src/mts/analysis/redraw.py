@@ -1,0 +1,22 @@
+"""Redraw a series run's tables and figures from its files: `python -m mts.analysis.redraw RUN_DIR`."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from mts.analysis.series_report import write_series_outputs
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) != 1 or not (Path(argv[0]) / "trials.csv").is_file():
+        print("usage: python -m mts.analysis.redraw RUN_DIR  (a series run folder holding trials.csv)",
+              file=sys.stderr)
+        return 2
+    write_series_outputs(Path(argv[0]))
+    print(f"redrew tables and figures in {argv[0]}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,81 @@
+"""Table 3: Deep-3DMTS against the 3DMTS baseline, from a run's `trials.csv`.
+
+Per trial: guidance steps of Deep-3DMTS and their signed difference to the baseline (Deep -
+baseline), the distance between the two end points [mm], the start size, Deep-3DMTS's final
+size [% image] and the absolute difference of the two final sizes [points]. Rows: mean, max,
+min over the trials of each column, then the example trials (Ex 1-4).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+COLUMNS = ("steps_deep", "steps_delta", "final_position_delta_mm", "start_size_pct", "final_size_deep_pct",
+           "final_size_delta_pp")
+HEADERS = ("Guidance steps: Deep 3DMTS", "Guidance steps: Δ_BL", "Final position Δ_BL [mm]",
+           "Fruit size [% image]: Start", "Fruit size [% image]: Deep 3DMTS", "Fruit size [% image]: Δ_BL")
+
+PAPER_TABLE3 = {
+    "series1": {
+        "mean": (33.4, -3.7, 11.1, 1.75, 30.59, 1.39), "max": (41, 5, 28.7, 3.13, 35.46, 5.01),
+        "min": (23, -12, 1.8, 0.64, 28.76, 0.10), "Ex 1": (41, -3, 6.3, 2.87, 30.94, 1.62),
+        "Ex 2": (33, -1, 1.8, 1.57, 30.65, 1.18), "Ex 3": (32, -1, 19.5, 1.80, 31.71, 2.16),
+        "Ex 4": (23, -12, 10.5, 0.74, 30.53, 1.30),
+    },
+    "series2": {
+        "mean": (31.4, -4.8, 11.4, 1.69, 30.19, 1.65), "max": (41, 6, 19.5, 3.42, 31.79, 2.82),
+        "min": (20, -19, 3.4, 0.81, 28.81, 0.38),
+    },
+}
+
+
+def per_trial(trials: pd.DataFrame) -> pd.DataFrame:
+    """The six Table 3 quantities for every trial that has both methods."""
+    deep = trials[trials.method == "deep_3dmts"].set_index("trial").sort_index()
+    base = trials[trials.method == "3dmts"].set_index("trial").reindex(deep.index)
+    if base.steps.isna().any():
+        raise ValueError("trials.csv lacks a 3dmts row for trials " + str(list(deep.index[base.steps.isna()])))
+    xyz = ["final_x", "final_y", "final_z"]
+    return pd.DataFrame({
+        "steps_deep": deep.steps,
+        "steps_delta": deep.steps - base.steps,
+        "final_position_delta_mm": 1000 * np.sqrt(((deep[xyz] - base[xyz]) ** 2).sum(axis=1)),
+        "start_size_pct": 100 * deep.start_size,
+        "final_size_deep_pct": 100 * deep.final_size,
+        "final_size_delta_pp": 100 * (deep.final_size - base.final_size).abs(),
+    }, index=deep.index)
+
+
+def build_table3(trials: pd.DataFrame, examples: list[int] = ()) -> pd.DataFrame:
+    metrics = per_trial(trials)
+    rows = {"mean": metrics.mean(), "max": metrics.max(), "min": metrics.min()}
+    for number, trial in enumerate(examples, start=1):
+        if trial in metrics.index:
+            rows[f"Ex {number}"] = metrics.loc[trial]
+    table = pd.DataFrame(rows).T[list(COLUMNS)]
+    table.index.name = "row"
+    return table
+
+
+def table3_markdown(table: pd.DataFrame, title: str) -> str:
+    from mts.experiments.outputs import markdown_table
+
+    shown = table.reset_index()
+    shown.columns = ["", *HEADERS]
+    return f"# {title}\n\n" + markdown_table(shown, float_format="{:.2f}")
+
+
+def vs_paper_markdown(table: pd.DataFrame, series: str) -> str:
+    """Each of our cells beside the paper's ("ours (paper)")."""
+    from mts.experiments.outputs import markdown_table
+
+    paper = PAPER_TABLE3[series]
+    rows = []
+    for name, values in table.iterrows():
+        reference = paper.get(name)
+        cells = [f"{v:.2f}" + (f" ({reference[i]:g})" if reference else "") for i, v in enumerate(values)]
+        rows.append([name, *cells])
+    frame = pd.DataFrame(rows, columns=["", *HEADERS])
+    return (f"# Table 3, {series}: ours (paper)\n\nOur simulator is not the paper's V-REP scene, so the "
+            "numbers are to be compared in range, not copied.\n\n" + markdown_table(frame))

@@ -1,0 +1,75 @@
+"""`+experiment=paper`: both evaluation series, Fig. 3, and report.md beside the paper's numbers."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+from mts.experiments.outputs import write_text
+
+log = logging.getLogger(__name__)
+
+
+def series_config(cfg: DictConfig, experiment: str, overrides: list[str]) -> DictConfig:
+    """The config of one series: its experiment file on top of ours, then the command line again."""
+    from mts.experiments.__main__ import CONF_DIR
+
+    sub = OmegaConf.merge(cfg, OmegaConf.load(CONF_DIR / "experiment" / f"{experiment}.yaml"))
+    user = [o.lstrip("+") for o in overrides if not o.lstrip("+~").startswith("experiment=")]
+    sub = OmegaConf.merge(sub, OmegaConf.from_dotlist(user))
+    with open_dict(sub):
+        sub.paper_series = []
+    return sub
+
+
+def run_paper(cfg: DictConfig, out_dir: Path, overrides: list[str]) -> float:
+    from mts.experiments.app import run
+
+    objectives = []
+    for experiment in cfg.paper_series:
+        log.info("paper: running %s", experiment)
+        objectives.append(run(series_config(cfg, experiment, overrides), out_dir / experiment))
+    write_report(out_dir, list(cfg.paper_series))
+    return max(objectives)
+
+
+def write_report(out_dir: Path, series_dirs: list[str]) -> Path:
+    """report.md: settings, Fig. 3 against the paper, and each series' Table 3 and figures."""
+    from mts.analysis.loss_figure import PAPER_FINAL_TRAIN_MSE, PAPER_FINAL_VAL_MSE
+    from mts.experiments.finetune import link_or_copy
+
+    lines = ["# Deep-3DMTS reproduction report", ""]
+    first = json.loads((out_dir / series_dirs[0] / "settings.json").read_text())
+    model_dir = Path(first["checkpoint"]).parent.parent
+    metrics = json.loads((model_dir / "metrics.json").read_text())
+    for name in ("fig3_loss.png", "fig3_loss.pdf", "metrics.json"):
+        link_or_copy(model_dir / name, out_dir / name)
+    final = metrics["final"]
+    lines += ["## Settings", "",
+              f"- CNN: ResNet18, {'ImageNet-pretrained' if metrics['pretrained'] else 'random initialisation (no ImageNet weights on this machine)'}, "
+              f"precision {metrics['precision']}, checkpoint `{first['checkpoint']}`",
+              f"- renderer: {first['renderer']}", ""]
+    lines += ["## Fig. 3: fine-tuning", "", "![Fig. 3](fig3_loss.png)", "",
+              "| | ours | paper |", "|---|---|---|",
+              f"| final train MSE | {final['train/mse']:.3f} | {PAPER_FINAL_TRAIN_MSE} |",
+              f"| final validation MSE | {final['val/mse']:.3f} | {PAPER_FINAL_VAL_MSE} |",
+              f"| validation R² x / y / z | {final['val/r2_x']:.2f} / {final['val/r2_y']:.2f} / {final['val/r2_z']:.2f} | |",
+              f"| validation median cosine | {final['val/median_cos']:.3f} | |", ""]
+    for name in series_dirs:
+        folder = out_dir / name
+        settings = json.loads((folder / "settings.json").read_text())
+        summary = json.loads((folder / "summary.json").read_text())
+        deep, base = summary["deep_3dmts"], summary["3dmts"]
+        lines += [f"## {settings['series']} ({name}, first scene seed {settings['first_seed']})", "",
+                  (folder / "table3_vs_paper.md").read_text().split("\n", 2)[2].strip(), "",
+                  f"- Deep-3DMTS final occlusion ≤ 5 %: {deep['final_occlusion_le_5pct']} of {deep['trials']} "
+                  f"(baseline {base['final_occlusion_le_5pct']})",
+                  f"- mean final/start fruit size: Deep-3DMTS {deep['final_over_start_mean']:.1f}, "
+                  f"baseline {base['final_over_start_mean']:.1f} (paper 17.8 / 16.8)",
+                  f"- stop reasons: Deep-3DMTS {deep['stop_reasons']}, baseline {base['stop_reasons']}", ""]
+        for figure in sorted(folder.glob("fig*.png")):
+            lines += [f"![{figure.stem}]({name}/{figure.name})", ""]
+    return write_text("\n".join(lines) + "\n", out_dir / "report.md")

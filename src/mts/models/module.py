@@ -1,0 +1,63 @@
+"""The training recipe around the network: loss, metrics, optimiser and schedule."""
+
+from __future__ import annotations
+
+import lightning as L
+import torch
+from torch import nn
+
+from mts.models.data import TARGETS
+
+
+def regression_metrics(pred: torch.Tensor, target: torch.Tensor) -> dict[str, float]:
+    """Per-element MSE, R² per axis, and the median cosine between predicted and true directions."""
+    pred, target = pred.float(), target.float()
+    out = {"mse": float(((pred - target) ** 2).mean())}
+    residual = ((pred - target) ** 2).sum(0)
+    total = ((target - target.mean(0)) ** 2).sum(0).clamp_min(1e-12)
+    for axis, r2 in zip(TARGETS, (1 - residual / total).tolist()):
+        out[f"r2_{axis[-1]}"] = r2
+    cosine = nn.functional.cosine_similarity(pred, target, dim=1, eps=1e-12)
+    out["median_cos"] = float(cosine.median())
+    return out
+
+
+class GradientRegressionModule(L.LightningModule):
+    """SGD with momentum on the summed squared error; lr multiplied by `lr_decay_factor` after
+    `lr_decay_epoch` epochs (the original recipe: lr 1e-5, x0.01 after epoch 25)."""
+
+    def __init__(self, net: nn.Module, lr: float, momentum: float, lr_decay_epoch: int,
+                 lr_decay_factor: float, run_config: dict | None = None) -> None:
+        super().__init__()
+        self.net = net
+        self.save_hyperparameters(ignore=["net"])
+        self._val_outputs: list[tuple[torch.Tensor, torch.Tensor]] = []
+
+    def forward(self, images: torch.Tensor) -> torch.Tensor:
+        return self.net(images)
+
+    def training_step(self, batch, batch_idx):
+        images, targets = batch
+        pred = self(images).float()
+        squared = (pred - targets) ** 2
+        self.log("train/mse", squared.mean().detach(), on_step=False, on_epoch=True, batch_size=len(targets))
+        return squared.sum()
+
+    def validation_step(self, batch, batch_idx):
+        images, targets = batch
+        self._val_outputs.append((self(images).float().detach(), targets))
+
+    def on_validation_epoch_end(self) -> None:
+        if not self._val_outputs:
+            return
+        pred = torch.cat([p for p, _ in self._val_outputs])
+        target = torch.cat([t for _, t in self._val_outputs])
+        self._val_outputs.clear()
+        self.log_dict({f"val/{k}": v for k, v in regression_metrics(pred, target).items()})
+
+    def configure_optimizers(self):
+        hp = self.hparams
+        optimiser = torch.optim.SGD(self.net.parameters(), lr=hp.lr, momentum=hp.momentum)
+        schedule = torch.optim.lr_scheduler.MultiStepLR(optimiser, milestones=[hp.lr_decay_epoch],
+                                                        gamma=hp.lr_decay_factor)
+        return {"optimizer": optimiser, "lr_scheduler": {"scheduler": schedule, "interval": "epoch"}}

@@ -1,0 +1,35 @@
+"""Deep-3DMTS network: a torchvision ResNet18 whose last layer regresses the 3DMTS gradient."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+from torchvision.models import resnet18
+
+IMAGENET_MEAN = (0.485, 0.456, 0.406)
+IMAGENET_STD = (0.229, 0.224, 0.225)
+
+
+class GradientRegressor(nn.Module):
+    """ResNet18 with fc replaced by Linear(512, n_outputs): (grad_x, grad_y, grad_z) by default."""
+
+    def __init__(self, n_outputs: int = 3) -> None:
+        super().__init__()
+        self.backbone = resnet18(weights=None)
+        self.backbone.fc = nn.Linear(self.backbone.fc.in_features, n_outputs)
+
+    def load_imagenet(self, state_dict: dict[str, torch.Tensor]) -> None:
+        """Load ImageNet weights into every layer but the new head."""
+        state = {k: v for k, v in state_dict.items() if not k.startswith("fc.")}
+        missing, unexpected = self.backbone.load_state_dict(state, strict=False)
+        assert set(missing) == {"fc.weight", "fc.bias"} and not unexpected, (missing, unexpected)
+
+    def forward(self, images: torch.Tensor) -> torch.Tensor:
+        return self.backbone(images)
+
+
+def normalise(images_uint8: torch.Tensor) -> torch.Tensor:
+    """uint8 (N, 3, H, W) -> float, ImageNet mean/std normalised (the training preprocessing)."""
+    mean = torch.tensor(IMAGENET_MEAN, device=images_uint8.device).view(1, 3, 1, 1)
+    std = torch.tensor(IMAGENET_STD, device=images_uint8.device).view(1, 3, 1, 1)
+    return (images_uint8.float() / 255.0 - mean) / std

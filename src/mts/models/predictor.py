@@ -1,0 +1,35 @@
+"""Deep-3DMTS inference: an RGB image in, the predicted 3DMTS gradient out."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import torch
+
+from mts.models.checkpoint import load_regressor
+from mts.models.network import normalise
+
+
+class CnnPredictor:
+    """Wraps a trained checkpoint; preprocessing is the training one (area resize, ImageNet norm)."""
+
+    def __init__(self, checkpoint: Path, device: str = "cpu") -> None:
+        self.net, self.run_config = load_regressor(checkpoint)
+        self.device = torch.device(device)
+        self.net = self.net.to(self.device, memory_format=torch.channels_last)
+        self.input_size = self.run_config["model"]["input_size"]
+        self.autocast = self.run_config["precision"].startswith("bf16")
+
+    def __call__(self, rgb: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
+        t0 = time.perf_counter()
+        resized = cv2.resize(rgb, (self.input_size, self.input_size), interpolation=cv2.INTER_AREA)
+        batch = torch.from_numpy(resized).permute(2, 0, 1).unsqueeze(0).to(self.device)
+        batch = normalise(batch).contiguous(memory_format=torch.channels_last)
+        t1 = time.perf_counter()
+        with torch.inference_mode(), torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.autocast):
+            grad = self.net(batch).float()[0].cpu().numpy().astype(np.float64)
+        t2 = time.perf_counter()
+        return grad, {"preprocess": t1 - t0, "forward": t2 - t1}

@@ -1,0 +1,39 @@
+"""Where ImageNet ResNet18 weights come from: never the network, only local files."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import torch
+
+log = logging.getLogger(__name__)
+
+# torchvision's ResNet18_Weights.IMAGENET1K_V1 file, as the torch hub cache names it.
+RESNET18_FILE = "resnet18-f37072fd.pth"
+
+
+def candidate_paths(weights_path: str | None) -> list[Path]:
+    if weights_path:
+        return [Path(weights_path).expanduser()]
+    return [Path(torch.hub.get_dir()) / "checkpoints" / RESNET18_FILE]
+
+
+def find_weights(mode: str, weights_path: str | None) -> Path | None:
+    """The weight file to use, or None for random initialisation. mode: auto | true | false."""
+    if mode == "false":
+        return None
+    for path in candidate_paths(weights_path):
+        if path.is_file():
+            return path
+    if mode == "true":  # also checked at config validation, so this is a guard
+        raise FileNotFoundError(missing_weights_message(weights_path))
+    log.warning("no ImageNet ResNet18 weights at %s: training from random initialisation "
+                "(put %s there or set model.weights_path to use them)",
+                ", ".join(map(str, candidate_paths(weights_path))), RESNET18_FILE)
+    return None
+
+
+def missing_weights_message(weights_path: str | None) -> str:
+    where = ", ".join(map(str, candidate_paths(weights_path)))
+    return f"no ImageNet ResNet18 weights found at {where}; put {RESNET18_FILE} there or set model.weights_path"

@@ -1,0 +1,116 @@
+"""The ResNet18 regressor and its Lightning training, on the tiny real dataset."""
+
+import json
+import subprocess
+import sys
+
+import lightning as L
+import pandas as pd
+import pytest
+import torch
+from torchvision.models import resnet18
+
+from conftest import TINY_DATA, TINY_TRAIN, compose_config
+from mts.experiments.finetune import ensure_model, run_finetune, train_model
+from mts.models.checkpoint import load_regressor
+from mts.models.data import GradientDataModule, shift_images
+from mts.models.module import GradientRegressionModule, regression_metrics
+from mts.models.network import GradientRegressor
+
+
+def _config(tiny_dataset, cache, *extra):
+    return compose_config([*TINY_DATA, *TINY_TRAIN, "+experiment=finetune", f"train.dataset_dir={tiny_dataset}",
+                           f"paths.cache_dir={cache}", *extra])
+
+
+def test_one_epoch_writes_the_metrics_and_the_model_cache_is_reused(tiny_dataset, tmp_path):
+    cfg = _config(tiny_dataset, tmp_path / "cache")
+    out = tmp_path / "run"
+    out.mkdir()
+    run_finetune(cfg, out)
+    metrics_csv = pd.read_csv(out / "csv" / "metrics.csv")
+    assert metrics_csv["train/mse"].notna().any() and metrics_csv["val/mse"].notna().any()
+    for name in ("checkpoints/best.ckpt", "checkpoints/last.ckpt", "fig3_loss.png", "fig3_loss.pdf"):
+        assert (out / name).stat().st_size > 0, name
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["pretrained"] is False and metrics["precision"] in ("bf16-mixed", "32-true")
+    assert metrics["train_images_per_s"] > 0 and {"val/r2_x", "val/median_cos"} <= set(metrics["final"])
+    _, hit = ensure_model(cfg)
+    assert hit
+
+
+def test_training_resumes_from_the_last_checkpoint(tiny_dataset, tmp_path):
+    work = tmp_path / "work"
+    one = _config(tiny_dataset, tmp_path, "train.epochs=1")
+    train_model(one, tiny_dataset, "tiny", None, "32-true", work)
+    first = pd.read_csv(work / "csv" / "metrics.csv")
+    train_model(_config(tiny_dataset, tmp_path, "train.epochs=2"), tiny_dataset, "tiny", None, "32-true", work)
+    both = pd.read_csv(work / "csv" / "metrics.csv")
+    assert sorted(both.epoch.unique()) == [0, 1]  # epoch 0 kept from the first run, epoch 1 added
+    pd.testing.assert_frame_equal(both[both.epoch == 0].reset_index(drop=True), first, check_dtype=False)
+    assert json.loads((work / "metrics.json").read_text())["epochs"] == 2
+
+
+def test_overfitting_a_handful_of_samples_cuts_the_loss_tenfold(tiny_dataset, tmp_path):
+    L.seed_everything(0, workers=True, verbose=False)
+    data = GradientDataModule(tiny_dataset, batch_size=6, image_size=64)
+    module = GradientRegressionModule(GradientRegressor(), lr=1e-4, momentum=0.9, lr_decay_epoch=1000,
+                                      lr_decay_factor=0.1)
+    trainer = L.Trainer(max_epochs=50, overfit_batches=1, logger=L.pytorch.loggers.CSVLogger(tmp_path, "csv", ""),
+                        enable_progress_bar=False, enable_checkpointing=False, enable_model_summary=False,
+                        num_sanity_val_steps=0, limit_val_batches=0, deterministic=True)
+    trainer.fit(module, datamodule=data)
+    losses = pd.read_csv(tmp_path / "csv" / "metrics.csv")["train/mse"].dropna().to_numpy()
+    assert losses[-1] < losses[0] / 10, losses[[0, -1]]
+
+
+def test_checkpoint_reloads_with_the_same_predictions(tiny_dataset, tmp_path):
+    cfg = _config(tiny_dataset, tmp_path / "cache")
+    model_dir, _ = ensure_model(cfg)
+    net, run_config = load_regressor(model_dir / "checkpoints" / "last.ckpt")
+    data = GradientDataModule(tiny_dataset, batch_size=5, image_size=run_config["model"]["input_size"])
+    data.setup()
+    images, _ = next(iter(data.val_dataloader()))
+    module = GradientRegressionModule.load_from_checkpoint(model_dir / "checkpoints" / "last.ckpt",
+                                                           net=GradientRegressor(), weights_only=False)
+    with torch.no_grad():
+        torch.testing.assert_close(net(images), module.eval()(images), rtol=0, atol=0)
+        again, _ = load_regressor(model_dir / "checkpoints" / "last.ckpt")
+        torch.testing.assert_close(again(images), net(images), rtol=0, atol=0)
+
+
+def test_local_imagenet_weights_are_loaded_and_recorded(tiny_dataset, tmp_path):
+    weights = tmp_path / "resnet18-f37072fd.pth"
+    torch.save(resnet18(weights=None).state_dict(), weights)
+    cfg = _config(tiny_dataset, tmp_path / "cache", "model.pretrained=true", f"model.weights_path={weights}")
+    model_dir, _ = ensure_model(cfg)
+    assert json.loads((model_dir / "metrics.json").read_text())["pretrained"] is True
+
+
+def test_metrics_and_jitter():
+    target = torch.tensor([[1.0, 2.0, 3.0], [2.0, 0.0, 1.0], [0.0, 1.0, 5.0]])
+    perfect = regression_metrics(target, target)
+    assert perfect["mse"] == 0 and perfect["median_cos"] == pytest.approx(1.0)
+    assert perfect["r2_x"] == pytest.approx(1.0) and perfect["r2_z"] == pytest.approx(1.0)
+    assert regression_metrics(-target, target)["median_cos"] == pytest.approx(-1.0)
+    image = torch.arange(2 * 3 * 5 * 5, dtype=torch.uint8).view(2, 3, 5, 5)
+    shifted = shift_images(image, torch.tensor([1, 0]), torch.tensor([0, -2]))
+    assert torch.equal(shifted[0, :, :, 1:], image[0, :, :, :-1])  # one pixel right
+    assert torch.equal(shifted[1, :, :-2], image[1, :, 2:])  # two pixels up
+
+
+@pytest.mark.parametrize("override, key", [
+    ("train.batch_size=0", "train.batch_size"),
+    ("train.lr=0", "train.lr"),
+    ("train.lr=-1e-5", "train.lr"),
+    ("train.dataset_dir=/nonexistent/dataset", "train.dataset_dir"),
+    ("model.pretrained=true", "model.pretrained"),
+])
+def test_bad_training_values_fail_before_training(tmp_path, override, key):
+    result = subprocess.run([sys.executable, "-m", "mts.experiments", "+experiment=finetune", override,
+                             f"paths.cache_dir={tmp_path}/cache", f"model.weights_path={tmp_path}/none.pth"],
+                            cwd=tmp_path, capture_output=True, text=True)
+    assert result.returncode == 2
+    message = result.stderr.strip()
+    assert "\n" not in message and key in message, message
+    assert list(tmp_path.iterdir()) == []

@@ -1,0 +1,74 @@
+"""Table 3 from a hand-made trials.csv whose statistics are known, and the smoke pipeline."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from conftest import compose_raw
+from mts.analysis.table3 import build_table3, vs_paper_markdown
+
+
+def _row(trial, method, steps, start, final, end):
+    return {"trial": trial, "method": method, "steps": steps, "start_size": start, "final_size": final,
+            "final_x": end[0], "final_y": end[1], "final_z": end[2]}
+
+
+@pytest.fixture
+def hand_made():
+    return pd.DataFrame([
+        _row(0, "3dmts", 40, 0.02, 0.30, (0.30, 0.60, 0.70)),
+        _row(0, "deep_3dmts", 35, 0.02, 0.31, (0.30, 0.60, 0.71)),   # 10 mm apart, 1 point
+        _row(1, "3dmts", 30, 0.01, 0.28, (0.28, 0.55, 0.70)),
+        _row(1, "deep_3dmts", 33, 0.01, 0.25, (0.28, 0.58, 0.74)),   # 50 mm apart, 3 points
+        _row(2, "deep_3dmts", 20, 0.03, 0.29, (0.29, 0.62, 0.69)),   # rows need not be ordered
+        _row(2, "3dmts", 32, 0.03, 0.29, (0.29, 0.62, 0.69)),        # same end point
+    ])
+
+
+def test_means_maxima_minima_and_deltas(hand_made):
+    table = build_table3(hand_made, examples=[1, 0])
+    assert list(table.index) == ["mean", "max", "min", "Ex 1", "Ex 2"]
+    np.testing.assert_allclose(table.loc["mean"], [88 / 3, -14 / 3, 20.0, 2.0, 85 / 3, 4 / 3])
+    np.testing.assert_allclose(table.loc["max"], [35, 3, 50.0, 3.0, 31.0, 3.0])
+    np.testing.assert_allclose(table.loc["min"], [20, -12, 0.0, 1.0, 25.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(table.loc["Ex 1"], [33, 3, 50.0, 1.0, 25.0, 3.0])
+    np.testing.assert_allclose(table.loc["Ex 2"], [35, -5, 10.0, 2.0, 31.0, 1.0])
+    text = vs_paper_markdown(table, "series1")
+    assert "(33.4)" in text and "(-12)" in text  # our cells beside the paper's
+
+
+def test_missing_baseline_rows_are_an_error(hand_made):
+    with pytest.raises(ValueError, match="3dmts row"):
+        build_table3(hand_made[~((hand_made.trial == 1) & (hand_made.method == "3dmts"))])
+
+
+def test_smoke_experiment_runs_the_whole_pipeline(tmp_path):
+    from mts.experiments.app import run
+
+    out = tmp_path / "run"
+    run(compose_raw(["+experiment=smoke", f"paths.cache_dir={tmp_path}/cache"]), out)
+    for name in ("trials.csv", "trajectories.csv", "timings.csv", "table3.csv", "table3.md",
+                 "table3_vs_paper.md", "summary.json", "stages.json", "fig4_series1.png", "fig4_series1.pdf",
+                 "fig6_variation.png", "fig6_variation.pdf", "start_images/trial_00.png"):
+        assert (out / name).stat().st_size > 0, name
+    trials = pd.read_csv(out / "trials.csv")
+    assert sorted(trials.method.unique()) == ["3dmts", "deep_3dmts"] and trials.trial.nunique() == 2
+    assert list(pd.read_csv(out / "table3.csv")["row"]) == ["mean", "max", "min", "Ex 1", "Ex 2"]
+    stages = json.loads((out / "stages.json").read_text())
+    assert not stages["dataset"]["cache_hit"] and not stages["train"]["cache_hit"]
+    # a second run reuses both caches and only evaluates
+    again = tmp_path / "again"
+    run(compose_raw(["+experiment=smoke", f"paths.cache_dir={tmp_path}/cache"]), again)
+    stages = json.loads((again / "stages.json").read_text())
+    assert stages["dataset"]["cache_hit"] and stages["train"]["cache_hit"]
+    pd.testing.assert_frame_equal(pd.read_csv(again / "trials.csv"), trials)  # same seed, same results
+
+
+def test_evaluation_seeds_must_not_touch_the_training_seeds(tmp_path):
+    from mts.experiments.app import run
+
+    with pytest.raises(RuntimeError, match="used to make the training"):
+        run(compose_raw(["+experiment=smoke", f"paths.cache_dir={tmp_path}/cache", "trials.seed=100000"]),
+            tmp_path / "run")
