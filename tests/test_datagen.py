@@ -136,3 +136,10 @@ def test_unwritable_cache_folder_fails_before_simulating(tmp_path):
                              f"paths.cache_dir={blocker}/cache"], cwd=tmp_path, capture_output=True, text=True)
     assert result.returncode == 2 and "paths.cache_dir" in result.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+def test_every_pipeline_experiment_shares_the_training_data():
+    """Series 2 moves the evaluation starts only; the dataset (and so the model) is the same."""
+    keys = {dataset_fingerprint(compose_config([f"+experiment={name}"]))
+            for name in ("datagen", "finetune", "table3_series1", "table3_series2", "paper")}
+    assert len(keys) == 1

@@ -1,5 +1,6 @@
 # Deep-3DMTS against the 3DMTS baseline (paper section 4, Table 3).
 series: series1
+start_offset: [0.0, 0.0]   # m, evaluation starts only; Series 2 uses [-0.05, 0.05]
 examples: [0, 1, 2, 3]   # trials reported as Ex 1-4 and drawn in Fig. 4
 checkpoint: null         # path to a trained .ckpt to evaluate; null = dataset + training pipeline
 grad_window: 3           # running-mean window of the stop rule for Deep-3DMTS

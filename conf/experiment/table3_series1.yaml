@@ -7,4 +7,5 @@ trials:
   seed: 1000             # evaluation scenes; the training data starts at dataset.seed=100000
 evaluation:
   series: series1
+  start_offset: [0.0, 0.0]
   examples: [0, 1, 2, 3]

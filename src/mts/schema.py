@@ -305,6 +305,9 @@ class TrainConfig:
 @dataclass
 class EvaluationConfig:
     series: str  # series1 (Table 1 start) or series2 (random start offset)
+    # Uniform offset on each start coordinate of the evaluation trials only (Series 2:
+    # [-0.05, 0.05]); the training data always starts where scene.start_offset says.
+    start_offset: list[float]
     examples: list[int]  # trials shown as Ex 1-4 in Table 3 and Fig. 4 (Series 1)
     checkpoint: str | None  # evaluate this trained checkpoint instead of the cached pipeline model
     grad_window: int  # N of the running-mean stop rule for Deep-3DMTS (reference doc: 3)
@@ -313,6 +316,7 @@ class EvaluationConfig:
     def check(self, key: str) -> None:
         _require(self.series in ("series1", "series2"), f"{key}.series", self.series,
                  "must be series1 or series2")
+        _range(self.start_offset, f"{key}.start_offset")
         _require(all(e >= 0 for e in self.examples), f"{key}.examples", list(self.examples),
                  "trial indices must be >= 0")
         if self.checkpoint is not None:

@@ -22,6 +22,7 @@ def method_summary(trials: pd.DataFrame) -> dict:
             "start_size_pct_mean": float(100 * rows.start_size.mean()),
             "final_size_pct_mean": float(100 * rows.final_size.mean()),
             "final_over_start_mean": float((rows.final_size / rows.start_size).mean()),
+            "final_over_start_of_means": float(rows.final_size.mean() / rows.start_size.mean()),
             "stop_reasons": {k: int(v) for k, v in rows.stop_reason.value_counts().items()},
         }
     return out

@@ -67,8 +67,9 @@ def write_report(out_dir: Path, series_dirs: list[str]) -> Path:
                   (folder / "table3_vs_paper.md").read_text().split("\n", 2)[2].strip(), "",
                   f"- Deep-3DMTS final occlusion ≤ 5 %: {deep['final_occlusion_le_5pct']} of {deep['trials']} "
                   f"(baseline {base['final_occlusion_le_5pct']})",
-                  f"- mean final/start fruit size: Deep-3DMTS {deep['final_over_start_mean']:.1f}, "
-                  f"baseline {base['final_over_start_mean']:.1f} (paper 17.8 / 16.8)",
+                  f"- final/start fruit size, ratio of the means: Deep-3DMTS {deep['final_over_start_of_means']:.1f}, "
+                  f"baseline {base['final_over_start_of_means']:.1f} (paper, Series 2: 17.8 / 16.8); "
+                  f"mean of the per-trial ratios {deep['final_over_start_mean']:.1f} / {base['final_over_start_mean']:.1f}",
                   f"- stop reasons: Deep-3DMTS {deep['stop_reasons']}, baseline {base['stop_reasons']}", ""]
         for figure in sorted(folder.glob("fig*.png")):
             lines += [f"![{figure.stem}]({name}/{figure.name})", ""]

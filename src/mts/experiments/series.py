@@ -12,6 +12,7 @@ import json
 import logging
 import time
 from collections import Counter
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -67,8 +68,10 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     sources = [array_source(cfg), CnnSource(predictor, FruitSegmenter(cfg.segmentation))]
     windows = {"3dmts": cfg.controller.grad_window, "deep_3dmts": cfg.evaluation.grad_window}
 
-    log.info("stage evaluate: %s, %d trials from seed %d", cfg.evaluation.series, cfg.trials.n_trials,
-             cfg.trials.seed)
+    log.info("stage evaluate: %s, %d trials from seed %d, start offset %s m", cfg.evaluation.series,
+             cfg.trials.n_trials, cfg.trials.seed, list(cfg.evaluation.start_offset))
+    # The evaluation scenes may start elsewhere than the training data did (Series 2).
+    cfg = replace(cfg, scene=replace(cfg.scene, start_offset=list(cfg.evaluation.start_offset)))
     t0 = time.perf_counter()
     (out_dir / "start_images").mkdir(exist_ok=True)
     skipped: Counter = Counter()
@@ -103,6 +106,7 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     settings = {"series": cfg.evaluation.series, "checkpoint": str(checkpoint.resolve()),
                 "pretrained": predictor.run_config["pretrained"], "precision": predictor.run_config["precision"],
                 "renderer": cfg.renderer.backend, "first_seed": cfg.trials.seed, "skipped": dict(skipped),
+                "start_offset": list(cfg.evaluation.start_offset),
                 "examples": list(cfg.evaluation.examples)}
     write_text(json.dumps(settings, indent=2) + "\n", out_dir / "settings.json")
 
