@@ -11,6 +11,7 @@ defaults:
   - model: resnet18
   - train: paper
   - evaluation: default
+  - bench: default
   - paths: default
   - _self_
 

@@ -44,11 +44,16 @@ def test_missing_baseline_rows_are_an_error(hand_made):
         build_table3(hand_made[~((hand_made.trial == 1) & (hand_made.method == "3dmts"))])
 
 
-def test_smoke_experiment_runs_the_whole_pipeline(tmp_path):
+@pytest.fixture(scope="module")
+def smoke_cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("smoke_cache")
+
+
+def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache):
     from mts.experiments.app import run
 
     out = tmp_path / "run"
-    run(compose_raw(["+experiment=smoke", f"paths.cache_dir={tmp_path}/cache"]), out)
+    run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}"]), out)
     for name in ("trials.csv", "trajectories.csv", "timings.csv", "table3.csv", "table3.md",
                  "table3_vs_paper.md", "summary.json", "stages.json", "fig4_series1.png", "fig4_series1.pdf",
                  "fig6_variation.png", "fig6_variation.pdf", "start_images/trial_00.png"):
@@ -60,15 +65,31 @@ def test_smoke_experiment_runs_the_whole_pipeline(tmp_path):
     assert not stages["dataset"]["cache_hit"] and not stages["train"]["cache_hit"]
     # a second run reuses both caches and only evaluates
     again = tmp_path / "again"
-    run(compose_raw(["+experiment=smoke", f"paths.cache_dir={tmp_path}/cache"]), again)
+    run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}"]), again)
     stages = json.loads((again / "stages.json").read_text())
     assert stages["dataset"]["cache_hit"] and stages["train"]["cache_hit"]
     pd.testing.assert_frame_equal(pd.read_csv(again / "trials.csv"), trials)  # same seed, same results
 
 
-def test_evaluation_seeds_must_not_touch_the_training_seeds(tmp_path):
+def test_evaluation_seeds_must_not_touch_the_training_seeds(tmp_path, smoke_cache):
     from mts.experiments.app import run
 
     with pytest.raises(RuntimeError, match="used to make the training"):
-        run(compose_raw(["+experiment=smoke", f"paths.cache_dir={tmp_path}/cache", "trials.seed=100000"]),
+        run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}", "trials.seed=100000"]),
             tmp_path / "run")
+
+
+def test_paper_experiment_reports_both_series(tmp_path, smoke_cache):
+    from mts.experiments.app import run
+
+    overrides = ["+experiment=paper", f"paths.cache_dir={smoke_cache}", "camera.image_size=128",
+                 "dataset.n_trajectories=3", "dataset.samples_per_trajectory=6", "dataset.n_early=2",
+                 "dataset.n_middle=1", "dataset.n_last=2", "model.input_size=64", "train.epochs=1",
+                 "train.batch_size=4", "trials.n_trials=2", "controller.max_steps=60", "progress=false"]
+    out = tmp_path / "paper"
+    run(compose_raw(overrides), out, overrides)
+    report = (out / "report.md").read_text()
+    assert "series1" in report and "series2" in report and "fig3_loss.png" in report
+    for name in ("table3_series1/fig4_series1.png", "table3_series2/fig5_series2.png", "fig3_loss.png"):
+        assert (out / name).stat().st_size > 0, name
+    assert len(pd.read_csv(out / "table3_series1" / "trials.csv")) == 4  # the override reached both series

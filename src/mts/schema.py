@@ -328,6 +328,22 @@ class EvaluationConfig:
 
 
 @dataclass
+class BenchConfig:
+    trials: int  # eligible scenes whose steps are timed for each method
+    render_repeats: int  # bare renders timed for the render limit
+    datagen_trajectories: int  # trajectories of the timed data generation runs (serial, 2 workers)
+    train_batches: int  # training batches timed in the Lightning and bare loops
+    series_run: str | None  # a table3_series2 run folder to read stage times from; null = run it
+
+    def check(self, key: str) -> None:
+        for name in ("trials", "render_repeats", "datagen_trajectories", "train_batches"):
+            _require(getattr(self, name) >= 1, f"{key}.{name}", getattr(self, name), "must be >= 1")
+        if self.series_run is not None:
+            _require((Path(self.series_run) / "stages.json").is_file(), f"{key}.series_run", self.series_run,
+                     "must be a series run folder holding stages.json")
+
+
+@dataclass
 class PathsConfig:
     cache_dir: str
 
@@ -345,7 +361,7 @@ def _creatable_dir(path: Path) -> bool:
     return path.is_dir() and os.access(path, os.W_OK | os.X_OK)
 
 
-TASKS = ("baseline", "datagen", "finetune", "series", "paper")
+TASKS = ("baseline", "datagen", "finetune", "series", "paper", "bench")
 
 
 @dataclass
@@ -361,6 +377,7 @@ class RootConfig:
     model: ModelConfig
     train: TrainConfig
     evaluation: EvaluationConfig
+    bench: BenchConfig
     paths: PathsConfig
     progress: bool  # progress bars on stderr
     paper_series: list[str]  # for task=paper: the experiment files of the series to run
@@ -375,7 +392,7 @@ class RootConfig:
     def check(self) -> None:
         _require(self.task in TASKS, "task", self.task, f"must be one of {', '.join(TASKS)}")
         for name in ("scene", "camera", "renderer", "segmentation", "controller", "trials", "dataset",
-                     "model", "train", "evaluation", "paths"):
+                     "model", "train", "evaluation", "bench", "paths"):
             getattr(self, name).check(name)
         self.check_paper()
 

@@ -25,6 +25,33 @@ def _fruit(trials: pd.DataFrame) -> np.ndarray:
     return trials[["fruit_x", "fruit_y", "fruit_z"]].iloc[0].to_numpy(float)
 
 
+def _load(run_dir: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
+    return pd.read_csv(run_dir / "trials.csv"), pd.read_csv(run_dir / "trajectories.csv")
+
+
+def _paths_and_sizes(figsize: tuple[float, float], vertical: bool):
+    """A figure with a 3D path panel and a fruit-size panel, stacked or side by side."""
+    fig = plt.figure(figsize=figsize)
+    rows, cols = (2, 1) if vertical else (1, 2)
+    return fig, fig.add_subplot(rows, cols, 1, projection="3d"), fig.add_subplot(rows, cols, 2)
+
+
+def _finish_3d(ax, trials: pd.DataFrame, points: list[np.ndarray]) -> None:
+    """The fruit sphere, equal axis scales around paths and fruit, and the common view."""
+    draw_fruit(ax, _fruit(trials))
+    set_equal_3d(ax, np.vstack(points + [_fruit(trials)[None]]))
+    ax.view_init(elev=18, azim=-125)
+
+
+def _label_size_axes(ax, title: str | None, ncol: int, fontsize: int = 7) -> None:
+    ax.set_xlabel("guidance step")
+    ax.set_ylabel("fruit size [% image]")
+    if title:
+        ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=fontsize, ncol=ncol)
+
+
 def _draw_paths(ax, trajectories: pd.DataFrame, trial_ids, methods=(DEEP, BASE), colours=None) -> list[np.ndarray]:
     points = []
     colours = colours or plt.cm.tab10(np.arange(len(trial_ids)) % 10)
@@ -39,8 +66,7 @@ def _draw_paths(ax, trajectories: pd.DataFrame, trial_ids, methods=(DEEP, BASE),
 
 
 def fig4_series1(run_dir: Path, examples: list[int]) -> list[Path]:
-    trials = pd.read_csv(run_dir / "trials.csv")
-    trajectories = pd.read_csv(run_dir / "trajectories.csv")
+    trials, trajectories = _load(run_dir)
     examples = [e for e in examples if e in set(trials.trial)]
     fig = plt.figure(figsize=(13, 9))
     grid = fig.add_gridspec(2, max(len(examples), 2), height_ratios=(1.6, 1))
@@ -49,20 +75,14 @@ def fig4_series1(run_dir: Path, examples: list[int]) -> list[Path]:
     ax_size = fig.add_subplot(grid[0, half:])
     colours = plt.cm.tab10(np.arange(len(examples)) % 10)
     points = _draw_paths(ax3d, trajectories, examples, colours=list(colours))
-    draw_fruit(ax3d, _fruit(trials))
-    set_equal_3d(ax3d, np.vstack(points + [_fruit(trials)[None]]))
-    ax3d.view_init(elev=18, azim=-125)
+    _finish_3d(ax3d, trials, points)
     ax3d.set_title("Trajectories: Deep-3DMTS solid, baseline dashed; fruit red")
     for number, (colour, trial) in enumerate(zip(colours, examples), start=1):
         for method, style in ((DEEP, "-"), (BASE, "--")):
             path = _path(trajectories, trial, method)
             ax_size.plot(path.step, 100 * path.fruit_size, style, color=colour,
                          label=f"Ex {number} {'Deep-3DMTS' if method == DEEP else 'baseline'}")
-    ax_size.set_xlabel("guidance step")
-    ax_size.set_ylabel("fruit size [% image]")
-    ax_size.set_title("Fruit size over the trajectories")
-    ax_size.grid(alpha=0.3)
-    ax_size.legend(fontsize=7, ncol=2)
+    _label_size_axes(ax_size, "Fruit size over the trajectories", ncol=2)
     for column, (number, trial) in enumerate(zip(range(1, len(examples) + 1), examples)):
         ax = fig.add_subplot(grid[1, column])
         image_file = run_dir / "start_images" / f"trial_{trial:02d}.png"
@@ -76,57 +96,40 @@ def fig4_series1(run_dir: Path, examples: list[int]) -> list[Path]:
 
 
 def fig5_series2(run_dir: Path) -> list[Path]:
-    trials = pd.read_csv(run_dir / "trials.csv")
-    trajectories = pd.read_csv(run_dir / "trajectories.csv")
+    trials, trajectories = _load(run_dir)
     trial_ids = sorted(trials.trial.unique())
-    fig = plt.figure(figsize=(9, 11))
-    ax3d = fig.add_subplot(2, 1, 1, projection="3d")
-    ax_size = fig.add_subplot(2, 1, 2)
+    fig, ax3d, ax_size = _paths_and_sizes((9, 11), vertical=True)
     colours = list(plt.cm.tab20(np.arange(len(trial_ids)) % 20))
     points = _draw_paths(ax3d, trajectories, trial_ids, methods=(DEEP,), colours=colours)
     base_ends = trials[trials.method == BASE].set_index("trial").loc[trial_ids, ["final_x", "final_y", "final_z"]]
     ax3d.scatter(base_ends.final_x, base_ends.final_y, base_ends.final_z, s=50, facecolors="none",
                  edgecolors=colours, linewidths=1.5, label="baseline end points")
-    draw_fruit(ax3d, _fruit(trials))
-    set_equal_3d(ax3d, np.vstack(points + [_fruit(trials)[None]]))
-    ax3d.view_init(elev=18, azim=-125)
+    _finish_3d(ax3d, trials, points)
     ax3d.set_title("Deep-3DMTS trajectories; baseline end points as circles; fruit red")
     for colour, trial in zip(colours, trial_ids):
         path = _path(trajectories, trial, DEEP)
         ax_size.plot(path.step, 100 * path.fruit_size, color=colour, label=f"trial {trial}")
-    ax_size.set_xlabel("guidance step")
-    ax_size.set_ylabel("fruit size [% image]")
-    ax_size.set_title("Fruit size over the Deep-3DMTS trajectories")
-    ax_size.grid(alpha=0.3)
-    ax_size.legend(fontsize=7, ncol=4)
+    _label_size_axes(ax_size, "Fruit size over the Deep-3DMTS trajectories", ncol=4)
     fig.suptitle("Fig. 5: Series 2 (random start offsets)")
     return save_figure(fig, run_dir, "fig5_series2")
 
 
 def fig6_variation(run_dir: Path) -> list[Path]:
-    trials = pd.read_csv(run_dir / "trials.csv")
-    trajectories = pd.read_csv(run_dir / "trajectories.csv")
+    trials, trajectories = _load(run_dir)
     steps = trials.pivot(index="trial", columns="method", values="steps")
     saved = steps[BASE] - steps[DEEP]
     trial = int(saved.idxmax())
-    fig = plt.figure(figsize=(12, 5.5))
-    ax3d = fig.add_subplot(1, 2, 1, projection="3d")
-    ax_size = fig.add_subplot(1, 2, 2)
+    fig, ax3d, ax_size = _paths_and_sizes((12, 5.5), vertical=False)
     points = _draw_paths(ax3d, trajectories, [trial], colours=["tab:blue"])
     for xyz in points:
         ax3d.scatter(*xyz[-1], color="tab:blue", s=20)
-    draw_fruit(ax3d, _fruit(trials))
-    set_equal_3d(ax3d, np.vstack(points + [_fruit(trials)[None]]))
-    ax3d.view_init(elev=18, azim=-125)
+    _finish_3d(ax3d, trials, points)
     ax3d.legend(fontsize=8)
     for method, style in ((DEEP, "-"), (BASE, "--")):
         path = _path(trajectories, trial, method)
         ax_size.plot(path.step, 100 * path.fruit_size, style, color="tab:blue",
                      label=f"{'Deep-3DMTS' if method == DEEP else 'baseline'} ({int(steps.loc[trial, method])} steps)")
-    ax_size.set_xlabel("guidance step")
-    ax_size.set_ylabel("fruit size [% image]")
-    ax_size.grid(alpha=0.3)
-    ax_size.legend(fontsize=8)
+    _label_size_axes(ax_size, None, ncol=1, fontsize=8)
     fig.suptitle(f"Fig. 6: trial {trial}, where Deep-3DMTS saved the most steps ({int(saved.max())}); "
                  "Deep-3DMTS solid, baseline dashed")
     return save_figure(fig, run_dir, "fig6_variation")

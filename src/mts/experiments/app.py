@@ -41,11 +41,18 @@ def _series(cfg: RootConfig, out_dir: Path) -> float:
     return run_series(cfg, out_dir)
 
 
+def _bench(cfg: RootConfig, out_dir: Path) -> float:
+    from mts.experiments.bench import run_bench
+
+    return run_bench(cfg, out_dir)
+
+
 TASK_RUNNERS: dict[str, Callable[[RootConfig, Path], float]] = {
     "baseline": _baseline,
     "datagen": _datagen,
     "finetune": _finetune,
     "series": _series,
+    "bench": _bench,
 }
 
 

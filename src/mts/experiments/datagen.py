@@ -140,6 +140,10 @@ class _SeedSelector:
     def done(self) -> bool:
         return len(self.chosen) >= self.target
 
+    def scanned(self) -> list[dict]:
+        """Summaries of the seed-ordered prefix that made the dataset (workers' extras excluded)."""
+        return [self.results[seed] for seed in range(self.first, self._scanned)]
+
 
 def simulate(cfg: RootConfig, work: Path) -> _SeedSelector:
     """Run candidate seeds until enough eligible trajectories are stored in `work`."""
@@ -185,7 +189,19 @@ def pick_sample_steps(n_records: int, cfg: RootConfig, rng: np.random.Generator)
     return [0, *early.tolist(), *middle.tolist(), *range(n_records - d.n_last, n_records)]
 
 
-def assemble(cfg: RootConfig, work: Path, chosen: list[dict], skipped: Counter, key: str) -> int:
+def rendered_views(scanned: list[dict], n_cameras: int = 9) -> int:
+    """Camera views the simulation rendered for these candidates: the start's occlusion (two
+    mask renders), its segmentation (one more unless clearly not occluded), 9 per episode step."""
+    views = 0
+    for summary in scanned:
+        views += 2 if summary["reason"] == "not_occluded" else 3
+        if "stop_reason" in summary:  # an episode ran (eligible, too short or lost the fruit)
+            views += n_cameras * (summary["steps"] + 1)
+    return views
+
+
+def assemble(cfg: RootConfig, work: Path, chosen: list[dict], skipped: Counter, key: str,
+             rendered_views: int = 0) -> int:
     """Write images, CSVs, the preview and (last) dataset.json into `work`. Returns sample count."""
     for sub in ("images", "steps"):
         shutil.rmtree(work / sub, ignore_errors=True)
@@ -230,6 +246,7 @@ def assemble(cfg: RootConfig, work: Path, chosen: list[dict], skipped: Counter, 
         "n_train": int(counts.get("train", 0)), "n_val": int(counts.get("val", 0)),
         "scene_seeds": [c["seed"] for c in chosen],
         "skipped": dict(sorted(skipped.items())),
+        "rendered_views": rendered_views,
         "config": {name: asdict(getattr(cfg, name)) for name in
                    ("scene", "camera", "renderer", "segmentation", "controller", "dataset")},
     }
@@ -269,7 +286,8 @@ def ensure_dataset(cfg: RootConfig) -> tuple[Path, bool]:
             log.info("resuming dataset %s: %d seeds already simulated", key, resumed)
         t0 = time.perf_counter()
         selector = simulate(cfg, work)
-        n_samples = assemble(cfg, work, selector.chosen, selector.skipped, key)
+        n_samples = assemble(cfg, work, selector.chosen, selector.skipped, key,
+                             rendered_views(selector.scanned()))
         wall = time.perf_counter() - t0
         final = entry.publish()
         shutil.rmtree(final / "seeds", ignore_errors=True)

@@ -1,0 +1,11 @@
+# @package _global_
+# The benchmark in miniature, on the smoke pipeline's tiny data and model (numbers mean little).
+defaults:
+  - smoke
+  - bench
+  - _self_
+bench:
+  trials: 1
+  render_repeats: 10
+  datagen_trajectories: 2
+  train_batches: 2

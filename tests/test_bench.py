@@ -1,0 +1,25 @@
+"""The benchmark in miniature: every figure is produced and positive (timings are not asserted)."""
+
+import pandas as pd
+
+from conftest import compose_raw
+from mts.experiments.app import run
+
+
+def test_bench_produces_every_figure(tmp_path):
+    out = tmp_path / "run"
+    run(compose_raw(["+experiment=bench_smoke", f"paths.cache_dir={tmp_path}/cache"]), out)
+    bench = pd.read_csv(out / "bench.csv")
+    numbers = bench[bench.section != "machine"]
+    values = pd.to_numeric(numbers.value)
+    assert (values > 0).all(), numbers[values <= 0]
+    metrics = set(numbers.metric)
+    for expected in ("3dmts render median", "3dmts segment median", "3dmts gradient median", "3dmts update median",
+                     "deep_3dmts render median", "deep_3dmts preprocess median", "deep_3dmts forward median",
+                     "deep_3dmts segment median", "deep_3dmts update median",
+                     "deep_3dmts servo rate (median step)", "3dmts servo rate (median step)",
+                     "2 workers over serial", "1 worker(s): ratio to the render limit", "Lightning over bare",
+                     "dataset", "train", "evaluate", "total"):
+        assert expected in metrics, expected
+    assert {"cpu", "cores", "torch", "pybullet", "precision"} <= set(bench[bench.section == "machine"].metric)
+    assert "## servo-cpu" in (out / "bench.md").read_text()
