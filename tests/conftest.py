@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 from hydra import compose, initialize_config_dir
 
-from mts.experiments.__main__ import CONF_DIR
+from mts.config_files import CONF_DIR
 from mts.schema import RootConfig, validate_config
 
 REPO = Path(__file__).resolve().parents[1]

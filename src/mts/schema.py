@@ -383,7 +383,7 @@ class RootConfig:
     paper_series: list[str]  # for task=paper: the experiment files of the series to run
 
     def check_paper(self) -> None:
-        from mts.experiments.__main__ import available_experiments
+        from mts.config_files import available_experiments
 
         known = available_experiments()
         for name in self.paper_series:

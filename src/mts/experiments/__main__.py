@@ -10,13 +10,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-# conf/ sits at the repository root, beside src/ (the package is installed in editable mode).
-CONF_DIR = Path(__file__).resolve().parents[3] / "conf"
-
-
-def available_experiments() -> list[str]:
-    return sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
-
+from mts.config_files import CONF_DIR, available_experiments
 
 def check_experiment_names(argv: list[str]) -> None:
     """Fail in one line, listing what exists, when +experiment= names an unknown experiment."""

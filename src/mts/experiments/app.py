@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import sys
 from pathlib import Path
 from typing import Callable
 
@@ -67,8 +66,9 @@ def run_job(cfg: DictConfig, out_dir: Path, overrides: list[str], multirun: bool
         objective = run(cfg, out_dir, overrides)
     except ConfigError as err:
         if not multirun:
-            print(f"mts: config error: {err}", file=sys.stderr)
-            sys.exit(2)
+            from mts.experiments.callbacks import exit_with_config_error
+
+            exit_with_config_error(err)
         return _record(out_dir, overrides, "failed", error=f"config error: {err}")
     except Exception as err:  # noqa: BLE001 - a sweep records any failure and goes on
         if not multirun:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import sys
-from typing import Any
+from typing import Any, NoReturn
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
@@ -11,14 +11,19 @@ from omegaconf import DictConfig
 from mts.schema import ConfigError, validate_config
 
 
+def exit_with_config_error(err: ConfigError) -> NoReturn:
+    """The one-line report of a bad value, and exit status 2."""
+    print(f"mts: config error: {err}", file=sys.stderr)
+    # SystemExit passes through Hydra's callback guard (it only catches Exception).
+    sys.exit(2)
+
+
 def exit_on_config_error(cfg: DictConfig) -> None:
-    """Validate, or print the one-line reason and exit with status 2."""
+    """Validate, or report the reason in one line and exit with status 2."""
     try:
         validate_config(cfg)
     except ConfigError as err:
-        print(f"mts: config error: {err}", file=sys.stderr)
-        # SystemExit passes through Hydra's callback guard (it only catches Exception).
-        sys.exit(2)
+        exit_with_config_error(err)
 
 
 class ValidateOnStart(Callback):

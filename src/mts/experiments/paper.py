@@ -15,7 +15,7 @@ log = logging.getLogger(__name__)
 
 def series_config(cfg: DictConfig, experiment: str, overrides: list[str]) -> DictConfig:
     """The config of one series: its experiment file on top of ours, then the command line again."""
-    from mts.experiments.__main__ import CONF_DIR
+    from mts.config_files import CONF_DIR
 
     sub = OmegaConf.merge(cfg, OmegaConf.load(CONF_DIR / "experiment" / f"{experiment}.yaml"))
     user = [o.lstrip("+") for o in overrides if not o.lstrip("+~").startswith("experiment=")]
