@@ -24,8 +24,7 @@ def run_baseline(cfg: RootConfig, out_dir: Path) -> float:
     skipped: Counter = Counter()
     trials, trajectories, timings = [], [], []
     bar = tqdm(total=cfg.trials.n_trials, desc="3DMTS trials", unit="trial", disable=not cfg.progress)
-    candidates = eligible_trials(cfg, cfg.trials.seed, skipped)
-    for trial in candidates:
+    for trial in eligible_trials(cfg, cfg.trials.seed, skipped, cfg.trials.n_trials):
         with trial.scene as scene:
             result = run_episode(scene, source, scene.layout.start, cfg.controller, cfg.camera,
                                  cfg.controller.grad_window)
@@ -34,10 +33,7 @@ def run_baseline(cfg: RootConfig, out_dir: Path) -> float:
         timings += timing_rows(trial.index, result)
         bar.update(1)
         bar.set_postfix(skipped=sum(skipped.values()))
-        if len(trials) == cfg.trials.n_trials:
-            break
     bar.close()
-    candidates.close()
 
     trials_df = pd.DataFrame(trials)
     write_csv(trials_df, out_dir / "trials.csv")

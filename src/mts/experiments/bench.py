@@ -55,26 +55,17 @@ def machine(results: Results, precision: str) -> None:
 
 def servo_rate(cfg: RootConfig, checkpoint: Path, results: Results, device: str) -> None:
     """Per-step stage times of both methods on the same eligible scenes."""
-    from mts.control.sources import CnnSource
     from mts.experiments.episode import run_episode
-    from mts.experiments.trials import array_source, eligible_trials, timing_rows
+    from mts.experiments.trials import compared_methods, eligible_trials, timing_rows
     from mts.models.predictor import CnnPredictor
-    from mts.vision.segmentation import FruitSegmenter
 
-    predictor = CnnPredictor(checkpoint, device)
-    sources = [array_source(cfg), CnnSource(predictor, FruitSegmenter(cfg.segmentation))]
-    windows = {"3dmts": cfg.controller.grad_window, "deep_3dmts": cfg.evaluation.grad_window}
+    methods = compared_methods(cfg, CnnPredictor(checkpoint, device))
     rows = []
-    candidates = eligible_trials(cfg, cfg.trials.seed, Counter())
-    for n, trial in enumerate(candidates):
+    for trial in eligible_trials(cfg, cfg.trials.seed, Counter(), cfg.bench.trials):
         with trial.scene as scene:
-            for source in sources:
-                result = run_episode(scene, source, scene.layout.start, cfg.controller, cfg.camera,
-                                     windows[source.method])
+            for source, window in methods:
+                result = run_episode(scene, source, scene.layout.start, cfg.controller, cfg.camera, window)
                 rows += timing_rows(trial.index, result)
-        if n + 1 == cfg.bench.trials:
-            break
-    candidates.close()
     timings = pd.DataFrame(rows)
     section = f"servo-{device}"
     for (method, stage), ms in timings.groupby(["method", "stage"]).ms:
@@ -92,8 +83,8 @@ def render_limit(cfg: RootConfig, results: Results) -> float:
     from mts.geometry import array_poses
 
     source = array_source(cfg)
-    candidates = eligible_trials(cfg, cfg.trials.seed, Counter())
-    with next(candidates).scene as scene:
+    (trial,) = eligible_trials(cfg, cfg.trials.seed, Counter(), 1)
+    with trial.scene as scene:
         records = run_episode(scene, source, scene.layout.start, cfg.controller, cfg.camera,
                               cfg.controller.grad_window).records
         poses = [p for rec in records for p in array_poses(rec.pose, source.offsets)]
@@ -103,7 +94,6 @@ def render_limit(cfg: RootConfig, results: Results) -> float:
             for pose in poses:
                 scene.render(pose)
         rate = repeats * len(poses) / (time.perf_counter() - t0)
-    candidates.close()
     results.add("render", f"render limit ({cfg.camera.image_size} px, views of a 3DMTS trajectory)", rate,
                 "renders/s")
     return rate

@@ -47,15 +47,17 @@ TOO_SHORT = "too_short"
 LOST_FRUIT = "lost_fruit"
 
 
+def content_config(cfg: RootConfig) -> dict:
+    """Every config value that changes the dataset's bytes (not workers, not progress)."""
+    content = {name: asdict(getattr(cfg, name))
+               for name in ("scene", "camera", "renderer", "segmentation", "controller", "dataset")}
+    content["dataset"].pop("workers")
+    content["eligibility"] = {"min_occlusion": cfg.trials.min_occlusion, "max_occlusion": cfg.trials.max_occlusion}
+    return content
+
+
 def dataset_fingerprint(cfg: RootConfig) -> str:
-    """Digest of every value that changes the dataset's bytes (not workers, not progress)."""
-    dataset = {k: v for k, v in asdict(cfg.dataset).items() if k != "workers"}
-    eligibility_keys = {"min_occlusion": cfg.trials.min_occlusion, "max_occlusion": cfg.trials.max_occlusion}
-    return fingerprint({
-        "format": FORMAT_VERSION, "scene": cfg.scene, "camera": cfg.camera, "renderer": cfg.renderer,
-        "segmentation": cfg.segmentation, "controller": cfg.controller, "eligibility": eligibility_keys,
-        "dataset": dataset,
-    })
+    return fingerprint({"format": FORMAT_VERSION, **content_config(cfg)})
 
 
 # -- one candidate seed (runs in a worker process) ----------------------------------------
@@ -247,12 +249,8 @@ def assemble(cfg: RootConfig, work: Path, chosen: list[dict], skipped: Counter, 
         "scene_seeds": [c["seed"] for c in chosen],
         "skipped": dict(sorted(skipped.items())),
         "rendered_views": rendered_views,
-        "config": {name: asdict(getattr(cfg, name)) for name in
-                   ("scene", "camera", "renderer", "segmentation", "controller", "dataset")},
+        "config": content_config(cfg),
     }
-    meta["config"]["dataset"].pop("workers")
-    meta["config"]["eligibility"] = {"min_occlusion": cfg.trials.min_occlusion,
-                                     "max_occlusion": cfg.trials.max_occlusion}
     write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n", work / "dataset.json")
     return len(samples)
 

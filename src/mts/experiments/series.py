@@ -19,12 +19,10 @@ import cv2
 import pandas as pd
 from tqdm import tqdm
 
-from mts.control.sources import CnnSource
 from mts.experiments.episode import run_episode
 from mts.experiments.outputs import write_csv, write_text
-from mts.experiments.trials import array_source, eligible_trials, timing_rows, trajectory_rows, trial_row
+from mts.experiments.trials import compared_methods, eligible_trials, timing_rows, trajectory_rows, trial_row
 from mts.schema import RootConfig
-from mts.vision.segmentation import FruitSegmenter
 
 log = logging.getLogger(__name__)
 
@@ -65,8 +63,7 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     checkpoint = resolve_checkpoint(cfg, stages)
     predictor = CnnPredictor(checkpoint, resolve_device(cfg.evaluation.device))
     forbidden = training_seeds(predictor.run_config, Path(cfg.paths.cache_dir))
-    sources = [array_source(cfg), CnnSource(predictor, FruitSegmenter(cfg.segmentation))]
-    windows = {"3dmts": cfg.controller.grad_window, "deep_3dmts": cfg.evaluation.grad_window}
+    methods = compared_methods(cfg, predictor)
 
     log.info("stage evaluate: %s, %d trials from seed %d, start offset %s m", cfg.evaluation.series,
              cfg.trials.n_trials, cfg.trials.seed, list(cfg.evaluation.start_offset))
@@ -78,8 +75,7 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     trials, trajectories, timings = [], [], []
     bar = tqdm(total=cfg.trials.n_trials, desc=f"{cfg.evaluation.series} trials", unit="trial",
                disable=not cfg.progress)
-    candidates = eligible_trials(cfg, cfg.trials.seed, skipped)
-    for trial in candidates:
+    for trial in eligible_trials(cfg, cfg.trials.seed, skipped, cfg.trials.n_trials):
         with trial.scene as scene:
             if scene.layout.seed in forbidden:
                 raise RuntimeError(f"evaluation scene seed {scene.layout.seed} was used to make the training "
@@ -87,16 +83,13 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
             start = scene.layout.start
             cv2.imwrite(str(out_dir / "start_images" / f"trial_{trial.index:02d}.png"),
                         cv2.cvtColor(scene.render(start), cv2.COLOR_RGB2BGR))
-            for source in sources:
-                result = run_episode(scene, source, start, cfg.controller, cfg.camera, windows[source.method])
+            for source, window in methods:
+                result = run_episode(scene, source, start, cfg.controller, cfg.camera, window)
                 trials.append(trial_row(trial, result, scene.occlusion(result.final_pose)))
                 trajectories += trajectory_rows(trial.index, result)
                 timings += timing_rows(trial.index, result)
         bar.update(1)
-        if len(trials) == 2 * cfg.trials.n_trials:
-            break
     bar.close()
-    candidates.close()
     stages["evaluate"] = {"seconds": time.perf_counter() - t0, "cache_hit": False}
 
     trials_df = pd.DataFrame(trials)

@@ -8,7 +8,7 @@ from typing import Iterator
 
 from mts.experiments.episode import EpisodeResult
 from mts.geometry import camera_array_offsets
-from mts.control.sources import ArraySource
+from mts.control.sources import ArraySource, CnnSource, GradientSource
 from mts.schema import RootConfig
 from mts.sim.scene import Scene, draw_layout
 from mts.vision.segmentation import FruitSegmenter
@@ -39,8 +39,9 @@ def eligibility(cfg: RootConfig, scene: Scene, segmenter: FruitSegmenter) -> tup
     return None, occlusion
 
 
-def eligible_trials(cfg: RootConfig, first_seed: int, skipped: Counter) -> Iterator[Trial]:
-    """Scenes with seeds first_seed, first_seed + 1, ... whose start is partly occluded.
+def eligible_trials(cfg: RootConfig, first_seed: int, skipped: Counter, count: int) -> Iterator[Trial]:
+    """The first `count` scenes with seeds first_seed, first_seed + 1, ... whose start is partly
+    occluded.
 
     Ineligible seeds are counted in `skipped` by reason. The caller closes each trial's scene.
     Raises RuntimeError after trials.max_candidates seeds, so a bad calibration cannot spin forever.
@@ -48,6 +49,8 @@ def eligible_trials(cfg: RootConfig, first_seed: int, skipped: Counter) -> Itera
     segmenter = FruitSegmenter(cfg.segmentation)
     index = 0
     for seed in range(first_seed, first_seed + cfg.trials.max_candidates):
+        if index == count:
+            return
         scene = scene_for_seed(cfg, seed)
         reason, occlusion = eligibility(cfg, scene, segmenter)
         if reason is None:
@@ -64,6 +67,12 @@ def eligible_trials(cfg: RootConfig, first_seed: int, skipped: Counter) -> Itera
 def array_source(cfg: RootConfig) -> ArraySource:
     offsets = camera_array_offsets(cfg.camera.radius, cfg.camera.angle_step_deg)
     return ArraySource(offsets, FruitSegmenter(cfg.segmentation), cfg.controller.w1, cfg.controller.w2)
+
+
+def compared_methods(cfg: RootConfig, predict) -> list[tuple[GradientSource, int]]:
+    """The baseline and Deep-3DMTS (around a CNN predictor), each with its stop-rule window N."""
+    deep = CnnSource(predict, FruitSegmenter(cfg.segmentation))
+    return [(array_source(cfg), cfg.controller.grad_window), (deep, cfg.evaluation.grad_window)]
 
 
 def trial_row(trial: Trial, result: EpisodeResult, final_occlusion: float) -> dict:
