@@ -3,6 +3,7 @@
 import pandas as pd
 
 from conftest import compose_raw
+from mts.allocator import mimalloc_library
 from mts.experiments.app import run
 
 
@@ -19,7 +20,9 @@ def test_bench_produces_every_figure(tmp_path):
                      "deep_3dmts segment median", "deep_3dmts update median",
                      "deep_3dmts servo rate (median step)", "3dmts servo rate (median step)",
                      "2 workers over serial", "1 worker(s): ratio to the render limit", "Lightning over bare",
-                     "dataset", "train", "evaluate", "total"):
+                     "bare loop, system allocator (fresh process)", "dataset", "train", "evaluate", "total"):
         assert expected in metrics, expected
-    assert {"cpu", "cores", "torch", "pybullet", "precision"} <= set(bench[bench.section == "machine"].metric)
+    if mimalloc_library() is not None:
+        assert "mimalloc over system allocator" in metrics
+    assert {"cpu", "cores", "torch", "pybullet", "precision", "allocator"} <= set(bench[bench.section == "machine"].metric)
     assert "## servo-cpu" in (out / "bench.md").read_text()

@@ -10,7 +10,9 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
+from mts.allocator import prefer_mimalloc
 from mts.config_files import CONF_DIR, available_experiments
+
 
 def check_experiment_names(argv: list[str]) -> None:
     """Fail in one line, listing what exists, when +experiment= names an unknown experiment."""
@@ -36,6 +38,7 @@ def hydra_entry(cfg: DictConfig) -> float:
 
 def main() -> None:
     check_experiment_names(sys.argv[1:])
+    prefer_mimalloc()
     hydra_entry()
 
 

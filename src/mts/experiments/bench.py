@@ -11,16 +11,19 @@ import json
 import logging
 import os
 import platform
+import subprocess
+import sys
 import tempfile
 import time
 from collections import Counter
-from dataclasses import replace
+from dataclasses import asdict, replace
 from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from mts.allocator import LIBRARY, active_allocator, mimalloc_library
 from mts.experiments.outputs import markdown_table, write_csv, write_text
 from mts.schema import RootConfig
 
@@ -51,6 +54,7 @@ def machine(results: Results, precision: str) -> None:
     results.add("machine", "torch", torch.__version__)
     results.add("machine", "pybullet", version("pybullet"))
     results.add("machine", "precision", precision)
+    results.add("machine", "allocator", active_allocator())
 
 
 def servo_rate(cfg: RootConfig, checkpoint: Path, results: Results, device: str) -> None:
@@ -123,11 +127,39 @@ def datagen_throughput(cfg: RootConfig, limit: float, results: Results) -> None:
             results.add("datagen", "2 workers over serial", rate / serial_rate, "x")
 
 
-def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results: Results) -> None:
-    """Training images per second: our Lightning loop against a bare PyTorch loop, same everything."""
+def bare_training_rate(data, cfg: RootConfig, precision: str, n_batches: int, warmup_batches: int = 0) -> float:
+    """Images per second of a bare PyTorch training loop: the model, data, batch and precision
+    of the Lightning loop, nothing around them. The first `warmup_batches` are run, not timed."""
     import lightning as L
     import torch
 
+    from mts.models.network import GradientRegressor
+
+    L.seed_everything(0, verbose=False)
+    net = GradientRegressor(cfg.model.n_outputs).to(memory_format=torch.channels_last)
+    optimiser = torch.optim.SGD(net.parameters(), lr=cfg.train.lr, momentum=cfg.train.momentum)
+    images, t0 = 0, time.perf_counter()
+    for index, (x, y) in enumerate(data.train_dataloader()):
+        if index == warmup_batches:
+            images, t0 = 0, time.perf_counter()
+        if index == warmup_batches + n_batches:
+            break
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision.startswith("bf16")):
+            loss = ((net(x).float() - y) ** 2).sum()
+        optimiser.zero_grad()
+        loss.backward()
+        optimiser.step()
+        images += len(y)
+    return images / (time.perf_counter() - t0)
+
+
+def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results: Results) -> None:
+    """Training images per second: our Lightning loop against a bare PyTorch loop, same everything;
+    and the bare loop under glibc's malloc against mimalloc, each in a fresh process."""
+    import lightning as L
+    import torch
+
+    from mts.experiments.finetune import TrainTimer
     from mts.models.data import GradientDataModule
     from mts.models.module import GradientRegressionModule
     from mts.models.network import GradientRegressor
@@ -135,25 +167,8 @@ def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results: 
     data = GradientDataModule(dataset_dir, cfg.train.batch_size, cfg.model.input_size)
     data.setup()
     n_batches = min(cfg.bench.train_batches, len(data.train_dataloader()))
-    autocast = precision.startswith("bf16")
-
-    L.seed_everything(0, verbose=False)
-    net = GradientRegressor(cfg.model.n_outputs).to(memory_format=torch.channels_last)
-    optimiser = torch.optim.SGD(net.parameters(), lr=cfg.train.lr, momentum=cfg.train.momentum)
-    loader = data.train_dataloader()
-    images, t0 = 0, time.perf_counter()
-    for index, (x, y) in enumerate(loader):
-        if index == n_batches:
-            break
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=autocast):
-            loss = ((net(x).float() - y) ** 2).sum()
-        optimiser.zero_grad()
-        loss.backward()
-        optimiser.step()
-        images += len(y)
-    bare = images / (time.perf_counter() - t0)
-
-    from mts.experiments.finetune import TrainTimer
+    warmup = 1 if len(data.train_dataloader()) > n_batches else 0
+    bare = bare_training_rate(data, cfg, precision, n_batches)
 
     L.seed_everything(0, verbose=False)
     module = GradientRegressionModule(GradientRegressor(cfg.model.n_outputs).to(memory_format=torch.channels_last),
@@ -168,6 +183,33 @@ def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results: 
     results.add("train", "bare PyTorch loop", bare, "images/s")
     results.add("train", "Lightning loop", ours, "images/s")
     results.add("train", "Lightning over bare", ours / bare, "x")
+
+    rates = {name: _bare_rate_in_process(dataset_dir, cfg, precision, n_batches, warmup, name)
+             for name in ("system", "mimalloc") if name == "system" or mimalloc_library() is not None}
+    for name, rate in rates.items():
+        results.add("train", f"bare loop, {name} allocator (fresh process)", rate, "images/s")
+    if len(rates) == 2:
+        results.add("train", "mimalloc over system allocator", rates["mimalloc"] / rates["system"], "x")
+
+
+def _bare_rate_in_process(dataset_dir: Path, cfg: RootConfig, precision: str, n_batches: int,
+                          warmup_batches: int, allocator: str) -> float:
+    """`bare_training_rate` in a new Python process started with the given allocator, after the
+    warm-up batches (the first batch touches every buffer once under any allocator)."""
+    env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD" or LIBRARY not in v}
+    if allocator == "mimalloc":
+        env["LD_PRELOAD"] = str(mimalloc_library())
+        env.setdefault("MIMALLOC_PURGE_DELAY", "-1")
+    job = {"dataset_dir": str(dataset_dir), "cfg": asdict(cfg), "precision": precision, "n_batches": n_batches,
+           "warmup_batches": warmup_batches}
+    with tempfile.TemporaryDirectory(prefix="mts-bench-") as tmp:
+        job_file = Path(tmp) / "job.json"
+        job_file.write_text(json.dumps(job))
+        done = subprocess.run([sys.executable, "-m", "mts.experiments.bench", str(job_file)], env=env,
+                              capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise RuntimeError(f"bench: bare training loop under {allocator} failed: {done.stderr.strip()[-500:]}")
+    return float(done.stdout.strip().splitlines()[-1])
 
 
 def pipeline_stages(cfg: RootConfig, results: Results) -> None:
@@ -213,3 +255,14 @@ def run_bench(cfg: RootConfig, out_dir: Path) -> float:
     write_text("# mts benchmark\n\n" + "\n".join(sections), out_dir / "bench.md")
     deep = frame[frame.metric == "deep_3dmts servo rate (median step)"]
     return float(deep.value.iloc[0]) if len(deep) else float("nan")
+
+
+if __name__ == "__main__":  # one bare training-loop measurement, for _bare_rate_in_process
+    from mts.models.data import GradientDataModule
+    from mts.schema import validate_config
+
+    spec = json.loads(Path(sys.argv[1]).read_text())
+    job_cfg = validate_config(spec["cfg"])
+    job_data = GradientDataModule(Path(spec["dataset_dir"]), job_cfg.train.batch_size, job_cfg.model.input_size)
+    job_data.setup()
+    print(bare_training_rate(job_data, job_cfg, spec["precision"], spec["n_batches"], spec["warmup_batches"]))

@@ -20,6 +20,7 @@ from pathlib import Path
 import pandas as pd
 from lightning.pytorch.callbacks import Callback
 
+from mts.allocator import active_allocator
 from mts.experiments.cache import CacheEntry, fingerprint
 from mts.experiments.outputs import write_csv, write_text
 from mts.schema import RootConfig
@@ -214,7 +215,8 @@ def summarise(work: Path, run_config: dict, wall: float, timer) -> dict:
         "best": {"epoch": int(best.epoch) + 1, **{k: float(best[k]) for k in val_keys}},
         "epochs": int(len(table)),
         "train_images_per_s": timer.images / timer.seconds if timer.seconds else None,
-        "wall_s": wall, "precision": run_config["precision"], "pretrained": run_config["pretrained"],
+        "wall_s": wall, "allocator": active_allocator(),
+        "precision": run_config["precision"], "pretrained": run_config["pretrained"],
         "weights_file": run_config["weights_file"], "dataset_fingerprint": run_config["dataset_fingerprint"],
     }
 

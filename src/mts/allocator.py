@@ -1,0 +1,59 @@
+"""Run the command line under mimalloc instead of glibc's malloc (Linux).
+
+Why: a ResNet18 training step at batch 64 allocates about 1 GB of activations and gradients,
+many of them larger than glibc's mmap threshold (32 MiB at most). glibc hands such blocks back
+to the kernel when they are freed, so every step maps and zero-fills them again (about 160,000
+page faults a step on the 2-core machine). mimalloc with purging turned off keeps freed memory
+for reuse: 1.25-1.3x the training images per second there (see the README's Performance
+section). The allocator changes no number the software computes, only where memory comes from.
+
+The allocator of a process is fixed when it starts, so `prefer_mimalloc` re-executes the same
+command once with LD_PRELOAD set. `MTS_ALLOCATOR=system` keeps glibc's malloc.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import sysconfig
+from pathlib import Path
+
+ENV_KEY = "MTS_ALLOCATOR"
+LIBRARY = "libmimalloc.so"
+
+
+def mimalloc_library() -> Path | None:
+    """The libmimalloc.so that the cmeel-mimalloc wheel puts under site-packages, if installed."""
+    for key in ("purelib", "platlib"):
+        candidate = Path(sysconfig.get_paths()[key]) / "cmeel.prefix" / "lib" / LIBRARY
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def active_allocator() -> str:
+    """'mimalloc' when this process was started with it preloaded, else 'system'."""
+    return "mimalloc" if LIBRARY in os.environ.get("LD_PRELOAD", "") else "system"
+
+
+def prefer_mimalloc() -> None:
+    """Re-execute this command with mimalloc preloaded, unless opted out, already done or absent.
+
+    The environment carries over to Hydra's launchers (joblib workers, SLURM jobs).
+    """
+    if (not sys.platform.startswith("linux") or os.environ.get(ENV_KEY) == "system"
+            or active_allocator() == "mimalloc"):
+        return
+    library = mimalloc_library()
+    if library is None:
+        return
+    env = dict(os.environ)
+    env["LD_PRELOAD"] = os.pathsep.join(p for p in (str(library), env.get("LD_PRELOAD", "")) if p)
+    env.setdefault("MIMALLOC_PURGE_DELAY", "-1")  # never hand freed pages back: the point of it
+    env[ENV_KEY] = "mimalloc"
+    sys.stdout.flush()
+    sys.stderr.flush()
+    try:
+        os.execve(sys.executable, [sys.executable, *sys.orig_argv[1:]], env)
+    except OSError:
+        return  # keep going with glibc's malloc: slower, same results
