@@ -68,6 +68,7 @@ def test_same_config_gives_the_same_bytes_and_the_cache_is_reused(reference, tmp
     # values that change the content change the fingerprint; workers and progress do not
     assert dataset_fingerprint(_config(tmp_path, "dataset.val_fraction=0.4")) != path.name
     assert dataset_fingerprint(_config(tmp_path, "dataset.workers=2", "progress=true")) == path.name
+    assert dataset_fingerprint(_config(tmp_path, "dataset.workers=0")) == path.name
 
 
 def test_two_workers_give_the_serial_bytes(reference, tmp_path):
@@ -119,6 +120,7 @@ def test_split_by_trajectory_keeps_trajectories_whole(tmp_path):
     ("dataset.val_fraction=0", "dataset.val_fraction"),
     ("dataset.n_early=20", "dataset.n_early"),  # more than the 14 steps of the early window
     ("dataset.n_last=9", "dataset.samples_per_trajectory"),  # windows add up to more than 6
+    ("dataset.workers=-1", "dataset.workers"),
 ])
 def test_bad_dataset_values_fail_before_simulating(tmp_path, override, key):
     result = subprocess.run([sys.executable, "-m", "mts.experiments", *TINY_DATA, override,

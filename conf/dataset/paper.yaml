@@ -9,4 +9,4 @@ n_middle: 5
 n_last: 10
 val_fraction: 0.3
 split_by: sample          # sample (paper) or trajectory (whole trajectories on one side)
-workers: 1                # simulation processes; any number gives the same bytes
+workers: 0                # simulation processes, 0 = one per CPU core; any number gives the same bytes

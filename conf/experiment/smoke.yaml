@@ -11,6 +11,7 @@ dataset:
   n_early: 2
   n_middle: 1
   n_last: 2
+  workers: 1            # starting worker processes costs more than three trajectories
 model:
   input_size: 64
 train:

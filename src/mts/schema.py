@@ -220,7 +220,7 @@ class DatasetConfig:
     n_last: int
     val_fraction: float  # share of the validation split (paper: 0.3)
     split_by: str  # sample: at random over samples (paper); trajectory: whole trajectories
-    workers: int  # simulation worker processes; the dataset is the same for any number
+    workers: int  # simulation worker processes, 0 = one per CPU core; the dataset is the same for any number
 
     def check(self, key: str) -> None:
         _require(1 <= self.n_trajectories <= 100000, f"{key}.n_trajectories", self.n_trajectories,
@@ -241,7 +241,8 @@ class DatasetConfig:
         _unit_interval(self.val_fraction, f"{key}.val_fraction", open_low=True, open_high=True)
         _require(self.split_by in ("sample", "trajectory"), f"{key}.split_by", self.split_by,
                  "must be 'sample' or 'trajectory'")
-        _require(1 <= self.workers <= 256, f"{key}.workers", self.workers, "must lie in [1, 256]")
+        _require(0 <= self.workers <= 256, f"{key}.workers", self.workers,
+                 "must lie in [0, 256] (0 = one per CPU core)")
 
 
 @dataclass

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import shutil
 import time
 from collections import Counter
@@ -152,15 +153,16 @@ def simulate(cfg: RootConfig, work: Path) -> _SeedSelector:
     bar = tqdm(total=cfg.dataset.n_trajectories, desc="eligible trajectories", unit="traj",
                disable=not cfg.progress)
     selector = _SeedSelector(cfg, bar)
+    workers = cfg.dataset.workers or os.cpu_count() or 1
     try:
-        if cfg.dataset.workers == 1:
+        if workers == 1:
             while not selector.done:
                 selector.add(record_candidate(cfg, selector.take_seed(), work))
         else:
-            with ProcessPoolExecutor(cfg.dataset.workers, mp_context=get_context("spawn")) as pool:
+            with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
                 pending = set()
                 while not selector.done:
-                    while len(pending) < cfg.dataset.workers:
+                    while len(pending) < workers:
                         pending.add(pool.submit(_record_job, (cfg, selector.take_seed(), work)))
                     finished, pending = wait(pending, return_when=FIRST_COMPLETED)
                     for future in finished:
