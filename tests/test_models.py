@@ -51,6 +51,20 @@ def test_training_resumes_from_the_last_checkpoint(tiny_dataset, tmp_path):
     assert json.loads((work / "metrics.json").read_text())["epochs"] == 2
 
 
+def test_last_checkpoint_is_the_final_epoch_when_validation_got_worse(tiny_dataset, tmp_path, monkeypatch):
+    """best.ckpt keeps the lowest val/mse; last.ckpt is written every epoch, improved or not."""
+    import mts.models.module as module
+
+    worsening = iter([1.0, 2.0, 3.0])  # val/mse of epochs 0, 1, 2: only epoch 0 is the best
+    real = module.regression_metrics
+    monkeypatch.setattr(module, "regression_metrics", lambda p, t: {**real(p, t), "mse": next(worsening)})
+    work = tmp_path / "work"
+    train_model(_config(tiny_dataset, tmp_path, "train.epochs=3"), tiny_dataset, "tiny", None, "32-true", work)
+    epoch_of = {name: torch.load(work / "checkpoints" / f"{name}.ckpt", weights_only=False)["epoch"]
+                for name in ("best", "last")}
+    assert epoch_of == {"best": 0, "last": 2}
+
+
 def test_overfitting_a_handful_of_samples_cuts_the_loss_tenfold(tiny_dataset, tmp_path):
     L.seed_everything(0, workers=True, verbose=False)
     data = GradientDataModule(tiny_dataset, batch_size=6, image_size=64)

@@ -102,7 +102,6 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     """Train in `work` (resuming from work/checkpoints/last.ckpt); write metrics.json and Fig. 3."""
     import lightning as L
     import torch
-    from lightning.pytorch.callbacks import ModelCheckpoint
     from lightning.pytorch.loggers import CSVLogger
 
     from mts.models.data import GradientDataModule
@@ -132,8 +131,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     trainer = L.Trainer(
         max_epochs=cfg.train.epochs, accelerator="auto", devices=1, precision=precision,
         logger=CSVLogger(save_dir=work, name="csv", version=""),
-        callbacks=[ModelCheckpoint(dirpath=work / "checkpoints", filename="best", monitor="val/mse", mode="min",
-                                   save_last=True, enable_version_counter=False), timer],
+        callbacks=[*checkpoint_callbacks(work / "checkpoints"), timer],
         deterministic=True, enable_progress_bar=cfg.progress, enable_model_summary=False,
         num_sanity_val_steps=0, log_every_n_steps=1,
         limit_train_batches=cfg.train.limit_train_batches, limit_val_batches=cfg.train.limit_val_batches)
@@ -150,6 +148,19 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
 
     draw_loss_figure(work)
     return metrics
+
+
+def checkpoint_callbacks(folder: Path) -> list:
+    """best.ckpt when val/mse improves, and last.ckpt after every epoch (what a resume needs).
+
+    Lightning's own `save_last=True` writes last.ckpt only when best.ckpt is written, which
+    leaves it behind the final epoch whenever validation did not improve.
+    """
+    from lightning.pytorch.callbacks import ModelCheckpoint
+
+    return [ModelCheckpoint(dirpath=folder, filename="best", monitor="val/mse", mode="min",
+                            enable_version_counter=False),
+            ModelCheckpoint(dirpath=folder, filename="last", enable_version_counter=False)]
 
 
 class TrainTimer(Callback):
