@@ -13,9 +13,9 @@ from torchvision.models import resnet18
 from conftest import TINY_DATA, TINY_TRAIN, compose_config
 from mts.experiments.finetune import ensure_model, run_finetune, train_model
 from mts.models.checkpoint import load_regressor
-from mts.models.data import GradientDataModule, shift_images
+from mts.models.data import GradientDataModule, JitterCollate, load_images, normalised_channels_last, shift_images
 from mts.models.module import GradientRegressionModule, regression_metrics
-from mts.models.network import GradientRegressor
+from mts.models.network import GradientRegressor, normalise
 
 
 def _config(tiny_dataset, cache, *extra):
@@ -111,6 +111,24 @@ def test_metrics_and_jitter():
     shifted = shift_images(image, torch.tensor([1, 0]), torch.tensor([0, -2]))
     assert torch.equal(shifted[0, :, :, 1:], image[0, :, :, :-1])  # one pixel right
     assert torch.equal(shifted[1, :, :-2], image[1, :, 2:])  # two pixels up
+
+
+@pytest.mark.parametrize("jitter_px", [0, 3])
+def test_batches_equal_the_uint8_images_shifted_then_normalised(tiny_dataset, jitter_px):
+    """Normalising the dataset once gives the values of shifting and normalising each batch."""
+    rows = pd.read_csv(tiny_dataset / "samples.csv")
+    uint8 = load_images(tiny_dataset, rows.image.tolist(), 64)
+    stored = normalised_channels_last(uint8)
+    collate = JitterCollate(jitter_px, torch.Generator().manual_seed(7))
+    batch, _ = collate([(image, torch.zeros(3)) for image in stored])
+    expected = normalise(uint8)
+    if jitter_px:
+        draws = torch.Generator().manual_seed(7)
+        dx = torch.randint(-jitter_px, jitter_px + 1, (len(uint8),), generator=draws)
+        dy = torch.randint(-jitter_px, jitter_px + 1, (len(uint8),), generator=draws)
+        expected = normalise(shift_images(uint8, dx, dy))
+    assert torch.equal(batch, expected)
+    assert batch.is_contiguous(memory_format=torch.channels_last)
 
 
 @pytest.mark.parametrize("override, key", [

@@ -1,4 +1,4 @@
-"""The dataset folder as a LightningDataModule: PNGs decoded once and kept in memory."""
+"""The dataset folder as a LightningDataModule: PNGs decoded and normalised once, kept in memory."""
 
 from __future__ import annotations
 
@@ -27,6 +27,19 @@ def load_images(dataset_dir: Path, relative_paths: list[str], size: int) -> torc
     return torch.from_numpy(out).permute(0, 3, 1, 2).contiguous()
 
 
+def normalised_channels_last(images_uint8: torch.Tensor, chunk: int = 64) -> torch.Tensor:
+    """float32 (N, 3, H, W) in channels-last memory, ImageNet-normalised, chunk by chunk.
+
+    Normalising once here instead of per batch saves a few passes over every batch (about 5 %
+    of a training step on two cores) and gives the same values: the normalisation is
+    elementwise, and the jitter shift is a copy, so the two commute exactly.
+    """
+    out = torch.empty(images_uint8.shape, dtype=torch.float32).contiguous(memory_format=torch.channels_last)
+    for start in range(0, len(images_uint8), chunk):
+        out[start:start + chunk] = normalise(images_uint8[start:start + chunk])
+    return out
+
+
 def shift_images(images: torch.Tensor, dx: torch.Tensor, dy: torch.Tensor) -> torch.Tensor:
     """Translate each image by whole pixels, repeating the border (random translation jitter)."""
     pad = int(max(dx.abs().max(), dy.abs().max()))
@@ -39,7 +52,7 @@ def shift_images(images: torch.Tensor, dx: torch.Tensor, dy: torch.Tensor) -> to
 
 
 class GradientImages(Dataset):
-    """(normalised image, gradient target) pairs from in-memory uint8 images."""
+    """(normalised image, gradient target) pairs from in-memory normalised images."""
 
     def __init__(self, images: torch.Tensor, targets: torch.Tensor) -> None:
         self.images, self.targets = images, targets
@@ -52,20 +65,21 @@ class GradientImages(Dataset):
 
 
 class JitterCollate:
-    """Batches uint8 images, shifts them at random by up to `jitter_px` and normalises them."""
+    """Batches normalised images and shifts them at random by up to `jitter_px` pixels."""
 
     def __init__(self, jitter_px: int, generator: torch.Generator | None) -> None:
         self.jitter_px, self.generator = jitter_px, generator
 
     def __call__(self, batch):
-        images = torch.stack([b[0] for b in batch])
+        # Stacking the images' channels-last (H, W, 3) views gives a channels-last batch in one copy.
+        images = torch.stack([b[0].permute(1, 2, 0) for b in batch]).permute(0, 3, 1, 2)
         targets = torch.stack([b[1] for b in batch])
         if self.jitter_px > 0:
             shape = (len(batch),)
             dx = torch.randint(-self.jitter_px, self.jitter_px + 1, shape, generator=self.generator)
             dy = torch.randint(-self.jitter_px, self.jitter_px + 1, shape, generator=self.generator)
             images = shift_images(images, dx, dy)
-        return normalise(images).contiguous(memory_format=torch.channels_last), targets
+        return images.contiguous(memory_format=torch.channels_last), targets
 
 
 class GradientDataModule(L.LightningDataModule):
@@ -84,7 +98,7 @@ class GradientDataModule(L.LightningDataModule):
         samples = pd.read_csv(self.dataset_dir / "samples.csv")
         for split in ("train", "val"):
             rows = samples[samples.split == split]
-            images = load_images(self.dataset_dir, rows.image.tolist(), self.image_size)
+            images = normalised_channels_last(load_images(self.dataset_dir, rows.image.tolist(), self.image_size))
             targets = torch.tensor(rows[list(self.targets)].to_numpy(), dtype=torch.float32)
             setattr(self, f"{split}_set", GradientImages(images, targets))
 
