@@ -24,5 +24,6 @@ def test_bench_produces_every_figure(tmp_path):
         assert expected in metrics, expected
     if mimalloc_library() is not None:
         assert "mimalloc over system allocator" in metrics
-    assert {"cpu", "cores", "torch", "pybullet", "precision", "allocator"} <= set(bench[bench.section == "machine"].metric)
+    machine = set(bench[bench.section == "machine"].metric)
+    assert {"cpu", "cores", "torch", "pybullet", "precision", "allocator"} <= machine
     assert "## servo-cpu" in (out / "bench.md").read_text()

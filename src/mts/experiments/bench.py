@@ -155,7 +155,8 @@ def bare_training_rate(data, cfg: RootConfig, precision: str, n_batches: int, wa
 
 def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results: Results) -> None:
     """Training images per second: our Lightning loop against a bare PyTorch loop, same everything;
-    and the bare loop under glibc's malloc against mimalloc, each in a fresh process."""
+    and the bare loop under glibc's malloc against mimalloc, each in a fresh process. Every loop
+    runs one untimed warm-up batch first (where the data has a batch to spare)."""
     import lightning as L
     import torch
 
@@ -168,15 +169,15 @@ def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results: 
     data.setup()
     n_batches = min(cfg.bench.train_batches, len(data.train_dataloader()))
     warmup = 1 if len(data.train_dataloader()) > n_batches else 0
-    bare = bare_training_rate(data, cfg, precision, n_batches)
+    bare = bare_training_rate(data, cfg, precision, n_batches, warmup)
 
     L.seed_everything(0, verbose=False)
     module = GradientRegressionModule(GradientRegressor(cfg.model.n_outputs).to(memory_format=torch.channels_last),
                                       cfg.train.lr, cfg.train.momentum, cfg.train.lr_decay_epoch,
                                       cfg.train.lr_decay_factor)
-    timer = TrainTimer()
-    trainer = L.Trainer(max_epochs=1, precision=precision, limit_train_batches=n_batches, limit_val_batches=0,
-                        logger=False, enable_checkpointing=False, enable_progress_bar=False,
+    timer = TrainTimer(warmup)
+    trainer = L.Trainer(max_epochs=1, precision=precision, limit_train_batches=warmup + n_batches,
+                        limit_val_batches=0, logger=False, enable_checkpointing=False, enable_progress_bar=False,
                         enable_model_summary=False, deterministic=True, callbacks=[timer])
     trainer.fit(module, datamodule=data)
     ours = timer.images / timer.seconds

@@ -164,19 +164,25 @@ def checkpoint_callbacks(folder: Path) -> list:
 
 
 class TrainTimer(Callback):
-    """Counts training images and the time of the training batches' part of each epoch.
+    """Counts training images and the time of the training batches' part of each epoch
+    (after `warmup_batches` untimed batches, for benchmarks).
 
     Lightning runs the validation loop before `on_train_epoch_end`, so the clock stops when
     validation starts (or at the epoch's end when there is none).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, warmup_batches: int = 0) -> None:
         self.images, self.seconds, self._t0 = 0, 0.0, None
+        self.warmup_batches, self._batches = warmup_batches, 0
 
     def on_train_epoch_start(self, trainer, pl_module) -> None:
         self._t0 = time.perf_counter()
 
     def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx) -> None:
+        self._batches += 1
+        if self._batches <= self.warmup_batches:  # run, not timed: the clock restarts after it
+            self._t0 = time.perf_counter()
+            return
         self.images += len(batch[1])
 
     def _stop(self) -> None:
