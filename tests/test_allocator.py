@@ -10,7 +10,7 @@ import sys
 import pytest
 from conftest import TINY_TRAIN
 
-from mts.allocator import ENV_KEY, mimalloc_library
+from mts.allocator import ENV_KEY, allocator_environment, mimalloc_library
 
 PROBE = ("from mts.allocator import prefer_mimalloc, active_allocator; prefer_mimalloc(); "
          "print(active_allocator(), 'libmimalloc' in open('/proc/self/maps').read())")
@@ -21,6 +21,17 @@ needs_mimalloc = pytest.mark.skipif(not sys.platform.startswith("linux") or mima
 def _env(**extra: str) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", ENV_KEY, "MIMALLOC_PURGE_DELAY")}
     return {**env, **extra}
+
+
+@needs_mimalloc
+def test_allocator_environment_swaps_only_mimalloc_in_the_preload_list():
+    library = str(mimalloc_library())
+    base = {"LD_PRELOAD": f"/opt/libother.so:{library}", "PATH": "/bin"}
+    system = allocator_environment("system", base)
+    assert system["LD_PRELOAD"] == "/opt/libother.so" and system[ENV_KEY] == "system" and system["PATH"] == "/bin"
+    mimalloc = allocator_environment("mimalloc", system)
+    assert mimalloc["LD_PRELOAD"] == f"{library}:/opt/libother.so" and mimalloc["MIMALLOC_PURGE_DELAY"] == "-1"
+    assert "LD_PRELOAD" not in allocator_environment("system", {"LD_PRELOAD": library})
 
 
 @needs_mimalloc

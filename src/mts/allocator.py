@@ -4,8 +4,8 @@ Why: a ResNet18 training step at batch 64 allocates about 1 GB of activations an
 many of them larger than glibc's mmap threshold (32 MiB at most). glibc hands such blocks back
 to the kernel when they are freed, so every step maps and zero-fills them again (about 160,000
 page faults a step on the 2-core machine). mimalloc with purging turned off keeps freed memory
-for reuse: 1.25-1.3x the training images per second there (see the README's Performance
-section). The allocator changes no number the software computes, only where memory comes from.
+for reuse: 1.1-1.4x the training images per second there over several bench runs (see the
+README's Performance section). The allocator changes no number the software computes, only where memory comes from.
 
 The allocator of a process is fixed when it starts, so `prefer_mimalloc` re-executes the same
 command once with LD_PRELOAD set. `MTS_ALLOCATOR=system` keeps glibc's malloc.
@@ -36,21 +36,29 @@ def active_allocator() -> str:
     return "mimalloc" if LIBRARY in os.environ.get("LD_PRELOAD", "") else "system"
 
 
+def allocator_environment(allocator: str, base: dict[str, str]) -> dict[str, str]:
+    """`base` changed so that a process started with it runs under `allocator`
+    ('mimalloc', which must be installed, or 'system')."""
+    preload = [p for p in base.get("LD_PRELOAD", "").split(os.pathsep) if p and LIBRARY not in p]
+    env = {k: v for k, v in base.items() if k != "LD_PRELOAD"}
+    if allocator == "mimalloc":
+        preload.insert(0, str(mimalloc_library()))
+        env.setdefault("MIMALLOC_PURGE_DELAY", "-1")  # never hand freed pages back: the point of it
+    if preload:
+        env["LD_PRELOAD"] = os.pathsep.join(preload)
+    env[ENV_KEY] = allocator
+    return env
+
+
 def prefer_mimalloc() -> None:
     """Re-execute this command with mimalloc preloaded, unless opted out, already done or absent.
 
     The environment carries over to Hydra's launchers (joblib workers, SLURM jobs).
     """
     if (not sys.platform.startswith("linux") or os.environ.get(ENV_KEY) == "system"
-            or active_allocator() == "mimalloc"):
+            or active_allocator() == "mimalloc" or mimalloc_library() is None):
         return
-    library = mimalloc_library()
-    if library is None:
-        return
-    env = dict(os.environ)
-    env["LD_PRELOAD"] = os.pathsep.join(p for p in (str(library), env.get("LD_PRELOAD", "")) if p)
-    env.setdefault("MIMALLOC_PURGE_DELAY", "-1")  # never hand freed pages back: the point of it
-    env[ENV_KEY] = "mimalloc"
+    env = allocator_environment("mimalloc", dict(os.environ))
     sys.stdout.flush()
     sys.stderr.flush()
     try:

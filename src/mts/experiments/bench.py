@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mts.allocator import LIBRARY, active_allocator, mimalloc_library
+from mts.allocator import active_allocator, allocator_environment, mimalloc_library
 from mts.experiments.outputs import markdown_table, write_csv, write_text
 from mts.schema import RootConfig
 
@@ -167,8 +167,9 @@ def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results: 
 
     data = GradientDataModule(dataset_dir, cfg.train.batch_size, cfg.model.input_size)
     data.setup()
-    n_batches = min(cfg.bench.train_batches, len(data.train_dataloader()))
-    warmup = 1 if len(data.train_dataloader()) > n_batches else 0
+    available = len(data.train_dataloader())
+    n_batches = min(cfg.bench.train_batches, available)
+    warmup = 1 if available > n_batches else 0
     bare = bare_training_rate(data, cfg, precision, n_batches, warmup)
 
     L.seed_everything(0, verbose=False)
@@ -197,10 +198,7 @@ def _bare_rate_in_process(dataset_dir: Path, cfg: RootConfig, precision: str, n_
                           warmup_batches: int, allocator: str) -> float:
     """`bare_training_rate` in a new Python process started with the given allocator, after the
     warm-up batches (the first batch touches every buffer once under any allocator)."""
-    env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD" or LIBRARY not in v}
-    if allocator == "mimalloc":
-        env["LD_PRELOAD"] = str(mimalloc_library())
-        env.setdefault("MIMALLOC_PURGE_DELAY", "-1")
+    env = allocator_environment(allocator, dict(os.environ))
     job = {"dataset_dir": str(dataset_dir), "cfg": asdict(cfg), "precision": precision, "n_batches": n_batches,
            "warmup_batches": warmup_batches}
     with tempfile.TemporaryDirectory(prefix="mts-bench-") as tmp:

@@ -37,7 +37,7 @@ import mts
 from mts.experiments.cache import CacheEntry, fingerprint
 from mts.experiments.episode import run_episode
 from mts.experiments.outputs import write_csv, write_text
-from mts.experiments.trials import array_source, eligibility, scene_for_seed
+from mts.experiments.trials import NOT_OCCLUDED, array_source, eligibility, scene_for_seed
 from mts.schema import RootConfig
 from mts.vision.segmentation import FruitSegmenter
 
@@ -198,7 +198,7 @@ def rendered_views(scanned: list[dict], n_cameras: int = 9) -> int:
     mask renders), its segmentation (one more unless clearly not occluded), 9 per episode step."""
     views = 0
     for summary in scanned:
-        views += 2 if summary["reason"] == "not_occluded" else 3
+        views += 2 if summary["reason"] == NOT_OCCLUDED else 3
         if "stop_reason" in summary:  # an episode ran (eligible, too short or lost the fruit)
             views += n_cameras * (summary["steps"] + 1)
     return views
