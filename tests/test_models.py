@@ -35,8 +35,11 @@ def test_one_epoch_writes_the_metrics_and_the_model_cache_is_reused(tiny_dataset
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["pretrained"] is False and metrics["precision"] in ("bf16-mixed", "32-true")
     assert metrics["train_images_per_s"] > 0 and {"val/r2_x", "val/median_cos"} <= set(metrics["final"])
-    _, hit = ensure_model(cfg)
-    assert hit
+    best, last = (torch.load(out / "checkpoints" / f"{n}.ckpt", weights_only=False) for n in ("best", "last"))
+    assert "optimizer_states" not in best and "optimizer_states" in last  # best is for inference
+    assert best["hyper_parameters"]["run_config"]["precision"] == metrics["precision"]
+    model_dir, hit = ensure_model(cfg)
+    assert hit and not list(model_dir.rglob("*.partial"))
 
 
 def test_training_resumes_from_the_last_checkpoint(tiny_dataset, tmp_path):

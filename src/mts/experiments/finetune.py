@@ -18,6 +18,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import pandas as pd
+from lightning.fabric.plugins.io.torch_io import TorchCheckpointIO
 from lightning.pytorch.callbacks import Callback
 
 from mts.allocator import active_allocator
@@ -131,7 +132,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     trainer = L.Trainer(
         max_epochs=cfg.train.epochs, accelerator="auto", devices=1, precision=precision,
         logger=CSVLogger(save_dir=work, name="csv", version=""),
-        callbacks=[*checkpoint_callbacks(work / "checkpoints"), timer],
+        callbacks=[*checkpoint_callbacks(work / "checkpoints"), timer], plugins=[DirectCheckpointIO()],
         deterministic=True, enable_progress_bar=cfg.progress, enable_model_summary=False,
         num_sanity_val_steps=0, log_every_n_steps=1,
         limit_train_batches=cfg.train.limit_train_batches, limit_val_batches=cfg.train.limit_val_batches)
@@ -154,13 +155,31 @@ def checkpoint_callbacks(folder: Path) -> list:
     """best.ckpt when val/mse improves, and last.ckpt after every epoch (what a resume needs).
 
     Lightning's own `save_last=True` writes last.ckpt only when best.ckpt is written, which
-    leaves it behind the final epoch whenever validation did not improve.
+    leaves it behind the final epoch whenever validation did not improve. best.ckpt holds the
+    weights and hyperparameters only: it is for inference, and a resume reads last.ckpt.
     """
     from lightning.pytorch.callbacks import ModelCheckpoint
 
     return [ModelCheckpoint(dirpath=folder, filename="best", monitor="val/mse", mode="min",
-                            enable_version_counter=False),
+                            save_weights_only=True, enable_version_counter=False),
             ModelCheckpoint(dirpath=folder, filename="last", enable_version_counter=False)]
+
+
+class DirectCheckpointIO(TorchCheckpointIO):
+    """Lightning's checkpoint writer, saving straight into a temporary file that then replaces
+    the checkpoint. Lightning pickles into memory first and copies that to the file: about
+    twice the time for last.ckpt (90 MB, written every epoch)."""
+
+    def save_checkpoint(self, checkpoint: dict, path, storage_options=None) -> None:
+        import torch
+
+        if storage_options is not None:
+            return super().save_checkpoint(checkpoint, path, storage_options)
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_name(path.name + ".partial")
+        torch.save(checkpoint, partial)
+        os.replace(partial, path)
 
 
 class TrainTimer(Callback):
