@@ -15,7 +15,8 @@ from mts.experiments.finetune import ensure_model, run_finetune, train_model
 from mts.models.checkpoint import load_regressor
 from mts.models.data import GradientDataModule, JitterCollate, load_images, normalised_channels_last, shift_images
 from mts.models.module import GradientRegressionModule, regression_metrics
-from mts.models.network import GradientRegressor, ReLUOnBits, normalise
+from mts.models.cpu_kernels import Conv2dGemmWeightGrad, ReLUOnBits, weight_grad_by_gemm
+from mts.models.network import GradientRegressor, normalise
 
 
 def _config(tiny_dataset, cache, *extra):
@@ -124,31 +125,49 @@ def test_relu_on_bits_equals_relu_in_value_and_gradient(dtype):
         assert ReLUOnBits()(y) is y and torch.equal(y, torch.relu(x))  # in place, like nn.ReLU(inplace=True)
 
 
-def test_regressor_trains_exactly_like_torchvision_relus():
-    """Two SGD steps in bf16 autocast: same loss, weights and outputs as with nn.ReLU."""
-    def trained(swap_back: bool):
-        torch.manual_seed(0)
-        net = GradientRegressor()
-        if swap_back:
-            for parent in net.modules():
-                for name, child in parent.named_children():
-                    if isinstance(child, ReLUOnBits):
-                        setattr(parent, name, torch.nn.ReLU(inplace=True))
-        optimiser = torch.optim.SGD(net.parameters(), lr=1e-3, momentum=0.9)
-        images, targets = torch.randn(2, 4, 3, 64, 64, generator=torch.Generator().manual_seed(1)), torch.ones(4, 3)
-        for batch in images:
-            with torch.autocast("cpu", dtype=torch.bfloat16):
-                loss = ((net(batch).float() - targets) ** 2).sum()
-            optimiser.zero_grad()
-            loss.backward()
-            optimiser.step()
-        return net.state_dict(), loss
+@pytest.mark.parametrize("kernel, stride, padding, size", [(3, 1, 1, 7), (3, 2, 1, 9), (1, 2, 0, 8), (7, 2, 3, 11)])
+def test_gemm_weight_gradient_equals_the_convolutions(kernel, stride, padding, size):
+    generator = torch.Generator().manual_seed(0)
+    x = torch.randn(3, 5, size, size + 2, dtype=torch.float64, generator=generator)
+    x = x.contiguous(memory_format=torch.channels_last)
+    weight = torch.randn(4, 5, kernel, kernel, dtype=torch.float64, generator=generator)
+    out = torch.nn.functional.conv2d(x, weight, stride=stride, padding=padding)
+    grad = torch.randn(out.shape, dtype=torch.float64, generator=generator)
+    expected = torch.ops.aten.convolution_backward(grad, x, weight, None, [stride] * 2, [padding] * 2, [1, 1], False,
+                                                   [0, 0], 1, [False, True, False])[1]
+    ours = weight_grad_by_gemm(grad, x, (kernel, kernel), (stride, stride), (padding, padding))
+    assert ours.shape == expected.shape
+    torch.testing.assert_close(ours, expected, rtol=1e-12, atol=1e-12)
 
-    (ours, our_loss), (theirs, their_loss) = trained(False), trained(True)
-    assert any(isinstance(m, ReLUOnBits) for m in GradientRegressor().modules())
-    assert not any(isinstance(m, torch.nn.ReLU) for m in GradientRegressor().modules())
-    assert torch.equal(our_loss, their_loss)
-    assert all(torch.equal(ours[k], theirs[k]) for k in ours)
+
+def test_small_output_convolution_in_bf16_matches_onednn():
+    """Same output and input gradient bit for bit; the weight gradient within one bf16 step."""
+    torch.manual_seed(0)
+    ours = torch.nn.Conv2d(64, 32, 3, padding=1, bias=False).to(memory_format=torch.channels_last)
+    theirs = torch.nn.Conv2d(64, 32, 3, padding=1, bias=False).to(memory_format=torch.channels_last)
+    theirs.load_state_dict(ours.state_dict())
+    ours.__class__ = Conv2dGemmWeightGrad
+    x = torch.randn(8, 64, 7, 7).contiguous(memory_format=torch.channels_last)
+    results = []
+    for conv in (ours, theirs):
+        image = x.clone().requires_grad_()
+        with torch.autocast("cpu", dtype=torch.bfloat16):
+            out = conv(image)
+        out.float().square().sum().backward()
+        results.append((out, image.grad, conv.weight.grad))
+    assert ours._gemm_applies(x.bfloat16()) and not ours._gemm_applies(x)  # bf16 only
+    assert not ours._gemm_applies(torch.randn(1, 64, 8, 8, dtype=torch.bfloat16))  # 64 output pixels
+    (out, grad_x, grad_w), (out_ref, grad_x_ref, grad_w_ref) = results
+    assert out.dtype == torch.bfloat16 and torch.equal(out, out_ref) and torch.equal(grad_x, grad_x_ref)
+    torch.testing.assert_close(grad_w, grad_w_ref, rtol=2 ** -7, atol=0)
+    assert (grad_w == grad_w_ref).float().mean() > 0.99
+
+
+def test_regressor_uses_the_cpu_kernels_and_keeps_torchvisions_parameters():
+    net = GradientRegressor()
+    assert not any(isinstance(m, torch.nn.ReLU) or type(m) is torch.nn.Conv2d for m in net.modules())
+    assert sum(isinstance(m, Conv2dGemmWeightGrad) for m in net.modules()) == 20
+    assert list(net.backbone.state_dict()) == list(resnet18(num_classes=3).state_dict())
 
 
 def test_metrics_and_jitter():
