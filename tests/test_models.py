@@ -15,7 +15,7 @@ from mts.experiments.finetune import ensure_model, run_finetune, train_model
 from mts.models.checkpoint import load_regressor
 from mts.models.data import GradientDataModule, JitterCollate, load_images, normalised_channels_last, shift_images
 from mts.models.module import GradientRegressionModule, regression_metrics
-from mts.models.cpu_kernels import Conv2dGemmWeightGrad, ReLUOnBits, weight_grad_by_gemm
+from mts.models.cpu_kernels import ReLUOnBits
 from mts.models.network import GradientRegressor, normalise
 
 
@@ -36,6 +36,7 @@ def test_one_epoch_writes_the_metrics_and_the_model_cache_is_reused(tiny_dataset
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["pretrained"] is False and metrics["precision"] in ("bf16-mixed", "32-true")
     assert metrics["train_images_per_s"] > 0 and {"val/r2_x", "val/median_cos"} <= set(metrics["final"])
+    assert torch.are_deterministic_algorithms_enabled() and not torch.utils.deterministic.fill_uninitialized_memory
     best, last = (torch.load(out / "checkpoints" / f"{n}.ckpt", weights_only=False) for n in ("best", "last"))
     assert "optimizer_states" not in best and "optimizer_states" in last  # best is for inference
     assert best["hyper_parameters"]["run_config"]["precision"] == metrics["precision"]
@@ -125,49 +126,31 @@ def test_relu_on_bits_equals_relu_in_value_and_gradient(dtype):
         assert ReLUOnBits()(y) is y and torch.equal(y, torch.relu(x))  # in place, like nn.ReLU(inplace=True)
 
 
-@pytest.mark.parametrize("kernel, stride, padding, size", [(3, 1, 1, 7), (3, 2, 1, 9), (1, 2, 0, 8), (7, 2, 3, 11)])
-def test_gemm_weight_gradient_equals_the_convolutions(kernel, stride, padding, size):
-    generator = torch.Generator().manual_seed(0)
-    x = torch.randn(3, 5, size, size + 2, dtype=torch.float64, generator=generator)
-    x = x.contiguous(memory_format=torch.channels_last)
-    weight = torch.randn(4, 5, kernel, kernel, dtype=torch.float64, generator=generator)
-    out = torch.nn.functional.conv2d(x, weight, stride=stride, padding=padding)
-    grad = torch.randn(out.shape, dtype=torch.float64, generator=generator)
-    expected = torch.ops.aten.convolution_backward(grad, x, weight, None, [stride] * 2, [padding] * 2, [1, 1], False,
-                                                   [0, 0], 1, [False, True, False])[1]
-    ours = weight_grad_by_gemm(grad, x, (kernel, kernel), (stride, stride), (padding, padding))
-    assert ours.shape == expected.shape
-    torch.testing.assert_close(ours, expected, rtol=1e-12, atol=1e-12)
+def test_regressor_trains_exactly_like_torchvisions_layers():
+    """Two SGD steps in bf16 autocast: same loss and weights as with torchvision's nn.ReLU."""
+    def trained(torchvision_relu: bool):
+        torch.manual_seed(0)
+        net = GradientRegressor()
+        if torchvision_relu:
+            for parent in net.modules():
+                for name, child in parent.named_children():
+                    if isinstance(child, ReLUOnBits):
+                        setattr(parent, name, torch.nn.ReLU(inplace=True))
+        optimiser = torch.optim.SGD(net.parameters(), lr=1e-3, momentum=0.9)
+        images, targets = torch.randn(2, 4, 3, 64, 64, generator=torch.Generator().manual_seed(1)), torch.ones(4, 3)
+        for batch in images:
+            with torch.autocast("cpu", dtype=torch.bfloat16):
+                loss = ((net(batch).float() - targets) ** 2).sum()
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+        return net.state_dict(), loss
 
-
-def test_small_output_convolution_in_bf16_matches_onednn():
-    """Same output and input gradient bit for bit; the weight gradient within one bf16 step."""
-    torch.manual_seed(0)
-    ours = torch.nn.Conv2d(64, 32, 3, padding=1, bias=False).to(memory_format=torch.channels_last)
-    theirs = torch.nn.Conv2d(64, 32, 3, padding=1, bias=False).to(memory_format=torch.channels_last)
-    theirs.load_state_dict(ours.state_dict())
-    ours.__class__ = Conv2dGemmWeightGrad
-    x = torch.randn(8, 64, 7, 7).contiguous(memory_format=torch.channels_last)
-    results = []
-    for conv in (ours, theirs):
-        image = x.clone().requires_grad_()
-        with torch.autocast("cpu", dtype=torch.bfloat16):
-            out = conv(image)
-        out.float().square().sum().backward()
-        results.append((out, image.grad, conv.weight.grad))
-    assert ours._gemm_applies(x.bfloat16()) and not ours._gemm_applies(x)  # bf16 only
-    assert not ours._gemm_applies(torch.randn(1, 64, 8, 8, dtype=torch.bfloat16))  # 64 output pixels
-    (out, grad_x, grad_w), (out_ref, grad_x_ref, grad_w_ref) = results
-    assert out.dtype == torch.bfloat16 and torch.equal(out, out_ref) and torch.equal(grad_x, grad_x_ref)
-    torch.testing.assert_close(grad_w, grad_w_ref, rtol=2 ** -7, atol=0)
-    assert (grad_w == grad_w_ref).float().mean() > 0.99
-
-
-def test_regressor_uses_the_cpu_kernels_and_keeps_torchvisions_parameters():
-    net = GradientRegressor()
-    assert not any(isinstance(m, torch.nn.ReLU) or type(m) is torch.nn.Conv2d for m in net.modules())
-    assert sum(isinstance(m, Conv2dGemmWeightGrad) for m in net.modules()) == 20
-    assert list(net.backbone.state_dict()) == list(resnet18(num_classes=3).state_dict())
+    (ours, our_loss), (theirs, their_loss) = trained(False), trained(True)
+    assert not any(isinstance(m, torch.nn.ReLU) for m in GradientRegressor().modules())
+    assert list(ours) == ["backbone." + k for k in resnet18(num_classes=3).state_dict()]
+    assert torch.equal(our_loss, their_loss)
+    assert all(torch.equal(ours[k], theirs[k]) for k in ours)
 
 
 def test_metrics_and_jitter():

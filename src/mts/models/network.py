@@ -14,7 +14,7 @@ IMAGENET_STD = (0.229, 0.224, 0.225)
 
 class GradientRegressor(nn.Module):
     """ResNet18 with fc replaced by Linear(512, n_outputs): (grad_x, grad_y, grad_z) by default.
-    Its ReLUs and convolutions are the drop-ins of `mts.models.cpu_kernels` (same parameters)."""
+    Its ReLUs are `mts.models.cpu_kernels.ReLUOnBits` (same values, no parameters)."""
 
     def __init__(self, n_outputs: int = 3) -> None:
         super().__init__()
