@@ -160,7 +160,7 @@ def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results: 
     import lightning as L
     import torch
 
-    from mts.experiments.finetune import TrainTimer
+    from mts.experiments.finetune import TrainTimer, skip_nan_fill_of_new_tensors
     from mts.models.data import GradientDataModule
     from mts.models.module import GradientRegressionModule
     from mts.models.network import GradientRegressor
@@ -180,6 +180,7 @@ def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results: 
     trainer = L.Trainer(max_epochs=1, precision=precision, limit_train_batches=warmup + n_batches,
                         limit_val_batches=0, logger=False, enable_checkpointing=False, enable_progress_bar=False,
                         enable_model_summary=False, deterministic=True, callbacks=[timer])
+    skip_nan_fill_of_new_tensors()
     trainer.fit(module, datamodule=data)
     ours = timer.images / timer.seconds
     results.add("train", "bare PyTorch loop", bare, "images/s")

@@ -136,6 +136,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
         deterministic=True, enable_progress_bar=cfg.progress, enable_model_summary=False,
         num_sanity_val_steps=0, log_every_n_steps=1,
         limit_train_batches=cfg.train.limit_train_batches, limit_val_batches=cfg.train.limit_val_batches)
+    skip_nan_fill_of_new_tensors()
     if last.exists():
         log.info("resuming training from %s", last)
     t0 = time.perf_counter()
@@ -149,6 +150,17 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
 
     draw_loss_figure(work)
     return metrics
+
+
+def skip_nan_fill_of_new_tensors() -> None:
+    """Keep `deterministic=True`'s deterministic kernels, without its NaN-filling of every new
+    tensor (`torch.utils.deterministic.fill_uninitialized_memory`, a debugging aid for kernels
+    that read memory they never wrote). The fill cost 156 ms of a 64-image training step here
+    (12 %) and slows every later forward pass in the process; no kernel reads those values, so
+    the results are the same bit for bit."""
+    import torch
+
+    torch.utils.deterministic.fill_uninitialized_memory = False
 
 
 def checkpoint_callbacks(folder: Path) -> list:
