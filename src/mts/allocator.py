@@ -5,7 +5,8 @@ many of them larger than glibc's mmap threshold (32 MiB at most). glibc hands su
 to the kernel when they are freed, so every step maps and zero-fills them again (about 160,000
 page faults a step on the 2-core machine). mimalloc with purging turned off keeps freed memory
 for reuse: 1.1-1.4x the training images per second there over several bench runs (see the
-README's Performance section). The allocator changes no number the software computes, only where memory comes from.
+README's Performance section). The allocator changes no number the software computes, only
+where memory comes from.
 
 The allocator of a process is fixed when it starts, so `prefer_mimalloc` re-executes the same
 command once with LD_PRELOAD set. `MTS_ALLOCATOR=system` keeps glibc's malloc.

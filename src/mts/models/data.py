@@ -34,7 +34,7 @@ def normalised_channels_last(images_uint8: torch.Tensor, chunk: int = 64) -> tor
     became about 5x faster on two cores) and gives the same values: the normalisation is
     elementwise, and the jitter shift is a copy, so the two commute exactly.
     """
-    out = torch.empty(images_uint8.shape, dtype=torch.float32).contiguous(memory_format=torch.channels_last)
+    out = torch.empty(images_uint8.shape, dtype=torch.float32, memory_format=torch.channels_last)
     for start in range(0, len(images_uint8), chunk):
         out[start:start + chunk] = normalise(images_uint8[start:start + chunk])
     return out
