@@ -24,6 +24,7 @@ def _cli(tmp_path, *overrides):
     ("camera.radius=wide", "camera.radius"),  # wrong type
     ("+scene.fruit.colour=[1,0,0]", "scene.fruit.colour"),  # unknown key
     ("trials.n_trials=0", "trials.n_trials"),
+    ("evaluation.workers=-1", "evaluation.workers"),
 ])
 def test_bad_value_fails_in_one_line_and_writes_nothing(tmp_path, override, key):
     result = _cli(tmp_path, "+experiment=baseline_3dmts", override)

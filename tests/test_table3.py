@@ -63,12 +63,14 @@ def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache):
     assert list(pd.read_csv(out / "table3.csv")["row"]) == ["mean", "max", "min", "Ex 1", "Ex 2"]
     stages = json.loads((out / "stages.json").read_text())
     assert not stages["dataset"]["cache_hit"] and not stages["train"]["cache_hit"]
-    # a second run reuses both caches and only evaluates
+    # a second run reuses both caches and only evaluates; its trials run in two worker
+    # processes, which must not change a byte of what they record
     again = tmp_path / "again"
-    run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}"]), again)
+    run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}", "evaluation.workers=2"]), again)
     stages = json.loads((again / "stages.json").read_text())
     assert stages["dataset"]["cache_hit"] and stages["train"]["cache_hit"]
-    pd.testing.assert_frame_equal(pd.read_csv(again / "trials.csv"), trials)  # same seed, same results
+    for name in ("trials.csv", "trajectories.csv", "start_images/trial_01.png"):
+        assert (again / name).read_bytes() == (out / name).read_bytes(), name
 
 
 def test_evaluation_seeds_must_not_touch_the_training_seeds(tmp_path, smoke_cache):

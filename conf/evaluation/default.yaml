@@ -5,3 +5,4 @@ examples: [0, 1, 2, 3]   # trials reported as Ex 1-4 and drawn in Fig. 4
 checkpoint: null         # path to a trained .ckpt to evaluate; null = dataset + training pipeline
 grad_window: 3           # running-mean window of the stop rule for Deep-3DMTS
 device: auto             # the CNN's device: auto (GPU if present), cpu, cuda
+workers: 0               # trial worker processes: 0 = one per CPU core (1 on a GPU); same results for any number

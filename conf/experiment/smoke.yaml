@@ -24,4 +24,5 @@ controller:
   max_steps: 60
 evaluation:
   series: series1
+  workers: 1            # the test runs it again with two workers and compares
   examples: [0, 1]

@@ -313,6 +313,7 @@ class EvaluationConfig:
     checkpoint: str | None  # evaluate this trained checkpoint instead of the cached pipeline model
     grad_window: int  # N of the running-mean stop rule for Deep-3DMTS (reference doc: 3)
     device: str  # where the CNN runs: auto (GPU if present), cpu or cuda
+    workers: int  # trial worker processes, 0 = one per CPU core (1 with a GPU); results are the same for any number
 
     def check(self, key: str) -> None:
         _require(self.series in ("series1", "series2"), f"{key}.series", self.series,
@@ -326,6 +327,8 @@ class EvaluationConfig:
         _require(self.grad_window >= 1, f"{key}.grad_window", self.grad_window, "must be >= 1")
         _require(self.device in ("auto", "cpu", "cuda"), f"{key}.device", self.device,
                  "must be auto, cpu or cuda")
+        _require(0 <= self.workers <= 256, f"{key}.workers", self.workers,
+                 "must lie in [0, 256] (0 = one per CPU core)")
 
 
 @dataclass

@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import time
 from collections import Counter
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
+from multiprocessing import get_context
 from pathlib import Path
 
 import cv2
@@ -21,7 +24,8 @@ from tqdm import tqdm
 
 from mts.experiments.episode import run_episode
 from mts.experiments.outputs import write_csv, write_text
-from mts.experiments.trials import compared_methods, eligible_trials, timing_rows, trajectory_rows, trial_row
+from mts.experiments.trials import (Trial, compared_methods, eligible_specs, eligible_trials, timing_rows,
+                                   trajectory_rows, trial_row)
 from mts.schema import RootConfig
 
 log = logging.getLogger(__name__)
@@ -56,14 +60,86 @@ def resolve_device(choice: str) -> str:
     return choice
 
 
+def trial_workers(cfg: RootConfig, device: str, n_trials: int) -> int:
+    """Processes for the trials: evaluation.workers, where 0 = one per CPU core (1 with a GPU,
+    which the processes would only share), never more than there are trials."""
+    workers = cfg.evaluation.workers or (1 if device == "cuda" else os.cpu_count() or 1)
+    return max(1, min(workers, n_trials))
+
+
+def evaluate_trial(cfg: RootConfig, methods: list, trial: Trial, out_dir: Path) -> tuple[list, list, list]:
+    """Both methods from the trial's start: its trials.csv, trajectories.csv and timings.csv rows.
+    Writes the start image and closes the trial's scene."""
+    rows, trajectories, timings = [], [], []
+    with trial.scene as scene:
+        start = scene.layout.start
+        cv2.imwrite(str(out_dir / "start_images" / f"trial_{trial.index:02d}.png"),
+                    cv2.cvtColor(scene.render(start), cv2.COLOR_RGB2BGR))
+        for source, window in methods:
+            result = run_episode(scene, source, start, cfg.controller, cfg.camera, window)
+            rows.append(trial_row(trial, result, scene.occlusion(result.final_pose)))
+            trajectories += trajectory_rows(trial.index, result)
+            timings += timing_rows(trial.index, result)
+    return rows, trajectories, timings
+
+
+_worker_methods: list | None = None  # a trial worker's methods, built once per process
+
+
+def _start_trial_worker(cfg: RootConfig, checkpoint: Path, device: str, threads: int) -> None:
+    import torch
+
+    from mts.models.predictor import CnnPredictor
+
+    global _worker_methods
+    # A share of the cores each. The CNN's outputs did not change with its thread count here
+    # (tested: two one-thread workers give the serial run's bytes).
+    torch.set_num_threads(threads)
+    _worker_methods = compared_methods(cfg, CnnPredictor(checkpoint, device))
+
+
+def _trial_job(args: tuple) -> tuple[list, list, list]:
+    cfg, spec, out_dir = args
+    return evaluate_trial(cfg, _worker_methods, spec.build(cfg), out_dir)
+
+
+def evaluate_trials(cfg: RootConfig, predictor, checkpoint: Path, device: str, forbidden: set[int],
+                    skipped: Counter, out_dir: Path) -> list[tuple[list, list, list]]:
+    """Each eligible trial's rows, in trial order, run here or in worker processes (the scenes
+    are independent: the same rows either way)."""
+    n_trials = cfg.trials.n_trials
+    bar = tqdm(total=n_trials, desc=f"{cfg.evaluation.series} trials", unit="trial", disable=not cfg.progress)
+    workers = trial_workers(cfg, device, n_trials)
+    try:
+        if workers == 1:
+            methods = compared_methods(cfg, predictor)
+            results = []
+            for trial in eligible_trials(cfg, cfg.trials.seed, skipped, n_trials, forbidden):
+                results.append(evaluate_trial(cfg, methods, trial, out_dir))
+                bar.update(1)
+            return results
+        import torch
+
+        specs = eligible_specs(cfg, cfg.trials.seed, skipped, n_trials, forbidden)
+        threads = max(1, torch.get_num_threads() // workers)
+        with ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_start_trial_worker,
+                                 initargs=(cfg, checkpoint, device, threads)) as pool:
+            futures = [pool.submit(_trial_job, (cfg, spec, out_dir)) for spec in specs]
+            for _ in as_completed(futures):
+                bar.update(1)
+            return [future.result() for future in futures]
+    finally:
+        bar.close()
+
+
 def run_series(cfg: RootConfig, out_dir: Path) -> float:
     from mts.models.predictor import CnnPredictor
 
     stages: dict = {}
     checkpoint = resolve_checkpoint(cfg, stages)
-    predictor = CnnPredictor(checkpoint, resolve_device(cfg.evaluation.device))
+    device = resolve_device(cfg.evaluation.device)
+    predictor = CnnPredictor(checkpoint, device)
     forbidden = training_seeds(predictor.run_config, Path(cfg.paths.cache_dir))
-    methods = compared_methods(cfg, predictor)
 
     log.info("stage evaluate: %s, %d trials from seed %d, start offset %s m", cfg.evaluation.series,
              cfg.trials.n_trials, cfg.trials.seed, list(cfg.evaluation.start_offset))
@@ -73,23 +149,11 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     (out_dir / "start_images").mkdir(exist_ok=True)
     skipped: Counter = Counter()
     trials, trajectories, timings = [], [], []
-    bar = tqdm(total=cfg.trials.n_trials, desc=f"{cfg.evaluation.series} trials", unit="trial",
-               disable=not cfg.progress)
-    for trial in eligible_trials(cfg, cfg.trials.seed, skipped, cfg.trials.n_trials):
-        with trial.scene as scene:
-            if scene.layout.seed in forbidden:
-                raise RuntimeError(f"evaluation scene seed {scene.layout.seed} was used to make the training "
-                                   "data; choose trials.seed outside the dataset's seeds")
-            start = scene.layout.start
-            cv2.imwrite(str(out_dir / "start_images" / f"trial_{trial.index:02d}.png"),
-                        cv2.cvtColor(scene.render(start), cv2.COLOR_RGB2BGR))
-            for source, window in methods:
-                result = run_episode(scene, source, start, cfg.controller, cfg.camera, window)
-                trials.append(trial_row(trial, result, scene.occlusion(result.final_pose)))
-                trajectories += trajectory_rows(trial.index, result)
-                timings += timing_rows(trial.index, result)
-        bar.update(1)
-    bar.close()
+    for rows, trajectory, timing in evaluate_trials(cfg, predictor, checkpoint, device, forbidden, skipped,
+                                                    out_dir):
+        trials += rows
+        trajectories += trajectory
+        timings += timing
     stages["evaluate"] = {"seconds": time.perf_counter() - t0, "cache_hit": False}
 
     trials_df = pd.DataFrame(trials)

@@ -39,18 +39,23 @@ def eligibility(cfg: RootConfig, scene: Scene, segmenter: FruitSegmenter) -> tup
     return None, occlusion
 
 
-def eligible_trials(cfg: RootConfig, first_seed: int, skipped: Counter, count: int) -> Iterator[Trial]:
+def eligible_trials(cfg: RootConfig, first_seed: int, skipped: Counter, count: int,
+                    forbidden: frozenset[int] | set[int] = frozenset()) -> Iterator[Trial]:
     """The first `count` scenes with seeds first_seed, first_seed + 1, ... whose start is partly
     occluded.
 
     Ineligible seeds are counted in `skipped` by reason. The caller closes each trial's scene.
-    Raises RuntimeError after trials.max_candidates seeds, so a bad calibration cannot spin forever.
+    Raises RuntimeError on a seed in `forbidden` (the training data's), and after
+    trials.max_candidates seeds, so a bad calibration cannot spin forever.
     """
     segmenter = FruitSegmenter(cfg.segmentation)
     index = 0
     for seed in range(first_seed, first_seed + cfg.trials.max_candidates):
         if index == count:
             return
+        if seed in forbidden:
+            raise RuntimeError(f"evaluation scene seed {seed} was used to make the training "
+                               "data; choose trials.seed outside the dataset's seeds")
         scene = scene_for_seed(cfg, seed)
         reason, occlusion = eligibility(cfg, scene, segmenter)
         if reason is None:
@@ -62,6 +67,35 @@ def eligible_trials(cfg: RootConfig, first_seed: int, skipped: Counter, count: i
     raise RuntimeError(
         f"only {index} eligible scenes among {cfg.trials.max_candidates} seeds from {first_seed} "
         f"(skipped: {dict(skipped)}); raise trials.max_candidates or check the scene sizes")
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    """What rebuilds a trial in another process: the scene follows from its seed."""
+    index: int
+    seed: int
+    start_occlusion: float
+
+    def build(self, cfg: RootConfig) -> Trial:
+        """The trial's scene in the state it was picked in.
+
+        The eligibility check runs again because pybullet's renders depend, by a pixel now and
+        then, on how often the leaf has been parked and put back (`Scene.occlusion` does that):
+        with the same calls the rebuilt scene renders exactly what the original did.
+        """
+        scene = scene_for_seed(cfg, self.seed)
+        eligibility(cfg, scene, FruitSegmenter(cfg.segmentation))
+        return Trial(index=self.index, scene=scene, start_occlusion=self.start_occlusion)
+
+
+def eligible_specs(cfg: RootConfig, first_seed: int, skipped: Counter, count: int,
+                   forbidden: set[int]) -> list[TrialSpec]:
+    """`eligible_trials` as specs for other processes, their scenes closed."""
+    specs = []
+    for trial in eligible_trials(cfg, first_seed, skipped, count, forbidden):
+        trial.scene.close()
+        specs.append(TrialSpec(trial.index, trial.scene.layout.seed, trial.start_occlusion))
+    return specs
 
 
 def array_source(cfg: RootConfig) -> ArraySource:
