@@ -79,9 +79,10 @@ class TrialSpec:
     def build(self, cfg: RootConfig) -> Trial:
         """The trial's scene in the state it was picked in.
 
-        The eligibility check runs again because pybullet's renders depend, by a pixel now and
-        then, on how often the leaf has been parked and put back (`Scene.occlusion` does that):
-        with the same calls the rebuilt scene renders exactly what the original did.
+        The eligibility check runs again because TinyRenderer's images depend, by a pixel now
+        and then, on how many renders with a segmentation mask came before in the same pybullet
+        world (their parity, as measured; `Scene.occlusion` makes two): with the same calls the
+        rebuilt scene renders exactly what the original did.
         """
         scene = scene_for_seed(cfg, self.seed)
         eligibility(cfg, scene, FruitSegmenter(cfg.segmentation))
