@@ -24,8 +24,8 @@ from tqdm import tqdm
 
 from mts.experiments.episode import run_episode
 from mts.experiments.outputs import write_csv, write_text
-from mts.experiments.trials import (Trial, compared_methods, eligible_specs, eligible_trials, timing_rows,
-                                   trajectory_rows, trial_row)
+from mts.experiments.trials import (Trial, TrialSpec, compared_methods, eligible_specs, eligible_trials,
+                                   timing_rows, trajectory_rows, trial_row)
 from mts.schema import RootConfig
 
 log = logging.getLogger(__name__)
@@ -83,7 +83,7 @@ def evaluate_trial(cfg: RootConfig, methods: list, trial: Trial, out_dir: Path) 
     return rows, trajectories, timings
 
 
-_worker_methods: list | None = None  # a trial worker's methods, built once per process
+_worker: tuple[RootConfig, list] | None = None  # a trial worker's config and methods, set up once
 
 
 def _start_trial_worker(cfg: RootConfig, checkpoint: Path, device: str, threads: int) -> None:
@@ -91,16 +91,16 @@ def _start_trial_worker(cfg: RootConfig, checkpoint: Path, device: str, threads:
 
     from mts.models.predictor import CnnPredictor
 
-    global _worker_methods
+    global _worker
     # A share of the cores each. The CNN's outputs did not change with its thread count here
     # (tested: two one-thread workers give the serial run's bytes).
     torch.set_num_threads(threads)
-    _worker_methods = compared_methods(cfg, CnnPredictor(checkpoint, device))
+    _worker = cfg, compared_methods(cfg, CnnPredictor(checkpoint, device))
 
 
-def _trial_job(args: tuple) -> tuple[list, list, list]:
-    cfg, spec, out_dir = args
-    return evaluate_trial(cfg, _worker_methods, spec.build(cfg), out_dir)
+def _trial_job(spec: TrialSpec, out_dir: Path) -> tuple[list, list, list]:
+    cfg, methods = _worker
+    return evaluate_trial(cfg, methods, spec.build(cfg), out_dir)
 
 
 def evaluate_trials(cfg: RootConfig, predictor, checkpoint: Path, device: str, forbidden: set[int],
@@ -124,7 +124,7 @@ def evaluate_trials(cfg: RootConfig, predictor, checkpoint: Path, device: str, f
         threads = max(1, torch.get_num_threads() // workers)
         with ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_start_trial_worker,
                                  initargs=(cfg, checkpoint, device, threads)) as pool:
-            futures = [pool.submit(_trial_job, (cfg, spec, out_dir)) for spec in specs]
+            futures = [pool.submit(_trial_job, spec, out_dir) for spec in specs]
             for _ in as_completed(futures):
                 bar.update(1)
             return [future.result() for future in futures]

@@ -94,8 +94,8 @@ def eligible_specs(cfg: RootConfig, first_seed: int, skipped: Counter, count: in
     """`eligible_trials` as specs for other processes, their scenes closed."""
     specs = []
     for trial in eligible_trials(cfg, first_seed, skipped, count, forbidden):
-        trial.scene.close()
         specs.append(TrialSpec(trial.index, trial.scene.layout.seed, trial.start_occlusion))
+        trial.scene.close()
     return specs
 
 
