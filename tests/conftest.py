@@ -5,8 +5,8 @@ from pathlib import Path
 import pytest
 from hydra import compose, initialize_config_dir
 
-from mts.config_files import CONF_DIR
-from mts.schema import RootConfig, validate_config
+from mts.config.files import CONF_DIR
+from mts.config.schema import RootConfig, validate_config
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -37,7 +37,7 @@ def table1() -> RootConfig:
 @pytest.fixture(scope="session")
 def tiny_dataset(tmp_path_factory) -> Path:
     """The tiny dataset, built once per test session in its own cache."""
-    from mts.experiments.datagen import ensure_dataset
+    from mts.pipeline.dataset import ensure_dataset
 
     cache = tmp_path_factory.mktemp("tiny_cache")
     path, _ = ensure_dataset(compose_config([*TINY_DATA, f"paths.cache_dir={cache}"]))

@@ -1,4 +1,5 @@
-"""The command line runs under mimalloc (when installed), and that changes no result."""
+"""CPU bf16 training runs in a child process under mimalloc (when installed); nothing else does,
+and the allocator changes no result."""
 
 from __future__ import annotations
 
@@ -10,12 +11,12 @@ import sys
 import pytest
 from conftest import TINY_TRAIN
 
-from mts.allocator import ENV_KEY, allocator_environment, mimalloc_library
+from mts.core.allocator import ENV_KEY, LIBRARY, allocator_environment, mimalloc_library
+from mts.pipeline.training_run import cpu_bf16, resolve_precision
 
-PROBE = ("from mts.allocator import prefer_mimalloc, active_allocator; prefer_mimalloc(); "
-         "print(active_allocator(), 'libmimalloc' in open('/proc/self/maps').read())")
-needs_mimalloc = pytest.mark.skipif(not sys.platform.startswith("linux") or mimalloc_library() is None,
-                                    reason="mimalloc is installed on Linux only")
+needs_mimalloc = pytest.mark.skipif(
+    not sys.platform.startswith("linux") or mimalloc_library() is None or not cpu_bf16(resolve_precision("auto")),
+    reason="mimalloc is used for CPU bf16 training on Linux only")
 
 
 def _env(**extra: str) -> dict[str, str]:
@@ -35,25 +36,19 @@ def test_allocator_environment_swaps_only_mimalloc_in_the_preload_list():
 
 
 @needs_mimalloc
-def test_the_process_restarts_with_mimalloc_loaded_and_can_opt_out():
-    run = subprocess.run([sys.executable, "-c", PROBE], env=_env(), capture_output=True, text=True, check=True)
-    assert run.stdout.split() == ["mimalloc", "True"]
-    run = subprocess.run([sys.executable, "-c", PROBE], env=_env(**{ENV_KEY: "system"}), capture_output=True,
-                         text=True, check=True)
-    assert run.stdout.split() == ["system", "False"]
-
-
-@needs_mimalloc
-def test_training_is_identical_under_either_allocator(tiny_dataset, tmp_path):
+def test_only_the_training_process_runs_under_mimalloc_and_training_is_identical(tiny_dataset, tmp_path):
     metrics = {}
     for allocator in ("mimalloc", "system"):
         env = _env(**({ENV_KEY: "system"} if allocator == "system" else {}))
-        subprocess.run([sys.executable, "-m", "mts.experiments", "+experiment=finetune", *TINY_TRAIN,
-                        "train.epochs=2", "progress=false", f"train.dataset_dir={tiny_dataset}",
-                        f"paths.cache_dir={tmp_path / allocator}"],
-                       cwd=tmp_path, env=env, capture_output=True, text=True, check=True)
+        probe = ("import os, runpy, sys; sys.argv = sys.argv[1:]; "
+                 "print('PARENT', os.environ.get('LD_PRELOAD', ''), file=sys.stderr); "
+                 "runpy.run_module('mts.experiments', run_name='__main__')")
+        done = subprocess.run([sys.executable, "-c", probe, "mts", "+experiment=finetune", *TINY_TRAIN,
+                               "train.epochs=2", "progress=false", f"train.dataset_dir={tiny_dataset}",
+                               f"paths.cache_dir={tmp_path / allocator}"],
+                              cwd=tmp_path, env=env, capture_output=True, text=True, check=True)
+        assert LIBRARY not in done.stderr.split("PARENT", 1)[1].splitlines()[0]  # the command line: glibc
         (model,) = [p.parent for p in (tmp_path / allocator / "models").glob("*/metrics.json")]
-        summary = json.loads((model / "metrics.json").read_text())
-        assert summary["allocator"] == allocator
+        assert json.loads((model / "metrics.json").read_text())["allocator"] == allocator  # the trainer
         metrics[allocator] = (model / "csv" / "metrics.csv").read_text()
     assert metrics["mimalloc"] == metrics["system"]

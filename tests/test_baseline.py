@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from conftest import TINY, compose_raw
-from mts.experiments.app import run
+from mts.experiments.run import run
 
 OVERRIDES = ["+experiment=baseline_3dmts", "trials.n_trials=2", *TINY]
 

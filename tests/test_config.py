@@ -6,7 +6,7 @@ import sys
 import pytest
 
 from conftest import REPO, compose_config
-from mts.schema import ConfigError
+from mts.config.schema import ConfigError
 
 
 def _cli(tmp_path, *overrides):

@@ -14,7 +14,7 @@ import pytest
 
 from conftest import TINY_DATA as TINY_DATASET
 from conftest import compose_config
-from mts.experiments.datagen import dataset_fingerprint, ensure_dataset
+from mts.pipeline.dataset import dataset_fingerprint, ensure_dataset
 
 TINY_DATA = [*TINY_DATASET, "+experiment=datagen"]
 
@@ -55,7 +55,7 @@ def test_layout_counts_and_sampling_rule(reference):
         assert (reference / image).stat().st_size > 0
     assert meta["scene_seeds"] == sorted(meta["scene_seeds"]) and min(meta["scene_seeds"]) >= 100000
     assert (reference / "dataset_preview.png").stat().st_size > 0
-    assert not (reference / "seeds").exists()  # working files are gone
+    assert not (reference / "seeds").exists() and not list(reference.parent.glob(".*.work"))  # work is gone
 
 
 def test_same_config_gives_the_same_bytes_and_the_cache_is_reused(reference, tmp_path):
@@ -84,7 +84,7 @@ def _datagen_cli(cache: Path) -> subprocess.Popen:
 
 def test_killed_run_resumes_to_the_same_bytes(reference, tmp_path):
     proc = _datagen_cli(tmp_path)
-    seeds = tmp_path / "datasets" / f".{reference.name}.partial" / "seeds"
+    seeds = tmp_path / "datasets" / f".{reference.name}.work" / "seeds"
     deadline = time.time() + 120
     while len(list(seeds.glob("*/done.json"))) < 3 and proc.poll() is None and time.time() < deadline:
         time.sleep(0.05)

@@ -11,11 +11,14 @@ import torch
 from torchvision.models import resnet18
 
 from conftest import TINY_DATA, TINY_TRAIN, compose_config
-from mts.experiments.finetune import ensure_model, run_finetune, train_model
+from mts.experiments.finetune import run_finetune
 from mts.models.checkpoint import load_regressor
-from mts.models.data import GradientDataModule, JitterCollate, load_images, normalised_channels_last, shift_images
+from mts.models.cpu_kernels import ReLUOnBits, use_cpu_kernels
+from mts.models.data import (EpochShuffle, GradientDataModule, GradientImages, collate_shifted, load_images,
+                             normalised_channels_last, shift_images)
 from mts.models.module import GradientRegressionModule, regression_metrics
-from mts.models.cpu_kernels import ReLUOnBits
+from mts.pipeline.training import ensure_model
+from mts.pipeline.training_run import train_model
 from mts.models.network import GradientRegressor, normalise
 
 
@@ -36,7 +39,6 @@ def test_one_epoch_writes_the_metrics_and_the_model_cache_is_reused(tiny_dataset
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["pretrained"] is False and metrics["precision"] in ("bf16-mixed", "32-true")
     assert metrics["train_images_per_s"] > 0 and {"val/r2_x", "val/median_cos"} <= set(metrics["final"])
-    assert torch.are_deterministic_algorithms_enabled() and not torch.utils.deterministic.fill_uninitialized_memory
     best, last = (torch.load(out / "checkpoints" / f"{n}.ckpt", weights_only=False) for n in ("best", "last"))
     assert "optimizer_states" not in best and "optimizer_states" in last  # best is for inference
     assert best["hyper_parameters"]["run_config"]["precision"] == metrics["precision"]
@@ -49,6 +51,7 @@ def test_training_resumes_from_the_last_checkpoint(tiny_dataset, tmp_path):
     one = _config(tiny_dataset, tmp_path, "train.epochs=1")
     train_model(one, tiny_dataset, "tiny", None, "32-true", work)
     first = pd.read_csv(work / "csv" / "metrics.csv")
+    assert torch.are_deterministic_algorithms_enabled() and not torch.utils.deterministic.fill_uninitialized_memory
     train_model(_config(tiny_dataset, tmp_path, "train.epochs=2"), tiny_dataset, "tiny", None, "32-true", work)
     both = pd.read_csv(work / "csv" / "metrics.csv")
     assert sorted(both.epoch.unique()) == [0, 1]  # epoch 0 kept from the first run, epoch 1 added
@@ -131,11 +134,8 @@ def test_regressor_trains_exactly_like_torchvisions_layers():
     def trained(torchvision_relu: bool):
         torch.manual_seed(0)
         net = GradientRegressor()
-        if torchvision_relu:
-            for parent in net.modules():
-                for name, child in parent.named_children():
-                    if isinstance(child, ReLUOnBits):
-                        setattr(parent, name, torch.nn.ReLU(inplace=True))
+        if not torchvision_relu:
+            use_cpu_kernels(net)
         optimiser = torch.optim.SGD(net.parameters(), lr=1e-3, momentum=0.9)
         images, targets = torch.randn(2, 4, 3, 64, 64, generator=torch.Generator().manual_seed(1)), torch.ones(4, 3)
         for batch in images:
@@ -147,7 +147,7 @@ def test_regressor_trains_exactly_like_torchvisions_layers():
         return net.state_dict(), loss
 
     (ours, our_loss), (theirs, their_loss) = trained(False), trained(True)
-    assert not any(isinstance(m, torch.nn.ReLU) for m in GradientRegressor().modules())
+    assert not any(isinstance(m, torch.nn.ReLU) for m in use_cpu_kernels(GradientRegressor()).modules())
     assert list(ours) == ["backbone." + k for k in resnet18(num_classes=3).state_dict()]
     assert torch.equal(our_loss, their_loss)
     assert all(torch.equal(ours[k], theirs[k]) for k in ours)
@@ -171,14 +171,14 @@ def test_batches_equal_the_uint8_images_shifted_then_normalised(tiny_dataset, ji
     rows = pd.read_csv(tiny_dataset / "samples.csv")
     uint8 = load_images(tiny_dataset, rows.image.tolist(), 64)
     stored = normalised_channels_last(uint8)
-    collate = JitterCollate(jitter_px, torch.Generator().manual_seed(7))
-    batch, _ = collate([(image, torch.zeros(3)) for image in stored])
-    expected = normalise(uint8)
-    if jitter_px:
-        draws = torch.Generator().manual_seed(7)
-        dx = torch.randint(-jitter_px, jitter_px + 1, (len(uint8),), generator=draws)
-        dy = torch.randint(-jitter_px, jitter_px + 1, (len(uint8),), generator=draws)
-        expected = normalise(shift_images(uint8, dx, dy))
+    sampler = EpochShuffle(len(uint8), seed=7, jitter_px=jitter_px)
+    items = list(sampler)
+    dataset = GradientImages(stored, torch.zeros(len(uint8), 3))
+    batch, _ = collate_shifted([dataset[item] for item in items])
+    order = torch.tensor([i for i, _, _ in items])
+    dx, dy = torch.tensor([x for _, x, _ in items]), torch.tensor([y for _, _, y in items])
+    assert bool(dx.abs().max() <= jitter_px) and (bool(dx.any() or dy.any()) == bool(jitter_px))
+    expected = normalise(shift_images(uint8[order], dx, dy))
     assert torch.equal(batch, expected)
     assert batch.is_contiguous(memory_format=torch.channels_last)
 

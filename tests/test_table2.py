@@ -10,7 +10,8 @@ from omegaconf import OmegaConf
 
 from conftest import compose_raw
 from mts.analysis.table2 import write_table2
-from mts.experiments.app import run_job
+from mts.cli.app import run_job
+from mts.experiments.run import run
 
 
 def test_optuna_search_writes_one_row_per_trial(tmp_path):
@@ -31,7 +32,7 @@ def test_a_failed_trial_is_recorded_and_kept(tmp_path):
     sweep = tmp_path / "sweep"
     bad = sweep / "1_train.lr=2.0"
     cfg = compose_raw(["+experiment=finetune", "train.lr=2.0", f"paths.cache_dir={tmp_path}/cache"])
-    assert math.isnan(run_job(cfg, bad, ["train.lr=2.0"], multirun=True))  # failed, not raised
+    assert math.isnan(run_job(run, cfg, bad, ["train.lr=2.0"], multirun=True))  # failed, not raised
     assert json.loads((bad / "result.json").read_text())["status"] == "failed"
     (bad / ".hydra").mkdir()
     OmegaConf.save(cfg, bad / ".hydra" / "config.yaml")

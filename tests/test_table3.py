@@ -8,6 +8,7 @@ import pytest
 
 from conftest import compose_raw
 from mts.analysis.table3 import build_table3, vs_paper_markdown
+from mts.core.errors import UserError
 
 
 def _row(trial, method, steps, start, final, end):
@@ -50,7 +51,7 @@ def smoke_cache(tmp_path_factory):
 
 
 def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache):
-    from mts.experiments.app import run
+    from mts.experiments.run import run
 
     out = tmp_path / "run"
     run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}"]), out)
@@ -69,20 +70,22 @@ def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache):
     run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}", "evaluation.workers=2"]), again)
     stages = json.loads((again / "stages.json").read_text())
     assert stages["dataset"]["cache_hit"] and stages["train"]["cache_hit"]
-    for name in ("trials.csv", "trajectories.csv", "start_images/trial_01.png"):
+    compared = ["trials.csv", "trajectories.csv", "table3.csv", "summary.json",
+                *(f"start_images/{p.name}" for p in (out / "start_images").iterdir())]
+    for name in compared:
         assert (again / name).read_bytes() == (out / name).read_bytes(), name
 
 
 def test_evaluation_seeds_must_not_touch_the_training_seeds(tmp_path, smoke_cache):
-    from mts.experiments.app import run
+    from mts.experiments.run import run
 
-    with pytest.raises(RuntimeError, match="used to make the training"):
+    with pytest.raises(UserError, match="used to make the training"):
         run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}", "trials.seed=100000"]),
             tmp_path / "run")
 
 
 def test_paper_experiment_reports_both_series(tmp_path, smoke_cache):
-    from mts.experiments.app import run
+    from mts.experiments.run import run
 
     overrides = ["+experiment=paper", f"paths.cache_dir={smoke_cache}", "camera.image_size=128",
                  "dataset.n_trajectories=3", "dataset.samples_per_trajectory=6", "dataset.n_early=2",

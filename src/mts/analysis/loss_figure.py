@@ -10,15 +10,19 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-from mts.analysis.plotting import save_figure
+import pandas as pd
 
-PAPER_FINAL_TRAIN_MSE = 0.552
-PAPER_FINAL_VAL_MSE = 1.896
+from mts.analysis.plotting import save_figure
+from mts.paper_numbers import FINAL_TRAIN_MSE, FINAL_VAL_MSE
+
+
+def epoch_table(metrics_csv: Path) -> pd.DataFrame:
+    """One row per epoch with train/mse and the val/* metrics (Lightning logs them on two rows)."""
+    raw = pd.read_csv(metrics_csv)
+    return raw.groupby("epoch").agg("last").reset_index()
 
 
 def draw_loss_figure(model_dir: Path) -> list[Path]:
-    from mts.experiments.finetune import epoch_table
-
     table = epoch_table(model_dir / "csv" / "metrics.csv")
     meta = json.loads((model_dir / "metrics.json").read_text())
     epochs = table.epoch + 1
@@ -26,10 +30,10 @@ def draw_loss_figure(model_dir: Path) -> list[Path]:
     ax.plot(epochs, table["train/mse"], label="train MSE", color="tab:blue")
     ax.plot(epochs, table["val/mse"], label="validation MSE", color="tab:orange")
     last = epochs.iloc[-1]
-    ax.scatter([last], [PAPER_FINAL_TRAIN_MSE], marker="*", s=120, color="tab:blue", edgecolor="black",
-               zorder=5, label=f"paper final train ({PAPER_FINAL_TRAIN_MSE})")
-    ax.scatter([last], [PAPER_FINAL_VAL_MSE], marker="*", s=120, color="tab:orange", edgecolor="black",
-               zorder=5, label=f"paper final validation ({PAPER_FINAL_VAL_MSE})")
+    ax.scatter([last], [FINAL_TRAIN_MSE], marker="*", s=120, color="tab:blue", edgecolor="black",
+               zorder=5, label=f"paper final train ({FINAL_TRAIN_MSE})")
+    ax.scatter([last], [FINAL_VAL_MSE], marker="*", s=120, color="tab:orange", edgecolor="black",
+               zorder=5, label=f"paper final validation ({FINAL_VAL_MSE})")
     ax.set_yscale("log")
     ax.set_xlabel("epoch")
     ax.set_ylabel("MSE per element [(1/m)²]")

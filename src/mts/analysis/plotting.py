@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import matplotlib
@@ -10,6 +9,8 @@ import matplotlib
 matplotlib.use("Agg")  # headless: figures are files, never windows
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from mts.core.files import atomic_path  # noqa: E402
 
 FRUIT_RADIUS = 0.04  # drawn size of the fruit sphere, m
 
@@ -44,9 +45,9 @@ def save_figure(fig, out_dir: Path, stem: str, formats: tuple[str, ...] = ("png"
     paths = []
     for fmt in formats:
         path = out_dir / f"{stem}.{fmt}"
-        tmp = out_dir / f".{stem}.tmp.{fmt}"
-        fig.savefig(tmp, dpi=130, bbox_inches="tight", metadata={"CreationDate": None} if fmt == "pdf" else None)
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format=fmt, dpi=130, bbox_inches="tight",
+                        metadata={"CreationDate": None} if fmt == "pdf" else None)
         paths.append(path)
     plt.close(fig)
     return paths

@@ -10,7 +10,8 @@ import pandas as pd
 
 from mts.analysis.series_figures import fig4_series1, fig5_series2, fig6_variation
 from mts.analysis.table3 import build_table3, per_trial, table3_markdown, vs_paper_markdown
-from mts.experiments.outputs import write_csv, write_text
+from mts.core.files import write_csv, write_text
+from mts.paper_numbers import UNOCCLUDED_FINAL
 
 
 def method_summary(trials: pd.DataFrame) -> dict:
@@ -18,7 +19,7 @@ def method_summary(trials: pd.DataFrame) -> dict:
     for method, rows in trials.groupby("method"):
         out[method] = {
             "trials": int(len(rows)), "steps_mean": float(rows.steps.mean()),
-            "final_occlusion_le_5pct": int((rows.final_occlusion <= 0.05).sum()),
+            "final_occlusion_le_5pct": int((rows.final_occlusion <= UNOCCLUDED_FINAL).sum()),
             "start_size_pct_mean": float(100 * rows.start_size.mean()),
             "final_size_pct_mean": float(100 * rows.final_size.mean()),
             "final_over_start_mean": float((rows.final_size / rows.start_size).mean()),

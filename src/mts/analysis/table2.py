@@ -14,11 +14,11 @@ import pandas as pd
 from omegaconf import OmegaConf
 
 from mts.analysis.plotting import save_figure
-from mts.experiments.outputs import markdown_table, write_csv, write_text
+from mts.analysis.markdown import markdown_table
+from mts.core.files import write_csv, write_text
+from mts.paper_numbers import TABLE2_SELECTED as PAPER_SELECTED
 
 HYPERPARAMETERS = ("epochs", "batch_size", "lr", "jitter_px")
-PAPER_SELECTED = {"epochs": 50, "batch_size": 64, "lr": 1e-5, "jitter_px": 0,
-                  "train_mse": 0.552, "val_mse": 1.896}
 
 
 def collect_trials(sweep_dir: Path) -> pd.DataFrame:

@@ -11,24 +11,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from mts.analysis.markdown import markdown_table
+from mts.paper_numbers import TABLE3
+
 COLUMNS = ("steps_deep", "steps_delta", "final_position_delta_mm", "start_size_pct", "final_size_deep_pct",
            "final_size_delta_pp")
 HEADERS = ("Guidance steps: Deep 3DMTS", "Guidance steps: Δ_BL", "Final position Δ_BL [mm]",
            "Fruit size [% image]: Start", "Fruit size [% image]: Deep 3DMTS", "Fruit size [% image]: Δ_BL")
-
-PAPER_TABLE3 = {
-    "series1": {
-        "mean": (33.4, -3.7, 11.1, 1.75, 30.59, 1.39), "max": (41, 5, 28.7, 3.13, 35.46, 5.01),
-        "min": (23, -12, 1.8, 0.64, 28.76, 0.10), "Ex 1": (41, -3, 6.3, 2.87, 30.94, 1.62),
-        "Ex 2": (33, -1, 1.8, 1.57, 30.65, 1.18), "Ex 3": (32, -1, 19.5, 1.80, 31.71, 2.16),
-        "Ex 4": (23, -12, 10.5, 0.74, 30.53, 1.30),
-    },
-    "series2": {
-        "mean": (31.4, -4.8, 11.4, 1.69, 30.19, 1.65), "max": (41, 6, 19.5, 3.42, 31.79, 2.82),
-        "min": (20, -19, 3.4, 0.81, 28.81, 0.38),
-    },
-}
-
 
 def per_trial(trials: pd.DataFrame) -> pd.DataFrame:
     """The six Table 3 quantities for every trial that has both methods."""
@@ -59,8 +48,6 @@ def build_table3(trials: pd.DataFrame, examples: list[int] = ()) -> pd.DataFrame
 
 
 def table3_markdown(table: pd.DataFrame, title: str) -> str:
-    from mts.experiments.outputs import markdown_table
-
     shown = table.reset_index()
     shown.columns = ["", *HEADERS]
     return f"# {title}\n\n" + markdown_table(shown, float_format="{:.2f}")
@@ -68,9 +55,7 @@ def table3_markdown(table: pd.DataFrame, title: str) -> str:
 
 def vs_paper_markdown(table: pd.DataFrame, series: str) -> str:
     """Each of our cells beside the paper's ("ours (paper)")."""
-    from mts.experiments.outputs import markdown_table
-
-    paper = PAPER_TABLE3[series]
+    paper = TABLE3[series]
     rows = []
     for name, values in table.iterrows():
         reference = paper.get(name)

@@ -10,39 +10,37 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from mts.experiments.episode import run_episode
-from mts.experiments.outputs import write_csv
-from mts.experiments.trials import array_source, eligible_trials, timing_rows, trajectory_rows, trial_row
-from mts.schema import RootConfig
+from mts.config.schema import RootConfig
+from mts.control.methods import baseline_method
+from mts.core.files import write_csv
+from mts.pipeline.records import TrialRecord, run_trial
+from mts.sim.scenarios import eligible_trials
 
 log = logging.getLogger(__name__)
 
 
 def run_baseline(cfg: RootConfig, out_dir: Path) -> float:
     """Run 3DMTS on `trials.n_trials` eligible scenes; write CSVs and the figure. Returns mean steps."""
-    source = array_source(cfg)
+    methods = [baseline_method(cfg)]
     skipped: Counter = Counter()
-    trials, trajectories, timings = [], [], []
-    bar = tqdm(total=cfg.trials.n_trials, desc="3DMTS trials", unit="trial", disable=not cfg.progress)
+    record = TrialRecord()
+    bar = tqdm(total=cfg.trials.n_trials, desc="3DMTS trials", unit="trial", disable=not cfg.progress,
+               dynamic_ncols=True)
     for trial in eligible_trials(cfg, cfg.trials.seed, skipped, cfg.trials.n_trials):
-        with trial.scene as scene:
-            result = run_episode(scene, source, scene.layout.start, cfg.controller, cfg.camera,
-                                 cfg.controller.grad_window)
-            trials.append(trial_row(trial, result, scene.occlusion(result.final_pose)))
-        trajectories += trajectory_rows(trial.index, result)
-        timings += timing_rows(trial.index, result)
+        with trial.scene:
+            record.extend(run_trial(cfg, trial, methods))
         bar.update(1)
         bar.set_postfix(skipped=sum(skipped.values()))
     bar.close()
 
-    trials_df = pd.DataFrame(trials)
+    trials_df = pd.DataFrame(record.trials)
     write_csv(trials_df, out_dir / "trials.csv")
-    write_csv(trajectories, out_dir / "trajectories.csv")
-    write_csv(timings, out_dir / "timings.csv")
+    write_csv(record.trajectories, out_dir / "trajectories.csv")
+    write_csv(record.timings, out_dir / "timings.csv")
     from mts.analysis.baseline_figure import draw_baseline_figure  # matplotlib only when needed
 
     draw_baseline_figure(out_dir)
-    log.info(summary(trials_df, pd.DataFrame(timings), skipped))
+    log.info(summary(trials_df, pd.DataFrame(record.timings), skipped))
     log.info("outputs in %s", out_dir)
     return float(trials_df["steps"].mean())
 

@@ -9,23 +9,21 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import platform
-import subprocess
-import sys
 import tempfile
 import time
 from collections import Counter
-from dataclasses import asdict, replace
+from dataclasses import replace
 from importlib.metadata import version
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
-from mts.allocator import active_allocator, allocator_environment, mimalloc_library
-from mts.experiments.outputs import markdown_table, write_csv, write_text
-from mts.schema import RootConfig
+from mts.analysis.markdown import markdown_table
+from mts.config.schema import RootConfig
+from mts.core.allocator import active_allocator
+from mts.core.cpus import available_cpus
+from mts.core.files import write_csv, write_text
 
 log = logging.getLogger(__name__)
 
@@ -49,7 +47,7 @@ def machine(results: Results, precision: str) -> None:
     except (OSError, StopIteration):
         cpu = platform.processor() or cpu
     results.add("machine", "cpu", cpu)
-    results.add("machine", "cores", os.cpu_count())
+    results.add("machine", "cores (available)", available_cpus())
     results.add("machine", "gpu", torch.cuda.get_device_name(0) if torch.cuda.is_available() else "none")
     results.add("machine", "torch", torch.__version__)
     results.add("machine", "pybullet", version("pybullet"))
@@ -58,19 +56,21 @@ def machine(results: Results, precision: str) -> None:
 
 
 def servo_rate(cfg: RootConfig, checkpoint: Path, results: Results, device: str) -> None:
-    """Per-step stage times of both methods on the same eligible scenes."""
-    from mts.experiments.episode import run_episode
-    from mts.experiments.trials import compared_methods, eligible_trials, timing_rows
+    """Per-step stage times of both methods on the same eligible scenes, from the evaluation's
+    starts (Series 2's offsets in +experiment=bench)."""
+    from mts.control.methods import compared_methods
     from mts.models.predictor import CnnPredictor
+    from mts.pipeline.evaluation import evaluation_config
+    from mts.pipeline.records import TrialRecord, run_trial
+    from mts.sim.scenarios import eligible_trials
 
+    cfg = evaluation_config(cfg)
     methods = compared_methods(cfg, CnnPredictor(checkpoint, device))
-    rows = []
+    record = TrialRecord()
     for trial in eligible_trials(cfg, cfg.trials.seed, Counter(), cfg.bench.trials):
-        with trial.scene as scene:
-            for source, window in methods:
-                result = run_episode(scene, source, scene.layout.start, cfg.controller, cfg.camera, window)
-                rows += timing_rows(trial.index, result)
-    timings = pd.DataFrame(rows)
+        with trial.scene:
+            record.extend(run_trial(cfg, trial, methods))
+    timings = pd.DataFrame(record.timings)
     section = f"servo-{device}"
     for (method, stage), ms in timings.groupby(["method", "stage"]).ms:
         results.add(section, f"{method} {stage} median", float(ms.median()), "ms")
@@ -82,14 +82,15 @@ def servo_rate(cfg: RootConfig, checkpoint: Path, results: Results, device: str)
 def render_limit(cfg: RootConfig, results: Results) -> float:
     """Bare renders per second, one process: the camera views of a real 3DMTS trajectory rendered
     again with nothing else done, so that data generation is compared on the same views."""
-    from mts.experiments.episode import run_episode
-    from mts.experiments.trials import array_source, eligible_trials
+    from mts.control.episode import run_episode
+    from mts.control.methods import array_source
     from mts.geometry import array_poses
+    from mts.sim.scenarios import eligible_trials
 
     source = array_source(cfg)
     (trial,) = eligible_trials(cfg, cfg.trials.seed, Counter(), 1)
     with trial.scene as scene:
-        records = run_episode(scene, source, scene.layout.start, cfg.controller, cfg.camera,
+        records = run_episode(scene.render, source, scene.layout.start, cfg.controller, cfg.camera,
                               cfg.controller.grad_window).records
         poses = [p for rec in records for p in array_poses(rec.pose, source.offsets)]
         repeats = max(1, cfg.bench.render_repeats // len(poses))
@@ -105,7 +106,7 @@ def render_limit(cfg: RootConfig, results: Results) -> float:
 
 def datagen_throughput(cfg: RootConfig, limit: float, results: Results) -> None:
     """Views rendered per second by data generation (every overhead included), serial and 2 workers."""
-    from mts.experiments.datagen import ensure_dataset
+    from mts.pipeline.dataset import ensure_dataset
 
     serial_rate = None
     for workers in (1, 2):
@@ -127,91 +128,6 @@ def datagen_throughput(cfg: RootConfig, limit: float, results: Results) -> None:
             results.add("datagen", "2 workers over serial", rate / serial_rate, "x")
 
 
-def bare_training_rate(data, cfg: RootConfig, precision: str, n_batches: int, warmup_batches: int = 0) -> float:
-    """Images per second of a bare PyTorch training loop: the model, data, batch and precision
-    of the Lightning loop, nothing around them. The first `warmup_batches` are run, not timed."""
-    import lightning as L
-    import torch
-
-    from mts.models.network import GradientRegressor
-
-    L.seed_everything(0, verbose=False)
-    net = GradientRegressor(cfg.model.n_outputs).to(memory_format=torch.channels_last)
-    optimiser = torch.optim.SGD(net.parameters(), lr=cfg.train.lr, momentum=cfg.train.momentum)
-    images, t0 = 0, time.perf_counter()
-    for index, (x, y) in enumerate(data.train_dataloader()):
-        if index == warmup_batches:
-            images, t0 = 0, time.perf_counter()
-        if index == warmup_batches + n_batches:
-            break
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision.startswith("bf16")):
-            loss = ((net(x).float() - y) ** 2).sum()
-        optimiser.zero_grad()
-        loss.backward()
-        optimiser.step()
-        images += len(y)
-    return images / (time.perf_counter() - t0)
-
-
-def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results: Results) -> None:
-    """Training images per second: our Lightning loop against a bare PyTorch loop, same everything;
-    and the bare loop under glibc's malloc against mimalloc, each in a fresh process. Every loop
-    runs one untimed warm-up batch first (where the data has a batch to spare)."""
-    import lightning as L
-    import torch
-
-    from mts.experiments.finetune import TrainTimer, skip_nan_fill_of_new_tensors
-    from mts.models.data import GradientDataModule
-    from mts.models.module import GradientRegressionModule
-    from mts.models.network import GradientRegressor
-
-    data = GradientDataModule(dataset_dir, cfg.train.batch_size, cfg.model.input_size)
-    data.setup()
-    available = len(data.train_dataloader())
-    n_batches = min(cfg.bench.train_batches, available)
-    warmup = 1 if available > n_batches else 0
-    bare = bare_training_rate(data, cfg, precision, n_batches, warmup)
-
-    L.seed_everything(0, verbose=False)
-    module = GradientRegressionModule(GradientRegressor(cfg.model.n_outputs).to(memory_format=torch.channels_last),
-                                      cfg.train.lr, cfg.train.momentum, cfg.train.lr_decay_epoch,
-                                      cfg.train.lr_decay_factor)
-    timer = TrainTimer(warmup)
-    trainer = L.Trainer(max_epochs=1, precision=precision, limit_train_batches=warmup + n_batches,
-                        limit_val_batches=0, logger=False, enable_checkpointing=False, enable_progress_bar=False,
-                        enable_model_summary=False, deterministic=True, callbacks=[timer])
-    skip_nan_fill_of_new_tensors()
-    trainer.fit(module, datamodule=data)
-    ours = timer.images / timer.seconds
-    results.add("train", "bare PyTorch loop", bare, "images/s")
-    results.add("train", "Lightning loop", ours, "images/s")
-    results.add("train", "Lightning over bare", ours / bare, "x")
-
-    rates = {name: _bare_rate_in_process(dataset_dir, cfg, precision, n_batches, warmup, name)
-             for name in ("system", "mimalloc") if name == "system" or mimalloc_library() is not None}
-    for name, rate in rates.items():
-        results.add("train", f"bare loop, {name} allocator (fresh process)", rate, "images/s")
-    if len(rates) == 2:
-        results.add("train", "mimalloc over system allocator", rates["mimalloc"] / rates["system"], "x")
-
-
-def _bare_rate_in_process(dataset_dir: Path, cfg: RootConfig, precision: str, n_batches: int,
-                          warmup_batches: int, allocator: str) -> float:
-    """`bare_training_rate` in a new Python process started with the given allocator, after the
-    warm-up batches (the first batch touches every buffer once under any allocator)."""
-    env = allocator_environment(allocator, dict(os.environ))
-    job = {"dataset_dir": str(dataset_dir), "cfg": asdict(cfg), "precision": precision, "n_batches": n_batches,
-           "warmup_batches": warmup_batches}
-    with tempfile.TemporaryDirectory(prefix="mts-bench-") as tmp:
-        job_file = Path(tmp) / "job.json"
-        job_file.write_text(json.dumps(job))
-        done = subprocess.run([sys.executable, "-m", "mts.experiments.bench", str(job_file)], env=env,
-                              capture_output=True, text=True, check=False)
-    if done.returncode != 0:
-        raise RuntimeError(f"bench: bare training loop under {allocator} failed: {done.stderr.strip()[-500:]}")
-    return float(done.stdout.strip().splitlines()[-1])
-
-
 def pipeline_stages(cfg: RootConfig, results: Results) -> None:
     """Stage times of a table3_series2 run from an empty cache (bench.series_run, else run it)."""
     if cfg.bench.series_run is not None:
@@ -229,8 +145,10 @@ def pipeline_stages(cfg: RootConfig, results: Results) -> None:
 
 
 def run_bench(cfg: RootConfig, out_dir: Path) -> float:
-    from mts.experiments.finetune import ensure_model, resolve_dataset, resolve_precision
-    from mts.experiments.series import resolve_device
+    from mts.experiments.bench_training import training_speed
+    from mts.pipeline.evaluation import resolve_device
+    from mts.pipeline.training import ensure_model, resolve_dataset
+    from mts.pipeline.training_run import resolve_precision
 
     results = Results()
     precision = resolve_precision(cfg.train.precision)
@@ -255,14 +173,3 @@ def run_bench(cfg: RootConfig, out_dir: Path) -> float:
     write_text("# mts benchmark\n\n" + "\n".join(sections), out_dir / "bench.md")
     deep = frame[frame.metric == "deep_3dmts servo rate (median step)"]
     return float(deep.value.iloc[0]) if len(deep) else float("nan")
-
-
-if __name__ == "__main__":  # one bare training-loop measurement, for _bare_rate_in_process
-    from mts.models.data import GradientDataModule
-    from mts.schema import validate_config
-
-    spec = json.loads(Path(sys.argv[1]).read_text())
-    job_cfg = validate_config(spec["cfg"])
-    job_data = GradientDataModule(Path(spec["dataset_dir"]), job_cfg.train.batch_size, job_cfg.model.input_size)
-    job_data.setup()
-    print(bare_training_rate(job_data, job_cfg, spec["precision"], spec["n_batches"], spec["warmup_batches"]))

@@ -1,76 +1,54 @@
-"""`+experiment=paper`: both evaluation series, Fig. 3, and report.md beside the paper's numbers."""
+"""`+experiment=paper`: both evaluation series, Fig. 3, and report.md beside the paper's numbers.
+
+Each series is composed by Hydra from its own experiment file and the command line's overrides,
+exactly as `+experiment=<series> <overrides>` would be, so group overrides (`renderer=egl`) and
+deletions (`~key`) reach both series.
+"""
 
 from __future__ import annotations
 
-import json
+import contextlib
 import logging
 from pathlib import Path
 
-from omegaconf import DictConfig, OmegaConf, open_dict
-
-from mts.experiments.outputs import write_text
+from omegaconf import DictConfig
 
 log = logging.getLogger(__name__)
 
 
-def series_config(cfg: DictConfig, experiment: str, overrides: list[str]) -> DictConfig:
-    """The config of one series: its experiment file on top of ours, then the command line again."""
-    from mts.config_files import CONF_DIR
+@contextlib.contextmanager
+def _hydra_ready():
+    """Inside the command line Hydra is set up already; elsewhere (tests, scripts) set it up here."""
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
 
-    sub = OmegaConf.merge(cfg, OmegaConf.load(CONF_DIR / "experiment" / f"{experiment}.yaml"))
-    user = [o.lstrip("+") for o in overrides if not o.lstrip("+~").startswith("experiment=")]
-    sub = OmegaConf.merge(sub, OmegaConf.from_dotlist(user))
-    with open_dict(sub):
-        sub.paper_series = []
-    return sub
+    from mts.config.files import CONF_DIR
+
+    if GlobalHydra.instance().is_initialized():
+        yield
+    else:
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            yield
+
+
+def series_configs(paper_series: list[str], overrides: list[str]) -> dict[str, DictConfig]:
+    """Each series' config: its experiment file, then the user's overrides (the paper's own
+    `+experiment=` left out)."""
+    from hydra import compose
+
+    user = [o for o in overrides if o.lstrip("+~").partition("=")[0] != "experiment"]
+    with _hydra_ready():
+        return {name: compose(config_name="config", overrides=[f"+experiment={name}", *user])
+                for name in paper_series}
 
 
 def run_paper(cfg: DictConfig, out_dir: Path, overrides: list[str]) -> float:
-    from mts.experiments.app import run
+    from mts.analysis.paper_report import write_report
+    from mts.experiments.run import run
 
     objectives = []
-    for experiment in cfg.paper_series:
-        log.info("paper: running %s", experiment)
-        objectives.append(run(series_config(cfg, experiment, overrides), out_dir / experiment))
+    for name, series_cfg in series_configs(list(cfg.paper_series), overrides).items():
+        log.info("paper: running %s", name)
+        objectives.append(run(series_cfg, out_dir / name))
     write_report(out_dir, list(cfg.paper_series))
     return max(objectives)
-
-
-def write_report(out_dir: Path, series_dirs: list[str]) -> Path:
-    """report.md: settings, Fig. 3 against the paper, and each series' Table 3 and figures."""
-    from mts.analysis.loss_figure import PAPER_FINAL_TRAIN_MSE, PAPER_FINAL_VAL_MSE
-    from mts.experiments.finetune import link_or_copy
-
-    lines = ["# Deep-3DMTS reproduction report", ""]
-    first = json.loads((out_dir / series_dirs[0] / "settings.json").read_text())
-    model_dir = Path(first["checkpoint"]).parent.parent
-    metrics = json.loads((model_dir / "metrics.json").read_text())
-    for name in ("fig3_loss.png", "fig3_loss.pdf", "metrics.json"):
-        link_or_copy(model_dir / name, out_dir / name)
-    final = metrics["final"]
-    lines += ["## Settings", "",
-              f"- CNN: ResNet18, {'ImageNet-pretrained' if metrics['pretrained'] else 'random initialisation (no ImageNet weights on this machine)'}, "
-              f"precision {metrics['precision']}, checkpoint `{first['checkpoint']}`",
-              f"- renderer: {first['renderer']}", ""]
-    lines += ["## Fig. 3: fine-tuning", "", "![Fig. 3](fig3_loss.png)", "",
-              "| | ours | paper |", "|---|---|---|",
-              f"| final train MSE | {final['train/mse']:.3f} | {PAPER_FINAL_TRAIN_MSE} |",
-              f"| final validation MSE | {final['val/mse']:.3f} | {PAPER_FINAL_VAL_MSE} |",
-              f"| validation R² x / y / z | {final['val/r2_x']:.2f} / {final['val/r2_y']:.2f} / {final['val/r2_z']:.2f} | |",
-              f"| validation median cosine | {final['val/median_cos']:.3f} | |", ""]
-    for name in series_dirs:
-        folder = out_dir / name
-        settings = json.loads((folder / "settings.json").read_text())
-        summary = json.loads((folder / "summary.json").read_text())
-        deep, base = summary["deep_3dmts"], summary["3dmts"]
-        lines += [f"## {settings['series']} ({name}, first scene seed {settings['first_seed']})", "",
-                  (folder / "table3_vs_paper.md").read_text().split("\n", 2)[2].strip(), "",
-                  f"- Deep-3DMTS final occlusion ≤ 5 %: {deep['final_occlusion_le_5pct']} of {deep['trials']} "
-                  f"(baseline {base['final_occlusion_le_5pct']})",
-                  f"- final/start fruit size, ratio of the means: Deep-3DMTS {deep['final_over_start_of_means']:.1f}, "
-                  f"baseline {base['final_over_start_of_means']:.1f} (paper, Series 2: 17.8 / 16.8); "
-                  f"mean of the per-trial ratios {deep['final_over_start_mean']:.1f} / {base['final_over_start_mean']:.1f}",
-                  f"- stop reasons: Deep-3DMTS {deep['stop_reasons']}, baseline {base['stop_reasons']}", ""]
-        for figure in sorted(folder.glob("fig*.png")):
-            lines += [f"![{figure.stem}]({name}/{figure.name})", ""]
-    return write_text("\n".join(lines) + "\n", out_dir / "report.md")

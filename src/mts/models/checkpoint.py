@@ -1,19 +1,29 @@
-"""Loading a trained regressor back from a Lightning checkpoint, with the config it was trained on."""
+"""Loading a trained regressor back from a Lightning checkpoint, with the config it was trained on.
+
+Checkpoints are data: they are read with `weights_only=True`, which never runs pickled code, and
+anything that is not a checkpoint of this network is refused in one line.
+"""
 
 from __future__ import annotations
 
+import pickle
 from pathlib import Path
 
 import torch
 
+from mts.core.errors import UserError
 from mts.models.network import GradientRegressor
 
 
 def load_regressor(path: Path) -> tuple[GradientRegressor, dict]:
     """(network in eval mode, run config stored at training time: model, train, precision...)."""
-    checkpoint = torch.load(path, map_location="cpu", weights_only=False)
-    run_config = checkpoint["hyper_parameters"]["run_config"]
-    net = GradientRegressor(run_config["model"]["n_outputs"])
-    state = {k.removeprefix("net."): v for k, v in checkpoint["state_dict"].items() if k.startswith("net.")}
-    net.load_state_dict(state)
+    try:
+        checkpoint = torch.load(path, map_location="cpu", weights_only=True)
+        run_config = checkpoint["hyper_parameters"]["run_config"]
+        net = GradientRegressor(run_config["model"]["n_outputs"])
+        state = {k.removeprefix("net."): v for k, v in checkpoint["state_dict"].items() if k.startswith("net.")}
+        net.load_state_dict(state)
+    except (OSError, RuntimeError, KeyError, TypeError, ValueError, EOFError, pickle.UnpicklingError) as err:
+        reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise UserError(f"{path} is not a Deep-3DMTS checkpoint this version can load ({reason[:200]})") from None
     return net.eval(), run_config

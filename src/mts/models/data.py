@@ -9,8 +9,9 @@ import lightning as L
 import numpy as np
 import pandas as pd
 import torch
-from torch.utils.data import DataLoader, Dataset
+from torch.utils.data import DataLoader, Dataset, Sampler
 
+from mts.core.errors import UserError
 from mts.models.network import normalise
 
 TARGETS = ("grad_x", "grad_y", "grad_z")
@@ -22,7 +23,7 @@ def load_images(dataset_dir: Path, relative_paths: list[str], size: int) -> torc
     for i, rel in enumerate(relative_paths):
         bgr = cv2.imread(str(dataset_dir / rel), cv2.IMREAD_COLOR)
         if bgr is None:
-            raise FileNotFoundError(f"cannot read image {dataset_dir / rel}")
+            raise UserError(f"cannot read image {dataset_dir / rel}: missing or not an image")
         out[i] = cv2.resize(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), (size, size), interpolation=cv2.INTER_AREA)
     return torch.from_numpy(out).permute(0, 3, 1, 2).contiguous()
 
@@ -52,7 +53,8 @@ def shift_images(images: torch.Tensor, dx: torch.Tensor, dy: torch.Tensor) -> to
 
 
 class GradientImages(Dataset):
-    """(normalised image, gradient target) pairs from in-memory normalised images."""
+    """(normalised image, gradient target, dx, dy) from in-memory normalised images. An item is an
+    index, or (index, dx, dy) from `EpochShuffle`: the whole-pixel shift to apply to that image."""
 
     def __init__(self, images: torch.Tensor, targets: torch.Tensor) -> None:
         self.images, self.targets = images, targets
@@ -60,26 +62,52 @@ class GradientImages(Dataset):
     def __len__(self) -> int:
         return len(self.targets)
 
-    def __getitem__(self, index: int) -> tuple[torch.Tensor, torch.Tensor]:
-        return self.images[index], self.targets[index]
+    def __getitem__(self, item):
+        index, dx, dy = item if isinstance(item, tuple) else (item, 0, 0)
+        return self.images[index], self.targets[index], dx, dy
 
 
-class JitterCollate:
-    """Batches normalised images and shifts them at random by up to `jitter_px` pixels."""
+def epoch_seed(seed: int, epoch: int) -> int:
+    """A well-mixed 63-bit seed for one epoch of a training seeded with `seed`."""
+    return int(np.random.SeedSequence([seed, epoch]).generate_state(1, np.uint64)[0] >> np.uint64(1))
 
-    def __init__(self, jitter_px: int, generator: torch.Generator | None) -> None:
-        self.jitter_px, self.generator = jitter_px, generator
 
-    def __call__(self, batch):
-        # Stacking the images' channels-last (H, W, 3) views gives a channels-last batch in one copy.
-        images = torch.stack([b[0].permute(1, 2, 0) for b in batch]).permute(0, 3, 1, 2)
-        targets = torch.stack([b[1] for b in batch])
-        if self.jitter_px > 0:
-            shape = (len(batch),)
-            dx = torch.randint(-self.jitter_px, self.jitter_px + 1, shape, generator=self.generator)
-            dy = torch.randint(-self.jitter_px, self.jitter_px + 1, shape, generator=self.generator)
-            images = shift_images(images, dx, dy)
-        return images.contiguous(memory_format=torch.channels_last), targets
+class EpochShuffle(Sampler):
+    """The training order and jitter shifts of an epoch, drawn from (seed, epoch) alone.
+
+    Lightning calls `set_epoch` before every epoch, a resumed training's first one included, so
+    epoch k of a training that was interrupted and resumed sees the order and shifts of epoch k
+    of an uninterrupted one (a generator seeded once per `fit` would restart at epoch 0's).
+    """
+
+    def __init__(self, n_items: int, seed: int, jitter_px: int) -> None:
+        self.n_items, self.seed, self.jitter_px, self.epoch = n_items, seed, jitter_px, 0
+
+    def set_epoch(self, epoch: int) -> None:
+        self.epoch = epoch
+
+    def __len__(self) -> int:
+        return self.n_items
+
+    def __iter__(self):
+        generator = torch.Generator().manual_seed(epoch_seed(self.seed, self.epoch))
+        order = torch.randperm(self.n_items, generator=generator).tolist()
+        j = self.jitter_px
+        shifts = (torch.randint(-j, j + 1, (self.n_items, 2), generator=generator).tolist() if j
+                  else [(0, 0)] * self.n_items)
+        return iter([(index, dx, dy) for index, (dx, dy) in zip(order, shifts)])
+
+
+def collate_shifted(batch):
+    """A channels-last batch (stacking the images' channels-last views is one copy), each image
+    shifted by its own whole-pixel jitter."""
+    images = torch.stack([b[0].permute(1, 2, 0) for b in batch]).permute(0, 3, 1, 2)
+    targets = torch.stack([b[1] for b in batch])
+    dx = torch.tensor([b[2] for b in batch])
+    dy = torch.tensor([b[3] for b in batch])
+    if dx.any() or dy.any():
+        images = shift_images(images, dx, dy)
+    return images.contiguous(memory_format=torch.channels_last), targets
 
 
 class GradientDataModule(L.LightningDataModule):
@@ -103,10 +131,8 @@ class GradientDataModule(L.LightningDataModule):
             setattr(self, f"{split}_set", GradientImages(images, targets))
 
     def train_dataloader(self) -> DataLoader:
-        generator = torch.Generator().manual_seed(self.seed)
-        return DataLoader(self.train_set, batch_size=self.batch_size, shuffle=True, generator=generator,
-                          collate_fn=JitterCollate(self.jitter_px, torch.Generator().manual_seed(self.seed + 1)))
+        return DataLoader(self.train_set, batch_size=self.batch_size, collate_fn=collate_shifted,
+                          sampler=EpochShuffle(len(self.train_set), self.seed, self.jitter_px))
 
     def val_dataloader(self) -> DataLoader:
-        return DataLoader(self.val_set, batch_size=self.batch_size, shuffle=False,
-                          collate_fn=JitterCollate(0, None))
+        return DataLoader(self.val_set, batch_size=self.batch_size, shuffle=False, collate_fn=collate_shifted)

@@ -6,21 +6,18 @@ import torch
 from torch import nn
 from torchvision.models import resnet18
 
-from mts.models.cpu_kernels import use_cpu_kernels
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 
 
 class GradientRegressor(nn.Module):
-    """ResNet18 with fc replaced by Linear(512, n_outputs): (grad_x, grad_y, grad_z) by default.
-    Its ReLUs are `mts.models.cpu_kernels.ReLUOnBits` (same values, no parameters)."""
+    """ResNet18 with fc replaced by Linear(512, n_outputs): (grad_x, grad_y, grad_z) by default."""
 
     def __init__(self, n_outputs: int = 3) -> None:
         super().__init__()
         self.backbone = resnet18(weights=None)
         self.backbone.fc = nn.Linear(self.backbone.fc.in_features, n_outputs)
-        use_cpu_kernels(self.backbone)
 
     def load_imagenet(self, state_dict: dict[str, torch.Tensor]) -> None:
         """Load ImageNet weights into every layer but the new head."""

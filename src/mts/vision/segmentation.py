@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from mts.schema import SegmentationConfig
+from mts.config.schema import SegmentationConfig
 
 
 @dataclass(frozen=True)

@@ -15,4 +15,4 @@ hydra:
       train.jitter_px: 0,5
   callbacks:
     table2:
-      _target_: mts.experiments.callbacks.Table2Writer
+      _target_: mts.cli.callbacks.Table2Writer

@@ -10,6 +10,9 @@ defaults:
   - dataset: paper
   - model: resnet18
   - train: paper
+  - trainer: default
+  - callbacks: default
+  - logger: csv
   - evaluation: default
   - bench: default
   - paths: default
@@ -34,4 +37,4 @@ hydra:
   callbacks:
     validate:
       # Checks every value before Hydra creates the run folder, so bad input writes nothing.
-      _target_: mts.experiments.callbacks.ValidateOnStart
+      _target_: mts.cli.callbacks.ValidateOnStart

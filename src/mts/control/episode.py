@@ -1,9 +1,14 @@
-"""One servoing episode: render, observe, stop or move, and record every step."""
+"""One servoing episode: render, observe, stop or move, and record every step.
+
+The episode sees the simulator only through `render`, a function from a camera pose to an RGB
+image, so the servo logic never touches pybullet.
+"""
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -11,8 +16,9 @@ from mts.control.orientation import centring_rotation
 from mts.control.sources import GradientSource
 from mts.control.stopping import StopRule
 from mts.geometry import Pose, array_poses
-from mts.schema import CameraConfig, ControllerConfig
-from mts.sim.scene import Scene
+from mts.config.schema import CameraConfig, ControllerConfig
+
+Render = Callable[[Pose], np.ndarray]
 
 
 @dataclass
@@ -24,6 +30,10 @@ class StepRecord:
     grad: np.ndarray | None  # measured at this same pose; None when the fruit was lost
     rotation: np.ndarray  # orientation delta applied after this step (camera frame rot. vector)
     image: np.ndarray | None = None  # the reference image, kept only on request
+
+    @property
+    def grad_norm(self) -> float | None:
+        return None if self.grad is None else float(np.linalg.norm(self.grad))
 
 
 @dataclass
@@ -43,7 +53,7 @@ class EpisodeResult:
         return self.records[-1].pose
 
 
-def run_episode(scene: Scene, source: GradientSource, start: Pose, controller: ControllerConfig,
+def run_episode(render: Render, source: GradientSource, start: Pose, controller: ControllerConfig,
                 camera: CameraConfig, grad_window: int, keep_images: bool = False) -> EpisodeResult:
     """Servo from `start` until a stop rule fires; `grad_window` is N of the running mean."""
     stop = StopRule(controller.grad_stop, grad_window, controller.size_stop, controller.max_steps)
@@ -54,23 +64,40 @@ def run_episode(scene: Scene, source: GradientSource, start: Pose, controller: C
     step = 0
     while True:
         t0 = time.perf_counter()
-        images = [scene.render(p) for p in array_poses(pose, source.offsets)]
+        images = [render(p) for p in array_poses(pose, source.offsets)]
         t1 = time.perf_counter()
         obs = source.observe(images)
         t2 = time.perf_counter()
         rotation = centring_rotation(obs.reference.centroid, camera.image_size, fov,
                                      controller.orientation_gain, controller.min_rotation)
-        grad_norm = None if obs.grad is None else float(np.linalg.norm(obs.grad))
-        reason = stop.update(step, obs.reference.size, grad_norm)
+        record = StepRecord(step=step, pose=pose, fruit_size=obs.reference.size, centroid=obs.reference.centroid,
+                            grad=obs.grad, rotation=rotation,
+                            image=images[source.reference_index] if keep_images else None)
+        reason = stop.update(step, record.fruit_size, record.grad_norm)
         if reason is None:
             next_pose = pose.moved(controller.step_gain * obs.grad, rotation)
         t3 = time.perf_counter()
-        records.append(StepRecord(
-            step=step, pose=pose, fruit_size=obs.reference.size, centroid=obs.reference.centroid,
-            grad=obs.grad, rotation=rotation,
-            image=images[source.reference_index] if keep_images else None))
+        records.append(record)
         timings.append({"render": t1 - t0, **obs.stage_seconds, "update": t3 - t2, "total": t3 - t0})
         if reason is not None:
             return EpisodeResult(source.method, records, reason, timings)
         pose = next_pose
         step += 1
+
+
+@dataclass(frozen=True)
+class Method:
+    """A gradient source and the N of its stop rule's running mean."""
+
+    source: GradientSource
+    grad_window: int
+
+    @property
+    def name(self) -> str:
+        return self.source.method
+
+
+def run_methods(render: Render, methods: list[Method], start: Pose, controller: ControllerConfig,
+                camera: CameraConfig) -> list[EpisodeResult]:
+    """Each method's episode from the same start in the same world."""
+    return [run_episode(render, m.source, start, controller, camera, m.grad_window) for m in methods]

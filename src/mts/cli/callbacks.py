@@ -1,21 +1,15 @@
-"""Hydra callbacks of the experiments."""
+"""Hydra callbacks: validation before anything is written, and gathering a Table 2 sweep."""
 
 from __future__ import annotations
 
-import sys
-from typing import Any, NoReturn
+from pathlib import Path
+from typing import Any
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
-from mts.schema import ConfigError, validate_config
-
-
-def exit_with_config_error(err: ConfigError) -> NoReturn:
-    """The one-line report of a bad value, and exit status 2."""
-    print(f"mts: config error: {err}", file=sys.stderr)
-    # SystemExit passes through Hydra's callback guard (it only catches Exception).
-    sys.exit(2)
+from mts.cli.app import exit_with
+from mts.config.schema import ConfigError, validate_config
 
 
 def exit_on_config_error(cfg: DictConfig) -> None:
@@ -23,7 +17,7 @@ def exit_on_config_error(cfg: DictConfig) -> None:
     try:
         validate_config(cfg)
     except ConfigError as err:
-        exit_with_config_error(err)
+        exit_with(err)
 
 
 class ValidateOnStart(Callback):
@@ -40,8 +34,6 @@ class Table2Writer(Callback):
     """At the end of a fine-tuning sweep, gather every job into table2.csv/.md and a plot."""
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
-        from pathlib import Path
-
         from mts.analysis.table2 import write_table2
 
         write_table2(Path(config.hydra.sweep.dir))

@@ -1,11 +1,11 @@
-"""Where ImageNet ResNet18 weights come from: never the network, only local files."""
+"""Where ImageNet ResNet18 weights come from: never the network, only local files (no torch here,
+so the config check can look before anything heavy is imported)."""
 
 from __future__ import annotations
 
 import logging
+import os
 from pathlib import Path
-
-import torch
 
 log = logging.getLogger(__name__)
 
@@ -13,10 +13,16 @@ log = logging.getLogger(__name__)
 RESNET18_FILE = "resnet18-f37072fd.pth"
 
 
+def torch_hub_dir() -> Path:
+    """torch.hub.get_dir() without importing torch: $TORCH_HOME/hub, else $XDG_CACHE_HOME/torch/hub."""
+    home = os.getenv("TORCH_HOME", os.path.join(os.getenv("XDG_CACHE_HOME", "~/.cache"), "torch"))
+    return Path(home).expanduser() / "hub"
+
+
 def candidate_paths(weights_path: str | None) -> list[Path]:
     if weights_path:
         return [Path(weights_path).expanduser()]
-    return [Path(torch.hub.get_dir()) / "checkpoints" / RESNET18_FILE]
+    return [torch_hub_dir() / "checkpoints" / RESNET18_FILE]
 
 
 def find_weights(mode: str, weights_path: str | None) -> Path | None:

@@ -28,4 +28,4 @@ hydra:
       train.jitter_px: int(interval(0, 10))
   callbacks:
     table2:
-      _target_: mts.experiments.callbacks.Table2Writer
+      _target_: mts.cli.callbacks.Table2Writer

@@ -1,4 +1,4 @@
-"""Run the command line under mimalloc instead of glibc's malloc (Linux).
+"""CPU bf16 training under mimalloc instead of glibc's malloc (Linux).
 
 Why: a ResNet18 training step at batch 64 allocates about 1 GB of activations and gradients,
 many of them larger than glibc's mmap threshold (32 MiB at most). glibc hands such blocks back
@@ -8,8 +8,9 @@ for reuse: 1.1-1.5x the training images per second there over several bench runs
 README's Performance section). The allocator changes no number the software computes, only
 where memory comes from.
 
-The allocator of a process is fixed when it starts, so `prefer_mimalloc` re-executes the same
-command once with LD_PRELOAD set. `MTS_ALLOCATOR=system` keeps glibc's malloc.
+The allocator of a process is fixed when it starts, so the training stage runs CPU bf16 training,
+the one place it pays, in a child process started with LD_PRELOAD set (`mts.pipeline.training`);
+every other process keeps glibc's malloc. `MTS_ALLOCATOR=system` opts out.
 """
 
 from __future__ import annotations
@@ -51,18 +52,7 @@ def allocator_environment(allocator: str, base: dict[str, str]) -> dict[str, str
     return env
 
 
-def prefer_mimalloc() -> None:
-    """Re-execute this command with mimalloc preloaded, unless opted out, already done or absent.
-
-    The environment carries over to Hydra's launchers (joblib workers, SLURM jobs).
-    """
-    if (not sys.platform.startswith("linux") or os.environ.get(ENV_KEY) == "system"
-            or active_allocator() == "mimalloc" or mimalloc_library() is None):
-        return
-    env = allocator_environment("mimalloc", dict(os.environ))
-    sys.stdout.flush()
-    sys.stderr.flush()
-    try:
-        os.execve(sys.executable, [sys.executable, *sys.orig_argv[1:]], env)
-    except OSError:
-        return  # keep going with glibc's malloc: slower, same results
+def mimalloc_wanted() -> bool:
+    """mimalloc is installed, this is Linux, and the user did not opt out."""
+    return (sys.platform.startswith("linux") and os.environ.get(ENV_KEY) != "system"
+            and mimalloc_library() is not None)

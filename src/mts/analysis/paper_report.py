@@ -1,0 +1,47 @@
+"""report.md of a `+experiment=paper` run: settings, Fig. 3 against the paper, and each series'
+Table 3 and figures, from the files the runs wrote."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from mts.core.files import copy_file, write_text
+from mts.paper_numbers import FINAL_TRAIN_MSE, FINAL_VAL_MSE, SERIES2_GROWTH, UNOCCLUDED_FINAL
+
+
+def write_report(out_dir: Path, series_dirs: list[str]) -> Path:
+    """report.md: settings, Fig. 3 against the paper, and each series' Table 3 and figures."""
+    lines = ["# Deep-3DMTS reproduction report", ""]
+    first = json.loads((out_dir / series_dirs[0] / "settings.json").read_text())
+    model_dir = Path(first["checkpoint"]).parent.parent
+    metrics = json.loads((model_dir / "metrics.json").read_text())
+    for name in ("fig3_loss.png", "fig3_loss.pdf", "metrics.json"):
+        copy_file(model_dir / name, out_dir / name)
+    final = metrics["final"]
+    lines += ["## Settings", "",
+              f"- CNN: ResNet18, {'ImageNet-pretrained' if metrics['pretrained'] else 'random initialisation (no ImageNet weights on this machine)'}, "
+              f"precision {metrics['precision']}, checkpoint `{first['checkpoint']}`",
+              f"- renderer: {first['renderer']}", ""]
+    lines += ["## Fig. 3: fine-tuning", "", "![Fig. 3](fig3_loss.png)", "",
+              "| | ours | paper |", "|---|---|---|",
+              f"| final train MSE | {final['train/mse']:.3f} | {FINAL_TRAIN_MSE} |",
+              f"| final validation MSE | {final['val/mse']:.3f} | {FINAL_VAL_MSE} |",
+              f"| validation R² x / y / z | {final['val/r2_x']:.2f} / {final['val/r2_y']:.2f} / {final['val/r2_z']:.2f} | |",
+              f"| validation median cosine | {final['val/median_cos']:.3f} | |", ""]
+    for name in series_dirs:
+        folder = out_dir / name
+        settings = json.loads((folder / "settings.json").read_text())
+        summary = json.loads((folder / "summary.json").read_text())
+        deep, base = summary["deep_3dmts"], summary["3dmts"]
+        lines += [f"## {settings['series']} ({name}, first scene seed {settings['first_seed']})", "",
+                  (folder / "table3_vs_paper.md").read_text().split("\n", 2)[2].strip(), "",
+                  f"- Deep-3DMTS final occlusion ≤ {100 * UNOCCLUDED_FINAL:g} %: {deep['final_occlusion_le_5pct']} of {deep['trials']} "
+                  f"(baseline {base['final_occlusion_le_5pct']})",
+                  f"- final/start fruit size, ratio of the means: Deep-3DMTS {deep['final_over_start_of_means']:.1f}, "
+                  f"baseline {base['final_over_start_of_means']:.1f} (paper, Series 2: {SERIES2_GROWTH[0]} / {SERIES2_GROWTH[1]}); "
+                  f"mean of the per-trial ratios {deep['final_over_start_mean']:.1f} / {base['final_over_start_mean']:.1f}",
+                  f"- stop reasons: Deep-3DMTS {deep['stop_reasons']}, baseline {base['stop_reasons']}", ""]
+        for figure in sorted(folder.glob("fig*.png")):
+            lines += [f"![{figure.stem}]({name}/{figure.name})", ""]
+    return write_text("\n".join(lines) + "\n", out_dir / "report.md")

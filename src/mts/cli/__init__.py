@@ -1,0 +1,1 @@
+"""The command line: Hydra's entry point around the experiments, its callbacks, one-line errors."""

@@ -1,0 +1,1 @@
+"""The config schemas and where the YAML lives (no torch, no pybullet)."""

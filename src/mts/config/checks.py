@@ -1,0 +1,54 @@
+"""The range checks of the config schemas: each failure is one line naming the full key."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from mts.core.errors import UserError
+
+
+class ConfigError(UserError, ValueError):
+    """A config value is of the wrong type, unknown, or outside its allowed range."""
+
+    exit_code = 2
+
+
+def require(ok: bool, key: str, value: Any, rule: str) -> None:
+    if not ok:
+        raise ConfigError(f"{key}={value!r} is invalid: {rule}")
+
+
+def positive(value: float, key: str) -> None:
+    require(value > 0, key, value, "must be > 0")
+
+
+def vector(value: list[float], key: str, length: int = 3) -> None:
+    require(len(value) == length, key, list(value), f"must have {length} numbers")
+
+
+def interval(value: list[float], key: str, lo: float = -math.inf, hi: float = math.inf) -> None:
+    require(len(value) == 2, key, list(value), "must be [low, high]")
+    require(value[0] <= value[1], key, list(value), "low must not exceed high")
+    require(lo <= value[0] and value[1] <= hi, key, list(value), f"must lie within [{lo}, {hi}]")
+
+
+def unit_interval(value: float, key: str, open_low: bool = False, open_high: bool = False) -> None:
+    low_ok = value > 0 if open_low else value >= 0
+    high_ok = value < 1 if open_high else value <= 1
+    span = ("(" if open_low else "[") + "0, 1" + (")" if open_high else "]")
+    require(low_ok and high_ok, key, value, f"must lie in {span}")
+
+
+def workers_in_range(value: int, key: str) -> None:
+    require(0 <= value <= 256, key, value, "must lie in [0, 256] (0 = one per available CPU)")
+
+
+def creatable_dir(path: Path) -> bool:
+    """The folder exists and is writable, or its nearest existing ancestor is a writable folder."""
+    path = path.absolute()
+    while not path.exists():
+        path = path.parent
+    return path.is_dir() and os.access(path, os.W_OK | os.X_OK)

@@ -1,0 +1,15 @@
+"""Where the Hydra YAML lives, and which experiments exist (no other dependencies).
+
+The YAML ships inside the package (`mts/conf/`), so an installed copy finds it from any
+folder; the repository's top-level `conf` is a link to it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
+
+
+def available_experiments() -> list[str]:
+    return sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))

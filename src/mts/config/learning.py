@@ -1,0 +1,155 @@
+"""Schemas of the learning pipeline: dataset, model, training, evaluation, bench and paths."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from mts.config.checks import ConfigError, creatable_dir, interval, require, unit_interval, workers_in_range
+
+
+@dataclass
+class DatasetConfig:
+    n_trajectories: int  # eligible 3DMTS trajectories to record (paper: 55)
+    seed: int  # first scene seed of the data; evaluation seeds must never reach this range
+    # Samples per trajectory (paper: 30) = the first step + n_early + n_middle + n_last.
+    samples_per_trajectory: int
+    early_steps: list[int]  # 1-based step window the early samples are drawn from (paper: 2-15)
+    n_early: int
+    n_middle: int
+    n_last: int
+    val_fraction: float  # share of the validation split (paper: 0.3)
+    split_by: str  # sample: at random over samples (paper); trajectory: whole trajectories
+    workers: int  # simulation worker processes, 0 = one per available CPU; the dataset is the same for any number
+
+    def check(self, key: str) -> None:
+        require(1 <= self.n_trajectories <= 100000, f"{key}.n_trajectories", self.n_trajectories,
+                 "must lie in [1, 100000]")
+        require(self.seed >= 0, f"{key}.seed", self.seed, "must be >= 0")
+        require(self.samples_per_trajectory >= 2, f"{key}.samples_per_trajectory",
+                 self.samples_per_trajectory, "must be >= 2")
+        interval(self.early_steps, f"{key}.early_steps", 2)
+        for name in ("n_early", "n_middle", "n_last"):
+            require(getattr(self, name) >= 0, f"{key}.{name}", getattr(self, name), "must be >= 0")
+        window = self.early_steps[1] - self.early_steps[0] + 1
+        require(self.n_early <= window, f"{key}.n_early", self.n_early,
+                 f"must not exceed the {window} steps of {key}.early_steps")
+        total = 1 + self.n_early + self.n_middle + self.n_last
+        require(total == self.samples_per_trajectory, f"{key}.samples_per_trajectory",
+                 self.samples_per_trajectory,
+                 f"must equal 1 + n_early + n_middle + n_last = {total}")
+        unit_interval(self.val_fraction, f"{key}.val_fraction", open_low=True, open_high=True)
+        require(self.split_by in ("sample", "trajectory"), f"{key}.split_by", self.split_by,
+                 "must be 'sample' or 'trajectory'")
+        workers_in_range(self.workers, f"{key}.workers")
+
+
+@dataclass
+class ModelConfig:
+    n_outputs: int  # regressed values: 3 = (grad_x, grad_y, grad_z)
+    pretrained: str  # auto: ImageNet weights if found locally, else random init; true: required; false: never
+    weights_path: str | None  # an explicit ResNet18 ImageNet weight file; null = the torch hub cache
+    input_size: int  # the CNN input, px (images are resized to it)
+
+    def __post_init__(self) -> None:
+        # YAML and the command line read true/false as booleans; the schema keeps the words.
+        self.pretrained = str(self.pretrained).lower()
+
+    def check(self, key: str) -> None:
+        require(1 <= self.n_outputs <= 3, f"{key}.n_outputs", self.n_outputs, "must lie in [1, 3]")
+        require(self.pretrained in ("auto", "true", "false"), f"{key}.pretrained", self.pretrained,
+                 "must be auto, true or false")
+        require(32 <= self.input_size <= 1024, f"{key}.input_size", self.input_size, "must lie in [32, 1024]")
+        if self.pretrained == "true":
+            from mts.core.weights_files import find_weights, missing_weights_message
+
+            try:
+                find_weights("true", self.weights_path)
+            except FileNotFoundError:
+                raise ConfigError(f"{key}.pretrained=true: {missing_weights_message(self.weights_path)}") from None
+
+
+@dataclass
+class TrainConfig:
+    epochs: int  # paper Table 2: 50 (search range 25-100)
+    batch_size: int  # 64 (40-128)
+    lr: float  # 1e-5 (1e-7 to 1e-3)
+    momentum: float
+    lr_decay_epoch: int  # the lr is multiplied by lr_decay_factor after this many epochs
+    lr_decay_factor: float
+    jitter_px: int  # random translation of training images, px (0-10)
+    precision: str  # auto: bf16-mixed where the hardware does it well, else 32-true
+    seed: int
+    dataset_dir: str | None  # train on this existing dataset folder instead of generating one
+    limit_train_batches: float  # < 1 for smoke runs: fraction of batches per epoch
+    limit_val_batches: float
+
+    def check(self, key: str) -> None:
+        require(1 <= self.epochs <= 10000, f"{key}.epochs", self.epochs, "must lie in [1, 10000]")
+        require(1 <= self.batch_size <= 4096, f"{key}.batch_size", self.batch_size, "must lie in [1, 4096]")
+        require(0 < self.lr < 1, f"{key}.lr", self.lr, "must lie in (0, 1)")
+        unit_interval(self.momentum, f"{key}.momentum", open_high=True)
+        require(self.lr_decay_epoch >= 1, f"{key}.lr_decay_epoch", self.lr_decay_epoch, "must be >= 1")
+        unit_interval(self.lr_decay_factor, f"{key}.lr_decay_factor", open_low=True)
+        require(0 <= self.jitter_px <= 64, f"{key}.jitter_px", self.jitter_px, "must lie in [0, 64]")
+        require(self.precision in ("auto", "bf16-mixed", "32-true"), f"{key}.precision", self.precision,
+                 "must be auto, bf16-mixed or 32-true")
+        require(self.seed >= 0, f"{key}.seed", self.seed, "must be >= 0")
+        if self.dataset_dir is not None:
+            require((Path(self.dataset_dir) / "samples.csv").is_file(), f"{key}.dataset_dir", self.dataset_dir,
+                     "must be a dataset folder holding samples.csv")
+        unit_interval(self.limit_train_batches, f"{key}.limit_train_batches", open_low=True)
+        unit_interval(self.limit_val_batches, f"{key}.limit_val_batches", open_low=True)
+
+
+@dataclass
+class EvaluationConfig:
+    series: str  # series1 (Table 1 start) or series2 (random start offset)
+    # Uniform offset on each start coordinate of the evaluation trials only (Series 2:
+    # [-0.05, 0.05]); the training data always starts where scene.start_offset says.
+    start_offset: list[float]
+    examples: list[int]  # trials shown as Ex 1-4 in Table 3 and Fig. 4 (Series 1)
+    checkpoint: str | None  # evaluate this trained checkpoint instead of the cached pipeline model
+    grad_window: int  # N of the running-mean stop rule for Deep-3DMTS (reference doc: 3)
+    device: str  # where the CNN runs: auto (GPU if present), cpu or cuda
+    workers: int  # trial worker processes, 0 = one per available CPU (1 with a GPU); results are the same for any number
+
+    def check(self, key: str) -> None:
+        require(self.series in ("series1", "series2"), f"{key}.series", self.series,
+                 "must be series1 or series2")
+        interval(self.start_offset, f"{key}.start_offset")
+        require(all(e >= 0 for e in self.examples), f"{key}.examples", list(self.examples),
+                 "trial indices must be >= 0")
+        if self.checkpoint is not None:
+            require(Path(self.checkpoint).is_file(), f"{key}.checkpoint", self.checkpoint,
+                     "must be an existing checkpoint file")
+        require(self.grad_window >= 1, f"{key}.grad_window", self.grad_window, "must be >= 1")
+        require(self.device in ("auto", "cpu", "cuda"), f"{key}.device", self.device,
+                 "must be auto, cpu or cuda")
+        workers_in_range(self.workers, f"{key}.workers")
+
+
+@dataclass
+class BenchConfig:
+    trials: int  # eligible scenes whose steps are timed for each method
+    render_repeats: int  # bare renders timed for the render limit
+    datagen_trajectories: int  # trajectories of the timed data generation runs (serial, 2 workers)
+    train_batches: int  # training batches timed in the Lightning and bare loops
+    series_run: str | None  # a table3_series2 run folder to read stage times from; null = run it
+
+    def check(self, key: str) -> None:
+        for name in ("trials", "render_repeats", "datagen_trajectories", "train_batches"):
+            require(getattr(self, name) >= 1, f"{key}.{name}", getattr(self, name), "must be >= 1")
+        if self.series_run is not None:
+            require((Path(self.series_run) / "stages.json").is_file(), f"{key}.series_run", self.series_run,
+                     "must be a series run folder holding stages.json")
+
+
+@dataclass
+class PathsConfig:
+    cache_dir: str
+
+    def check(self, key: str) -> None:
+        require(bool(self.cache_dir), f"{key}.cache_dir", self.cache_dir, "must not be empty")
+        require(creatable_dir(Path(self.cache_dir)), f"{key}.cache_dir", self.cache_dir,
+                 "must be a writable folder (or creatable inside one)")

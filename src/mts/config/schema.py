@@ -1,0 +1,96 @@
+"""The root config schema and its validation.
+
+Hydra composes the YAML under `mts/conf/`; `validate_config` then merges the result onto these
+dataclasses (wrong types and unknown keys fail there) and checks every range. Every failure is
+a single-line `ConfigError` naming the full key, raised before any simulation or file writing.
+Values live in the YAML files only (the schemas have no defaults), so there is one source.
+The schemas are not registered in Hydra's ConfigStore on purpose: Hydra reports its own
+compose-time errors over several lines, and we want one line for every bad value. The Trainer,
+its callbacks and loggers are free-form `_target_` nodes that Lightning checks when they are
+built. No module here imports torch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf, open_dict, read_write
+from omegaconf.errors import OmegaConfBaseException
+
+from mts.config.checks import ConfigError, require
+from mts.config.learning import (BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig, PathsConfig,
+                                 TrainConfig)
+from mts.config.world import (CameraConfig, ControllerConfig, RendererConfig, SceneConfig, SegmentationConfig,
+                              TrialsConfig)
+
+__all__ = ["ConfigError", "RootConfig", "validate_config", "CameraConfig", "ControllerConfig", "RendererConfig",
+           "SceneConfig", "SegmentationConfig", "TrialsConfig", "BenchConfig", "DatasetConfig",
+           "EvaluationConfig", "ModelConfig", "PathsConfig", "TrainConfig"]
+
+TASKS = ("baseline", "datagen", "finetune", "series", "paper", "bench")
+
+
+def _targets(nodes: dict[str, Any], key: str) -> None:
+    """Every entry of a logger or callback group is a node that names its class."""
+    for name, node in nodes.items():
+        require(isinstance(node, dict) and "_target_" in node, f"{key}.{name}", node,
+                "must be a node with a _target_ (the class to build)")
+
+
+@dataclass
+class RootConfig:
+    task: str
+    scene: SceneConfig
+    camera: CameraConfig
+    renderer: RendererConfig
+    segmentation: SegmentationConfig
+    controller: ControllerConfig
+    trials: TrialsConfig
+    dataset: DatasetConfig
+    model: ModelConfig
+    train: TrainConfig
+    trainer: dict[str, Any]  # lightning.pytorch.Trainer arguments (`_target_` node)
+    callbacks: dict[str, Any]  # name -> Lightning callback node
+    logger: dict[str, Any]  # name -> Lightning logger node
+    evaluation: EvaluationConfig
+    bench: BenchConfig
+    paths: PathsConfig
+    progress: bool  # progress bars on stderr
+    paper_series: list[str]  # for task=paper: the experiment files of the series to run
+
+    def check_paper(self) -> None:
+        from mts.config.files import available_experiments
+
+        known = available_experiments()
+        for name in self.paper_series:
+            require(name in known, "paper_series", name, f"must name experiments among {', '.join(known)}")
+
+    def check(self) -> None:
+        require(self.task in TASKS, "task", self.task, f"must be one of {', '.join(TASKS)}")
+        for name in ("scene", "camera", "renderer", "segmentation", "controller", "trials", "dataset",
+                     "model", "train", "evaluation", "bench", "paths"):
+            getattr(self, name).check(name)
+        require("_target_" in self.trainer, "trainer", sorted(self.trainer), "must name its class in _target_")
+        _targets(self.callbacks, "callbacks")
+        _targets(self.logger, "logger")
+        require("csv" in self.logger, "logger", sorted(self.logger),
+                "must keep the csv logger (metrics.csv feeds Fig. 3, metrics.json and resumes)")
+        self.check_paper()
+
+
+def validate_config(cfg: DictConfig | dict) -> RootConfig:
+    """Type-check and range-check a composed config; return it as typed dataclasses."""
+    raw = OmegaConf.create(cfg) if isinstance(cfg, dict) else cfg.copy()
+    if "hydra" in raw:
+        with read_write(raw), open_dict(raw):
+            del raw["hydra"]
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(RootConfig), raw)
+        root: RootConfig = OmegaConf.to_object(merged)  # type: ignore[assignment]
+    except OmegaConfBaseException as err:
+        key = getattr(err, "full_key", None) or "config"
+        message = str(getattr(err, "msg", err)).splitlines()[0]
+        raise ConfigError(f"{key}: {message}") from None
+    root.check()
+    return root

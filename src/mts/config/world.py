@@ -1,0 +1,167 @@
+"""Schemas of the simulated world and the servo: scene, camera, renderer, segmentation,
+controller and the eligible trials (paper Table 1 and the 3DMTS reference)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mts.config.checks import interval, positive, require, unit_interval, vector
+
+
+@dataclass
+class FruitConfig:
+    position: list[float]
+    width: float  # across the shoulders, m
+    height: float  # m
+    lobes: int
+    lobe_depth: float  # relative radial depth of the lobes
+    color: list[float]
+    stem_color: list[float]
+    stalk: bool  # a vertical plant stalk behind the fruit, for a less bare image
+
+    def check(self, key: str) -> None:
+        vector(self.position, f"{key}.position")
+        positive(self.width, f"{key}.width")
+        positive(self.height, f"{key}.height")
+        require(self.lobes >= 0, f"{key}.lobes", self.lobes, "must be >= 0")
+        require(0 <= self.lobe_depth < 0.5, f"{key}.lobe_depth", self.lobe_depth, "must lie in [0, 0.5)")
+        vector(self.color, f"{key}.color")
+        vector(self.stem_color, f"{key}.stem_color")
+
+
+@dataclass
+class LeafConfig:
+    reference_position: list[float]
+    length: float  # blade length, m
+    width: float  # blade width, m
+    cup: float  # how far the blade edges rise above the midrib, m
+    vertical_offset: list[float]
+    horizontal_offset: list[float]
+    angle_offset: list[float]
+    color: list[float]
+
+    def check(self, key: str) -> None:
+        vector(self.reference_position, f"{key}.reference_position")
+        positive(self.length, f"{key}.length")
+        positive(self.width, f"{key}.width")
+        require(self.cup >= 0, f"{key}.cup", self.cup, "must be >= 0")
+        interval(self.vertical_offset, f"{key}.vertical_offset")
+        interval(self.horizontal_offset, f"{key}.horizontal_offset")
+        interval(self.angle_offset, f"{key}.angle_offset", -math.pi, math.pi)
+        vector(self.color, f"{key}.color")
+
+
+@dataclass
+class SceneConfig:
+    fruit: FruitConfig
+    leaf: LeafConfig
+    start_position: list[float]
+    # Uniform offset added to each start coordinate (paper Series 2 uses [-0.05, 0.05]).
+    start_offset: list[float]
+
+    def check(self, key: str) -> None:
+        self.fruit.check(f"{key}.fruit")
+        self.leaf.check(f"{key}.leaf")
+        vector(self.start_position, f"{key}.start_position")
+        interval(self.start_offset, f"{key}.start_offset")
+
+
+@dataclass
+class CameraConfig:
+    radius: float  # paper Table 1
+    angle_step_deg: float
+    image_size: int
+    fov_deg: float
+    near: float
+    far: float
+
+    def check(self, key: str) -> None:
+        positive(self.radius, f"{key}.radius")
+        require(0 < self.angle_step_deg < 90, f"{key}.angle_step_deg", self.angle_step_deg, "must lie in (0, 90)")
+        require(32 <= self.image_size <= 2048, f"{key}.image_size", self.image_size, "must lie in [32, 2048]")
+        require(1 <= self.fov_deg <= 170, f"{key}.fov_deg", self.fov_deg, "must lie in [1, 170]")
+        positive(self.near, f"{key}.near")
+        require(self.far > self.near, f"{key}.far", self.far, f"must exceed {key}.near")
+
+
+@dataclass
+class RendererConfig:
+    backend: str  # tiny: pybullet's TinyRenderer (CPU); egl: the EGL plugin (GPU if present)
+    light_direction: list[float]
+    ambient: float
+    diffuse: float
+    specular: float
+
+    def check(self, key: str) -> None:
+        require(self.backend in ("tiny", "egl"), f"{key}.backend", self.backend, "must be 'tiny' or 'egl'")
+        vector(self.light_direction, f"{key}.light_direction")
+        for name in ("ambient", "diffuse", "specular"):
+            unit_interval(getattr(self, name), f"{key}.{name}")
+
+
+@dataclass
+class SegmentationConfig:
+    low_hue: list[int]  # OpenCV hue, 0-180
+    high_hue: list[int]  # wrap-around red band
+    min_saturation: int
+    min_value: int
+    kernel: int  # erode-then-dilate kernel, px
+    min_area_px: int  # a largest contour smaller than this means "no fruit"
+
+    def check(self, key: str) -> None:
+        interval(self.low_hue, f"{key}.low_hue", 0, 180)
+        interval(self.high_hue, f"{key}.high_hue", 0, 180)
+        require(0 <= self.min_saturation <= 255, f"{key}.min_saturation", self.min_saturation, "must lie in [0, 255]")
+        require(0 <= self.min_value <= 255, f"{key}.min_value", self.min_value, "must lie in [0, 255]")
+        require(self.kernel >= 1 and self.kernel % 2 == 1, f"{key}.kernel", self.kernel, "must be an odd number >= 1")
+        require(self.min_area_px >= 1, f"{key}.min_area_px", self.min_area_px, "must be >= 1")
+
+
+@dataclass
+class ControllerConfig:
+    w1: float  # weight of the fruit size p(x), paper eq. 1
+    w2: float  # weight of the arm mobility m(x)
+    step_gain: float  # lambda: translation = lambda * grad f (grad in 1/m)
+    grad_stop: float  # stop when the running mean of |grad f| falls below this
+    grad_window: int  # N of that running mean (5 for 3DMTS, 3 for Deep-3DMTS)
+    size_stop: float  # stop when the reference fruit size reaches this fraction
+    max_steps: int
+    orientation_gain: float  # fraction of the centroid angle corrected per step
+    min_rotation: float  # rad; smaller corrections are ignored
+
+    def check(self, key: str) -> None:
+        unit_interval(self.w1, f"{key}.w1")
+        unit_interval(self.w2, f"{key}.w2")
+        require(abs(self.w1 + self.w2 - 1.0) < 1e-9, f"{key}.w2", self.w2, f"w1 + w2 must equal 1 (w1={self.w1})")
+        positive(self.step_gain, f"{key}.step_gain")
+        require(self.grad_stop >= 0, f"{key}.grad_stop", self.grad_stop, "must be >= 0")
+        require(self.grad_window >= 1, f"{key}.grad_window", self.grad_window, "must be >= 1")
+        unit_interval(self.size_stop, f"{key}.size_stop", open_low=True)
+        require(1 <= self.max_steps <= 10000, f"{key}.max_steps", self.max_steps, "must lie in [1, 10000]")
+        unit_interval(self.orientation_gain, f"{key}.orientation_gain")
+        require(self.min_rotation >= 0, f"{key}.min_rotation", self.min_rotation, "must be >= 0")
+
+
+@dataclass
+class TrialsConfig:
+    n_trials: int
+    seed: int  # first scene seed; candidates are seed, seed + 1, ...
+    # A start is eligible when the fruit is partly, not fully, hidden by the leaf. "Not occluded"
+    # means less than min_occlusion of the fruit hidden; "fully hidden" means more than
+    # max_occlusion hidden or nothing segmentable left (simulator masks, reference camera).
+    min_occlusion: float
+    max_occlusion: float
+    max_candidates: int  # give up when this many seeds produced too few eligible scenes
+
+    def check(self, key: str) -> None:
+        require(1 <= self.n_trials <= 100000, f"{key}.n_trials", self.n_trials, "must lie in [1, 100000]")
+        require(self.seed >= 0, f"{key}.seed", self.seed, "must be >= 0")
+        unit_interval(self.min_occlusion, f"{key}.min_occlusion", open_high=True)
+        unit_interval(self.max_occlusion, f"{key}.max_occlusion", open_low=True)
+        require(
+            self.min_occlusion < self.max_occlusion, f"{key}.max_occlusion", self.max_occlusion,
+            f"must exceed {key}.min_occlusion",
+        )
+        require(self.max_candidates >= self.n_trials, f"{key}.max_candidates", self.max_candidates,
+                 f"must be >= {key}.n_trials")

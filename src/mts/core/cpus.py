@@ -1,0 +1,31 @@
+"""How many CPUs this job may use, and how many worker processes that makes.
+
+The count comes from the CPUs this process may run on (`os.sched_getaffinity`: SLURM and
+containers restrict it, `os.cpu_count` does not), divided among the jobs of a parallel sweep
+that run side by side on one machine (the command line sets that share once per job).
+"""
+
+from __future__ import annotations
+
+import os
+
+_parallel_jobs = 1
+
+
+def share_with_parallel_jobs(n_jobs: int) -> None:
+    """This job runs beside n_jobs - 1 others on the same CPUs (a local parallel sweep)."""
+    global _parallel_jobs
+    _parallel_jobs = max(1, int(n_jobs))
+
+
+def available_cpus() -> int:
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        cpus = os.cpu_count() or 1
+    return max(1, cpus // _parallel_jobs)
+
+
+def worker_count(requested: int, jobs: int) -> int:
+    """`requested` processes, 0 = one per available CPU; never more than there are jobs."""
+    return max(1, min(requested or available_cpus(), jobs))

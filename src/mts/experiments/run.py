@@ -1,0 +1,34 @@
+"""The experiments users run, by task: a composed config in, the task's run, a float out (for
+sweepers). Each runner's module is imported only when its task runs."""
+
+from __future__ import annotations
+
+import importlib
+import logging
+from pathlib import Path
+
+from omegaconf import DictConfig
+
+from mts.config.schema import validate_config
+
+log = logging.getLogger("mts")
+
+RUNNERS = {  # task -> (module, function(RootConfig, out_dir) -> float)
+    "baseline": ("mts.experiments.baseline", "run_baseline"),
+    "datagen": ("mts.experiments.datagen", "run_datagen"),
+    "finetune": ("mts.experiments.finetune", "run_finetune"),
+    "series": ("mts.experiments.series", "run_series"),
+    "bench": ("mts.experiments.bench", "run_bench"),
+}
+
+
+def run(cfg: DictConfig, out_dir: Path, overrides: list[str] = ()) -> float:
+    root = validate_config(cfg)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    log.info("task %s -> %s", root.task, out_dir)
+    if root.task == "paper":  # composes one config per series, so it needs the raw config
+        from mts.experiments.paper import run_paper
+
+        return run_paper(cfg, out_dir, list(overrides))
+    module, function = RUNNERS[root.task]
+    return getattr(importlib.import_module(module), function)(root, out_dir)

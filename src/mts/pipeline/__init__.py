@@ -1,0 +1,1 @@
+"""The pipeline stages (dataset, trained model, evaluation) and the records they write."""

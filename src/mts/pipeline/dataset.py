@@ -1,0 +1,77 @@
+"""The training data stage (paper section 3.1): a cached dataset folder for the config.
+
+The entry's key covers every value that changes the dataset's bytes and the format version.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+from mts.config.schema import RootConfig
+from mts.core.cache import CacheEntry, fingerprint
+from mts.pipeline.dataset_assembly import assemble, rendered_views
+from mts.pipeline.dataset_simulation import simulate
+
+log = logging.getLogger(__name__)
+
+# Bump when the folder layout, the sampling rule or the rendering changes. 2: observations come
+# from a world that does nothing else, and every image is independent of the renders before it.
+FORMAT_VERSION = 2
+REBUILD = "python -m mts.experiments +experiment=datagen"
+
+
+def content_config(cfg: RootConfig) -> dict:
+    """Every config value that changes the dataset's bytes (not workers, not progress)."""
+    content = {name: asdict(getattr(cfg, name))
+               for name in ("scene", "camera", "renderer", "segmentation", "controller", "dataset")}
+    content["dataset"].pop("workers")
+    content["eligibility"] = {"min_occlusion": cfg.trials.min_occlusion, "max_occlusion": cfg.trials.max_occlusion}
+    return content
+
+
+def dataset_fingerprint(cfg: RootConfig) -> str:
+    return fingerprint({"format": FORMAT_VERSION, **content_config(cfg)})
+
+
+def ensure_dataset(cfg: RootConfig) -> tuple[Path, bool]:
+    """The dataset folder for this config, checked against its manifest or built. Returns
+    (path, cache hit)."""
+    key = dataset_fingerprint(cfg)
+    entry = CacheEntry(Path(cfg.paths.cache_dir), "datasets", key, REBUILD)
+    if not entry.is_complete():
+        with entry.locked():
+            if not entry.is_complete():  # else another process finished it while we waited
+                _build(cfg, entry)
+                return entry.final, False
+            entry.discard_work()
+    return entry.verify(), True
+
+
+def _build(cfg: RootConfig, entry: CacheEntry) -> None:
+    target, work = entry.start()
+    resumed = len(list(work.glob("seeds/*/done.json")))
+    if resumed:
+        log.info("resuming dataset %s: %d seeds already simulated", entry.key, resumed)
+    t0 = time.perf_counter()
+    selector = simulate(cfg, work)
+    meta = {"fingerprint": entry.key, "format": FORMAT_VERSION, "config": content_config(cfg),
+            "rendered_views": rendered_views(selector.scanned())}
+    n_samples = assemble(cfg, work, target, selector.chosen, selector.skipped, meta)
+    wall = time.perf_counter() - t0
+    entry.publish()
+    log.info("dataset %s: %d trajectories, %d samples, skipped %s; %.1f s, %.1f samples/s", entry.key,
+             len(selector.chosen), n_samples, dict(sorted(selector.skipped.items())), wall, n_samples / wall)
+
+
+def read_dataset_meta(dataset_dir: Path) -> dict:
+    """dataset.json of a dataset folder, or a one-line error if the folder is not a dataset."""
+    from mts.core.errors import UserError
+
+    try:
+        return json.loads((dataset_dir / "dataset.json").read_text())
+    except (OSError, ValueError) as err:
+        raise UserError(f"{dataset_dir} is not a dataset folder (dataset.json: {err.__class__.__name__})") from None

@@ -1,0 +1,149 @@
+"""Simulating candidate seeds for the training data (paper section 3.1).
+
+Candidate scene seeds dataset.seed, dataset.seed + 1, ... are simulated (in worker processes if
+asked) and each finished seed is stored at once in the entry's work folder, so an interrupted
+run resumes where it stopped. The dataset uses the first n_trajectories eligible seeds in seed
+order, which makes it independent of the number of workers and of interruptions.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from collections import Counter
+from concurrent.futures import FIRST_COMPLETED, wait
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tqdm import tqdm
+
+from mts.config.schema import RootConfig
+from mts.control.episode import run_episode
+from mts.control.methods import array_source
+from mts.control.stopping import FRUIT_LOST
+from mts.core.cpus import worker_count
+from mts.core.errors import UserError
+from mts.core.files import write_bytes, write_text
+from mts.core.pools import spawn_pool
+from mts.sim.scenarios import eligibility, scene_for_seed
+from mts.vision.segmentation import FruitSegmenter
+
+TOO_SHORT = "too_short"
+LOST_FRUIT = "lost_fruit"
+
+
+def min_records(cfg: RootConfig) -> int:
+    """Shortest trajectory (in recorded steps) the sampling rule can draw from: 30 for the paper."""
+    d = cfg.dataset
+    return max(d.samples_per_trajectory, d.early_steps[1] + d.n_middle + d.n_last)
+
+
+def seed_folder(work: Path, seed: int) -> Path:
+    return work / "seeds" / f"{seed:07d}"
+
+
+def record_candidate(cfg: RootConfig, seed: int, work: Path) -> dict:
+    """Simulate one seed and store the result in work/seeds/<seed>/; reuse it if already there."""
+    folder = seed_folder(work, seed)
+    done = folder / "done.json"
+    if done.exists():
+        return json.loads(done.read_text())
+    shutil.rmtree(folder, ignore_errors=True)  # a seed cut off half-way starts over
+    folder.mkdir(parents=True)
+    with scene_for_seed(cfg, seed) as scene:
+        reason, occlusion = eligibility(cfg, scene, FruitSegmenter(cfg.segmentation))
+        summary = {"seed": seed, "reason": reason, "start_occlusion": occlusion, "steps": 0}
+        if reason is None:
+            result = run_episode(scene.render, array_source(cfg), scene.layout.start, cfg.controller, cfg.camera,
+                                 cfg.controller.grad_window, keep_images=True)
+            records = result.records
+            summary.update(steps=result.steps, stop_reason=result.stop_reason)
+            if result.stop_reason == FRUIT_LOST:
+                summary["reason"] = LOST_FRUIT
+            elif len(records) < min_records(cfg):
+                summary["reason"] = TOO_SHORT
+            else:
+                for rec in records:
+                    ok, png = cv2.imencode(".png", cv2.cvtColor(rec.image, cv2.COLOR_RGB2BGR))
+                    write_bytes(png.tobytes(), folder / f"s{rec.step:03d}.png")
+                np.savez(folder / "steps.npz",
+                         position=np.array([r.pose.position for r in records]),
+                         quaternion=np.array([r.pose.quaternion_xyzw() for r in records]),
+                         fruit_size=np.array([r.fruit_size for r in records]),
+                         grad=np.array([r.grad for r in records]),
+                         drot=np.array([r.rotation[:2] for r in records]))
+    write_text(json.dumps(summary, sort_keys=True), done)
+    return summary
+
+
+def _record_job(args: tuple[RootConfig, int, Path]) -> dict:
+    return record_candidate(*args)
+
+
+class SeedSelector:
+    """Tracks results by seed and knows when the seed-ordered prefix holds enough eligible ones."""
+
+    def __init__(self, cfg: RootConfig, bar: tqdm) -> None:
+        self.first, self.target, self.bar = cfg.dataset.seed, cfg.dataset.n_trajectories, bar
+        self.limit = self.first + cfg.trials.max_candidates
+        self.results: dict[int, dict] = {}
+        self.next_seed = self.first  # next seed to hand out
+        self._scanned = self.first  # results before this seed are counted
+        self.chosen: list[dict] = []
+        self.skipped: Counter = Counter()
+
+    def take_seed(self) -> int:
+        if self.next_seed >= self.limit:
+            raise UserError(
+                f"only {len(self.chosen)} of {self.target} eligible trajectories among "
+                f"{self.limit - self.first} seeds (skipped: {dict(self.skipped)}); "
+                "raise trials.max_candidates or check the scene sizes")
+        self.next_seed += 1
+        return self.next_seed - 1
+
+    def add(self, summary: dict) -> None:
+        self.results[summary["seed"]] = summary
+        while not self.done and self._scanned in self.results:
+            result = self.results[self._scanned]
+            if result["reason"] is None:
+                self.chosen.append(result)
+                self.bar.update(1)
+            else:
+                self.skipped[result["reason"]] += 1
+            self._scanned += 1
+            self.bar.set_postfix(skipped=sum(self.skipped.values()))
+
+    @property
+    def done(self) -> bool:
+        return len(self.chosen) >= self.target
+
+    def scanned(self) -> list[dict]:
+        """Summaries of the seed-ordered prefix that made the dataset (workers' extras excluded)."""
+        return [self.results[seed] for seed in range(self.first, self._scanned)]
+
+
+def simulate(cfg: RootConfig, work: Path) -> SeedSelector:
+    """Run candidate seeds until enough eligible trajectories are stored in `work`."""
+    bar = tqdm(total=cfg.dataset.n_trajectories, desc="eligible trajectories", unit="traj",
+               disable=not cfg.progress, dynamic_ncols=True)
+    selector = SeedSelector(cfg, bar)
+    workers = worker_count(cfg.dataset.workers, cfg.trials.max_candidates)
+    try:
+        if workers == 1:
+            while not selector.done:
+                selector.add(record_candidate(cfg, selector.take_seed(), work))
+        else:
+            with spawn_pool(workers) as pool:
+                pending = set()
+                while not selector.done:
+                    while len(pending) < workers:
+                        pending.add(pool.submit(_record_job, (cfg, selector.take_seed(), work)))
+                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for future in finished:
+                        selector.add(future.result())
+                for future in pending:
+                    future.cancel()
+    finally:
+        bar.close()
+    return selector

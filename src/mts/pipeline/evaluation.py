@@ -1,0 +1,111 @@
+"""The evaluation stage (paper section 4): both methods on each eligible evaluation scene.
+
+Trials run in this process or in spawned worker processes; a trial's scene follows from its
+seed alone and its images from the scene and the poses alone, so any number of workers records
+the same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from collections import Counter
+from concurrent.futures import as_completed
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
+from tqdm import tqdm
+
+from mts.config.schema import RootConfig
+from mts.control.methods import compared_methods
+from mts.core.cpus import available_cpus, worker_count
+from mts.core.errors import UserError
+from mts.core.files import write_bytes
+from mts.core.pools import spawn_pool
+from mts.pipeline.records import TrialRecord, run_trial
+from mts.sim.scenarios import Trial, TrialSpec, eligible_specs, eligible_trials
+
+log = logging.getLogger(__name__)
+
+
+def training_seeds(run_config: dict, cache_dir: Path) -> set[int]:
+    """Scene seeds of the data the model was trained on (from the checkpoint, else its dataset)."""
+    if "dataset_scene_seeds" in run_config:
+        return set(run_config["dataset_scene_seeds"])
+    meta = cache_dir / "datasets" / run_config["dataset_fingerprint"] / "dataset.json"
+    if not meta.exists():
+        raise UserError("cannot check evaluation seeds against the training data: the checkpoint "
+                        f"names no scene seeds and its dataset {meta.parent} is not in the cache")
+    return set(json.loads(meta.read_text())["scene_seeds"])
+
+
+def resolve_device(choice: str) -> str:
+    import torch
+
+    if choice == "auto":
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    return choice
+
+
+def evaluation_config(cfg: RootConfig) -> RootConfig:
+    """The evaluation scenes may start elsewhere than the training data did (Series 2)."""
+    return replace(cfg, scene=replace(cfg.scene, start_offset=list(cfg.evaluation.start_offset)))
+
+
+def evaluate_trial(cfg: RootConfig, methods: list, trial: Trial, out_dir: Path) -> TrialRecord:
+    """Both methods from the trial's start; writes the start image and closes the trial's scene."""
+    with trial.scene as scene:
+        ok, png = cv2.imencode(".png", cv2.cvtColor(scene.render(scene.layout.start), cv2.COLOR_RGB2BGR))
+        write_bytes(png.tobytes(), out_dir / "start_images" / f"trial_{trial.index:02d}.png")
+        return run_trial(cfg, trial, methods)
+
+
+_worker: tuple[RootConfig, list] | None = None  # a trial worker's config and methods, set up once
+
+
+def _start_trial_worker(cfg: RootConfig, checkpoint: Path, device: str, threads: int) -> None:
+    import torch
+
+    from mts.models.predictor import CnnPredictor
+
+    global _worker
+    # A share of the cores each. The CNN's outputs did not change with its thread count here
+    # (tested: two one-thread workers give the serial run's bytes).
+    torch.set_num_threads(threads)
+    _worker = cfg, compared_methods(cfg, CnnPredictor(checkpoint, device))
+
+
+def _trial_job(spec: TrialSpec, out_dir: Path) -> TrialRecord:
+    cfg, methods = _worker
+    return evaluate_trial(cfg, methods, spec.build(cfg), out_dir)
+
+
+def evaluate_trials(cfg: RootConfig, predictor, checkpoint: Path, device: str, forbidden: set[int],
+                    skipped: Counter, out_dir: Path) -> TrialRecord:
+    """Every eligible trial's rows, in trial order, run here or in worker processes."""
+    n_trials = cfg.trials.n_trials
+    (out_dir / "start_images").mkdir(parents=True, exist_ok=True)
+    bar = tqdm(total=n_trials, desc=f"{cfg.evaluation.series} trials", unit="trial", disable=not cfg.progress,
+               dynamic_ncols=True)
+    # One process on a GPU, which the processes would only share.
+    workers = 1 if device == "cuda" else worker_count(cfg.evaluation.workers, n_trials)
+    record = TrialRecord()
+    try:
+        if workers == 1:
+            methods = compared_methods(cfg, predictor)
+            for trial in eligible_trials(cfg, cfg.trials.seed, skipped, n_trials, forbidden):
+                record.extend(evaluate_trial(cfg, methods, trial, out_dir))
+                bar.update(1)
+            return record
+        specs = eligible_specs(cfg, cfg.trials.seed, skipped, n_trials, forbidden)
+        threads = max(1, available_cpus() // workers)
+        with spawn_pool(workers, _start_trial_worker, (cfg, checkpoint, device, threads)) as pool:
+            futures = [pool.submit(_trial_job, spec, out_dir) for spec in specs]
+            for _ in as_completed(futures):
+                bar.update(1)
+            for future in futures:
+                record.extend(future.result())
+        return record
+    finally:
+        bar.close()

@@ -1,0 +1,82 @@
+"""The rows a trial writes to trials.csv, trajectories.csv and timings.csv."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from mts.config.schema import RootConfig
+from mts.control.episode import EpisodeResult, Method, run_methods
+from mts.sim.scenarios import Trial
+
+
+@dataclass
+class TrialRecord:
+    trials: list[dict] = field(default_factory=list)
+    trajectories: list[dict] = field(default_factory=list)
+    timings: list[dict] = field(default_factory=list)
+
+    def extend(self, other: "TrialRecord") -> None:
+        self.trials += other.trials
+        self.trajectories += other.trajectories
+        self.timings += other.timings
+
+
+def run_trial(cfg: RootConfig, trial: Trial, methods: list[Method]) -> TrialRecord:
+    """Every method from the trial's start in its scene, and the rows they make."""
+    scene = trial.scene
+    record = TrialRecord()
+    for result in run_methods(scene.render, methods, scene.layout.start, cfg.controller, cfg.camera):
+        record.trials.append(trial_row(trial, result, scene.occlusion(result.final_pose)))
+        record.trajectories += trajectory_rows(trial.index, result)
+        record.timings += timing_rows(trial.index, result)
+    return record
+
+
+def trial_row(trial: Trial, result: EpisodeResult, final_occlusion: float) -> dict:
+    """One row of trials.csv (sizes as fractions of the image)."""
+    scene = trial.scene
+    first, last = result.records[0], result.records[-1]
+    fruit = scene.cfg.fruit.position
+    return {
+        "trial": trial.index,
+        "scene_seed": scene.layout.seed,
+        "method": result.method,
+        "steps": result.steps,
+        "stop_reason": result.stop_reason,
+        "start_size": first.fruit_size,
+        "final_size": last.fruit_size,
+        "start_occlusion": trial.start_occlusion,
+        "final_occlusion": final_occlusion,
+        "start_x": first.pose.position[0], "start_y": first.pose.position[1], "start_z": first.pose.position[2],
+        "final_x": last.pose.position[0], "final_y": last.pose.position[1], "final_z": last.pose.position[2],
+        "leaf_x": scene.layout.leaf_position[0], "leaf_y": scene.layout.leaf_position[1],
+        "leaf_z": scene.layout.leaf_position[2], "leaf_angle": scene.layout.leaf_angle,
+        "fruit_x": fruit[0], "fruit_y": fruit[1], "fruit_z": fruit[2],
+    }
+
+
+def trajectory_rows(trial_index: int, result: EpisodeResult) -> list[dict]:
+    """Rows of trajectories.csv: one per recorded step (grad NaN where the fruit was lost)."""
+    nan = float("nan")
+    rows = []
+    for rec in result.records:
+        grad = rec.grad if rec.grad is not None else [nan, nan, nan]
+        q = rec.pose.quaternion_xyzw()
+        rows.append({
+            "trial": trial_index, "method": result.method, "step": rec.step,
+            "x": rec.pose.position[0], "y": rec.pose.position[1], "z": rec.pose.position[2],
+            "qx": q[0], "qy": q[1], "qz": q[2], "qw": q[3],
+            "fruit_size": rec.fruit_size,
+            "grad_x": grad[0], "grad_y": grad[1], "grad_z": grad[2],
+            "grad_norm": nan if rec.grad is None else rec.grad_norm,
+            "drot_x": rec.rotation[0], "drot_y": rec.rotation[1],
+        })
+    return rows
+
+
+def timing_rows(trial_index: int, result: EpisodeResult) -> list[dict]:
+    """Rows of timings.csv, long format: one per step and stage, in milliseconds."""
+    return [
+        {"trial": trial_index, "method": result.method, "step": step, "stage": stage, "ms": seconds * 1e3}
+        for step, stages in enumerate(result.stage_seconds) for stage, seconds in stages.items()
+    ]

@@ -1,0 +1,82 @@
+"""The fine-tuning stage (paper section 3.2): a cached trained model for the config.
+
+The model is cached under `${paths.cache_dir}/models/<key>/`, the key covering the dataset
+fingerprint, every value that changes the weights (model, train, trainer, callbacks, logger) and
+the entry format. Training runs in the entry's partial folder; an interrupted training resumes
+from its `checkpoints/last.ckpt`, and because the data order is a function of (seed, epoch) it
+ends with the weights and metrics of an uninterrupted one. Model folder: csv/metrics.csv,
+checkpoints/{best,last}.ckpt, metrics.json, fig3_loss.png/.pdf, manifest.json.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+from mts.config.schema import RootConfig
+from mts.core.cache import CacheEntry, fingerprint
+from mts.core.weights_files import find_weights
+from mts.pipeline.dataset import ensure_dataset, read_dataset_meta
+from mts.pipeline.training_run import fit_in_best_process, resolve_precision
+
+log = logging.getLogger(__name__)
+
+FORMAT_VERSION = 2  # 2: data order from (seed, epoch), Trainer from config, manifest
+REBUILD = "python -m mts.experiments +experiment=finetune"
+MODEL_FILES = ("metrics.json", "fig3_loss.png", "fig3_loss.pdf", "csv/metrics.csv",
+               "checkpoints/best.ckpt", "checkpoints/last.ckpt")
+
+
+def model_key(cfg: RootConfig, dataset_key: str, weights: Path | None, precision: str) -> str:
+    train = {k: v for k, v in asdict(cfg.train).items() if k != "dataset_dir"}
+    return fingerprint({"format": FORMAT_VERSION, "dataset": dataset_key,
+                        "model": {**asdict(cfg.model), "weights_path": None},
+                        "weights": weights.name if weights else None, "train": train, "precision": precision,
+                        "trainer": cfg.trainer, "callbacks": cfg.callbacks, "logger": cfg.logger})
+
+
+def resolve_dataset(cfg: RootConfig) -> tuple[Path, bool]:
+    """The dataset to train on: the configured folder, or the generated/cached one."""
+    if cfg.train.dataset_dir is not None:
+        return Path(cfg.train.dataset_dir), True
+    return ensure_dataset(cfg)
+
+
+def _timed(stages: dict, name: str, build):
+    t0 = time.perf_counter()
+    path, hit = build()
+    stages[name] = {"seconds": time.perf_counter() - t0, "cache_hit": hit}
+    log.info("stage %s: %s (%s)", name, path.resolve(), "cache hit" if hit else "built")
+    return path, hit
+
+
+def ensure_model(cfg: RootConfig, stages: dict | None = None) -> tuple[Path, bool]:
+    """The trained model folder for this config, checked or trained. Returns (path, cache hit).
+
+    `stages`, if given, receives each stage's wall time and whether it hit the cache.
+    """
+    stages = {} if stages is None else stages
+    log.info("stage dataset: %s", "the configured folder" if cfg.train.dataset_dir else "generate or reuse")
+    dataset_dir, _ = _timed(stages, "dataset", lambda: resolve_dataset(cfg))
+    dataset_key = read_dataset_meta(dataset_dir)["fingerprint"]
+    weights = find_weights(cfg.model.pretrained, cfg.model.weights_path)
+    precision = resolve_precision(cfg.train.precision)
+    entry = CacheEntry(Path(cfg.paths.cache_dir), "models", model_key(cfg, dataset_key, weights, precision),
+                       REBUILD)
+
+    def build() -> tuple[Path, bool]:
+        if not entry.is_complete():
+            with entry.locked():
+                if not entry.is_complete():
+                    log.info("stage train: training model %s (%s, %s)", entry.key, precision,
+                             "ImageNet weights" if weights else "random init")
+                    work, _ = entry.start()
+                    fit_in_best_process(cfg, dataset_dir, dataset_key, weights, precision, work)
+                    return entry.publish(), False
+                entry.discard_work()
+        return entry.verify(), True
+
+    return _timed(stages, "train", build)

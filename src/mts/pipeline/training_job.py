@@ -1,0 +1,28 @@
+"""`python -m mts.pipeline.training_job JOB.json`: one training in this (child) process."""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+from pathlib import Path
+
+from mts.config.schema import validate_config
+from mts.core.errors import UserError
+from mts.pipeline.training_run import train_model
+
+
+def main(job_file: str) -> int:
+    logging.basicConfig(level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
+    job = json.loads(Path(job_file).read_text())
+    try:
+        train_model(validate_config(job["cfg"]), Path(job["dataset_dir"]), job["dataset_key"],
+                    Path(job["weights"]) if job["weights"] else None, job["precision"], Path(job["work"]))
+    except UserError as err:
+        print(f"mts: {err}", file=sys.stderr)
+        return err.exit_code
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1]))

@@ -1,0 +1,220 @@
+"""One training run in a folder: the Trainer, its callbacks and loggers built from the config,
+resumable from the folder's last.ckpt, and where it runs (this process, or a child under
+mimalloc for CPU bf16 training, the one case where that allocator pays)."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from dataclasses import asdict
+from pathlib import Path
+
+import pandas as pd
+
+from mts.config.schema import ConfigError, RootConfig
+from mts.core.allocator import active_allocator, allocator_environment, mimalloc_wanted
+from mts.core.errors import UserError
+from mts.core.files import write_csv, write_text
+
+log = logging.getLogger(__name__)
+
+
+def has_fast_bf16() -> bool:
+    """bf16 autocast pays off on GPUs with bf16 and on CPUs with AMX or AVX-512 bf16 units."""
+    import torch
+
+    if torch.cuda.is_available():
+        return torch.cuda.is_bf16_supported()
+    try:
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return False
+    return " amx_bf16" in flags or " avx512_bf16" in flags
+
+
+def resolve_precision(choice: str) -> str:
+    if choice != "auto":
+        return choice
+    return "bf16-mixed" if has_fast_bf16() else "32-true"
+
+
+def cpu_bf16(precision: str) -> bool:
+    import torch
+
+    return precision.startswith("bf16") and not torch.cuda.is_available()
+
+
+def fit_in_best_process(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: Path | None,
+                        precision: str, work: Path) -> None:
+    """`train_model` here, or for CPU bf16 training in a child process under mimalloc (same
+    results bit for bit, 1.1-1.5x faster; see mts.core.allocator)."""
+    if not (cpu_bf16(precision) and mimalloc_wanted()):
+        train_model(cfg, dataset_dir, dataset_key, weights, precision, work)
+        return
+    job = {"cfg": asdict(cfg), "dataset_dir": str(dataset_dir), "dataset_key": dataset_key,
+           "weights": str(weights) if weights else None, "precision": precision, "work": str(work)}
+    with tempfile.TemporaryDirectory(prefix="mts-train-") as tmp:
+        job_file = Path(tmp) / "job.json"
+        job_file.write_text(json.dumps(job))
+        child = subprocess.Popen([sys.executable, "-m", "mts.pipeline.training_job", str(job_file)],
+                                 env=allocator_environment("mimalloc", dict(os.environ)),
+                                 preexec_fn=_die_with_parent)
+        try:
+            code = child.wait()
+        except BaseException:
+            child.kill()
+            child.wait()
+            raise
+    if code != 0:
+        raise UserError(f"training failed in its process (exit status {code}); the messages above say why")
+
+
+def _die_with_parent() -> None:
+    """In the child, before exec: be killed when the parent dies, so a killed run leaves no
+    orphan training beside its rerun."""
+    import ctypes
+
+    PR_SET_PDEATHSIG = 1
+    ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+
+
+def build_trainer(cfg: RootConfig, work: Path, precision: str, extra_callbacks: list):
+    """The Trainer of the `trainer` group with the `callbacks` and `logger` groups' objects."""
+    from hydra.utils import instantiate
+
+    from mts.pipeline.checkpoint_io import AtomicCheckpointIO
+
+    try:
+        callbacks = [instantiate({**node, **({"dirpath": str(work / "checkpoints")} if node.get("dirpath", 1) is None
+                                             else {})}) for node in cfg.callbacks.values()]
+        loggers = [instantiate(node, save_dir=str(work)) for node in cfg.logger.values()]
+        return instantiate(cfg.trainer, precision=precision, enable_progress_bar=False,
+                           callbacks=[*callbacks, *extra_callbacks], logger=loggers,
+                           plugins=[AtomicCheckpointIO()], default_root_dir=str(work))
+    except Exception as err:  # noqa: BLE001 - Hydra wraps the class's own TypeError or ImportError
+        lines = [line for line in str(err).splitlines() if line.strip()]
+        raise ConfigError(f"trainer, callbacks or logger: {lines[-1] if lines else err}") from None
+
+
+@contextlib.contextmanager
+def quiet_lightning():
+    """Lightning's start-up notices (device summary, tips) and the data-loader advice, which do
+    not apply to in-memory tensors, stay out of the user's terminal; real warnings pass."""
+    notices = logging.getLogger("lightning.pytorch.utilities.rank_zero")
+    level = notices.level
+    notices.setLevel(logging.WARNING)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*does not have many workers.*")
+        warnings.filterwarnings("ignore", message=".*treespec, LeafSpec.*")
+        warnings.filterwarnings("ignore", message=".*Checkpoint directory .* exists and is not empty.*")
+        warnings.filterwarnings("ignore", message=".*Experiment logs directory .* exists and is not empty.*")
+        try:
+            yield
+        finally:
+            notices.setLevel(level)
+
+
+def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: Path | None,
+                precision: str, work: Path) -> dict:
+    """Train in `work` (resuming from work/checkpoints/last.ckpt); write metrics.json and Fig. 3."""
+    with quiet_lightning():  # importing Lightning warns about a deprecation inside it
+        import lightning as L
+        import torch
+
+        from mts.models.callbacks import TrainingProgress, TrainTimer
+    from mts.core.cpus import available_cpus
+    from mts.models.cpu_kernels import use_cpu_kernels
+    from mts.models.data import GradientDataModule
+    from mts.models.module import GradientRegressionModule
+    from mts.models.network import GradientRegressor
+
+    torch.set_num_threads(available_cpus())
+    L.seed_everything(cfg.train.seed, workers=True, verbose=False)
+    net = GradientRegressor(cfg.model.n_outputs)
+    if weights is not None:
+        net.load_imagenet(torch.load(weights, map_location="cpu", weights_only=True))
+    if cpu_bf16(precision):
+        use_cpu_kernels(net)  # same values, 5x faster ReLU in bf16 on the CPU
+    net = net.to(memory_format=torch.channels_last)
+    scene_seeds = json.loads((dataset_dir / "dataset.json").read_text()).get("scene_seeds", [])
+    run_config = {"model": asdict(cfg.model), "train": asdict(cfg.train), "dataset_fingerprint": dataset_key,
+                  "dataset_scene_seeds": scene_seeds, "precision": precision, "pretrained": weights is not None,
+                  "weights_file": weights.name if weights else None}
+    module = GradientRegressionModule(net, cfg.train.lr, cfg.train.momentum, cfg.train.lr_decay_epoch,
+                                      cfg.train.lr_decay_factor, run_config=run_config)
+    data = GradientDataModule(dataset_dir, cfg.train.batch_size, cfg.model.input_size, cfg.train.jitter_px,
+                              cfg.train.seed, cfg.model.n_outputs)
+    last = work / "checkpoints" / "last.ckpt"
+    earlier = _set_aside_metrics(work) if last.exists() else None
+    timer = TrainTimer()
+    skip_nan_fill_of_new_tensors()
+    if last.exists():
+        log.info("resuming training from %s", last)
+    t0 = time.perf_counter()
+    with quiet_lightning():
+        trainer = build_trainer(cfg, work, precision, [timer, *([TrainingProgress()] if cfg.progress else [])])
+        trainer.fit(module, datamodule=data, ckpt_path=str(last) if last.exists() else None)
+    wall = time.perf_counter() - t0
+    _write_metrics_csv(work, earlier)
+    metrics = summarise(work, run_config, wall, timer)
+    write_text(json.dumps(metrics, indent=2) + "\n", work / "metrics.json")
+    from mts.analysis.loss_figure import draw_loss_figure
+
+    draw_loss_figure(work)
+    return metrics
+
+
+def skip_nan_fill_of_new_tensors() -> None:
+    """Keep `deterministic=True`'s deterministic kernels without its NaN-filling of every new
+    tensor, a debugging aid for kernels that read memory they never wrote: 12 % of a training
+    step here. No kernel reads those values, so the results are the same bit for bit."""
+    import torch
+
+    torch.utils.deterministic.fill_uninitialized_memory = False
+
+
+def _set_aside_metrics(work: Path) -> pd.DataFrame | None:
+    """Lightning's CSVLogger deletes an existing metrics.csv; keep its rows for the merge."""
+    path = work / "csv" / "metrics.csv"
+    if not path.exists():
+        return None
+    frame = pd.read_csv(path)
+    path.unlink()
+    return frame
+
+
+def _write_metrics_csv(work: Path, earlier: pd.DataFrame | None) -> None:
+    """metrics.csv in one fixed format: the epochs before a resume, then the resumed ones. Written
+    the same way with or without a resume, so an interrupted training ends with the same bytes."""
+    path = work / "csv" / "metrics.csv"
+    later = pd.read_csv(path)
+    if earlier is not None:
+        later = pd.concat([earlier[earlier.epoch < later.epoch.min()], later], ignore_index=True)
+    write_csv(later, path)
+
+
+def summarise(work: Path, run_config: dict, wall: float, timer) -> dict:
+    from mts.analysis.loss_figure import epoch_table
+
+    table = epoch_table(work / "csv" / "metrics.csv")
+    final = table.iloc[-1]
+    best = table.loc[table["val/mse"].idxmin()]
+    val_keys = [c for c in table.columns if c.startswith("val/")]
+    return {
+        "final": {"epoch": int(final.epoch) + 1, "train/mse": float(final["train/mse"]),
+                  **{k: float(final[k]) for k in val_keys}},
+        "best": {"epoch": int(best.epoch) + 1, **{k: float(best[k]) for k in val_keys}},
+        "epochs": int(len(table)),
+        "train_images_per_s": timer.images / timer.seconds if timer.seconds else None,
+        "wall_s": wall, "allocator": active_allocator(),
+        "precision": run_config["precision"], "pretrained": run_config["pretrained"],
+        "weights_file": run_config["weights_file"], "dataset_fingerprint": run_config["dataset_fingerprint"],
+    }

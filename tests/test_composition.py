@@ -1,0 +1,51 @@
+"""Hydra composes every experiment: the paper's series with the user's overrides, the Trainer,
+its callbacks and loggers from config groups, and the CPU share of a parallel sweep's jobs."""
+
+import json
+
+from omegaconf import OmegaConf
+
+from conftest import TINY_DATA, TINY_TRAIN, compose_config
+from mts.cli.app import parallel_jobs
+from mts.config.schema import validate_config
+from mts.experiments.paper import series_configs
+
+
+def test_paper_series_take_group_overrides_and_deletions():
+    overrides = ["+experiment=paper", "renderer=egl", "trials.n_trials=3", "~callbacks.last_checkpoint"]
+    configs = series_configs(["table3_series1", "table3_series2"], overrides)
+    assert list(configs) == ["table3_series1", "table3_series2"]
+    for name, cfg in configs.items():
+        root = validate_config(cfg)
+        assert root.renderer.backend == "egl" and root.trials.n_trials == 3, name
+        assert list(root.callbacks) == ["best_checkpoint"], name
+    s1, s2 = (validate_config(c) for c in configs.values())
+    assert s1.evaluation.series == "series1" and s2.evaluation.start_offset == [-0.05, 0.05]
+    assert (s1.trials.seed, s2.trials.seed) == (1000, 2000)  # each series' own file still applies
+
+
+def test_trainer_callbacks_and_logger_come_from_their_groups():
+    cfg = compose_config(["+experiment=finetune", "trainer.log_every_n_steps=5", "logger=tensorboard"])
+    assert cfg.trainer["_target_"] == "lightning.pytorch.Trainer" and cfg.trainer["log_every_n_steps"] == 5
+    assert cfg.trainer["max_epochs"] == cfg.train.epochs == 50  # interpolated from the recipe
+    assert sorted(cfg.logger) == ["csv", "tensorboard"]
+    assert {n["_target_"].rsplit(".", 1)[1] for n in cfg.callbacks.values()} == {"ModelCheckpoint"}
+
+
+def test_tensorboard_logger_writes_an_offline_log(tiny_dataset, tmp_path):
+    from mts.pipeline.training import ensure_model
+
+    cfg = compose_config([*TINY_DATA, *TINY_TRAIN, "+experiment=finetune", "logger=tensorboard",
+                          f"train.dataset_dir={tiny_dataset}", f"paths.cache_dir={tmp_path}"])
+    model, _ = ensure_model(cfg)
+    assert list((model / "tensorboard").glob("events.out.tfevents.*"))
+    assert (model / "csv" / "metrics.csv").is_file()
+    assert "tensorboard" in " ".join(json.loads((model / "manifest.json").read_text())["files"])
+
+
+def test_parallel_joblib_jobs_divide_the_cpus():
+    joblib = OmegaConf.create({"_target_": "hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher",
+                               "n_jobs": 2})
+    assert parallel_jobs(joblib) == 2
+    basic = OmegaConf.create({"_target_": "hydra._internal.core_plugins.basic_launcher.BasicLauncher"})
+    assert parallel_jobs(basic) == 1

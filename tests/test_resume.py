@@ -1,0 +1,60 @@
+"""A training killed with SIGKILL in the middle of an epoch and rerun ends exactly where an
+uninterrupted training does: the same weights, the same metrics.csv bytes."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import torch
+
+from conftest import TINY_TRAIN
+
+EPOCHS = 6
+
+
+def _finetune(tiny_dataset, cache):
+    return [sys.executable, "-m", "mts.experiments", "+experiment=finetune", *TINY_TRAIN, f"train.epochs={EPOCHS}",
+            "train.jitter_px=2", "train.lr_decay_epoch=3", "progress=false", f"train.dataset_dir={tiny_dataset}",
+            f"paths.cache_dir={cache}", f"hydra.run.dir={cache}/run_{time.time_ns()}"]
+
+
+def _model(cache):
+    (model,) = [p for p in (cache / "models").iterdir() if not p.name.startswith(".")]
+    return model
+
+
+def _weights(path):
+    return torch.load(path, map_location="cpu", weights_only=True)["state_dict"]
+
+
+def test_killed_training_resumes_to_the_uninterrupted_result(tiny_dataset, tmp_path):
+    whole = tmp_path / "whole"
+    subprocess.run(_finetune(tiny_dataset, whole), cwd=tmp_path, check=True, capture_output=True)
+
+    cut = tmp_path / "cut"
+    proc = subprocess.Popen(_finetune(tiny_dataset, cut), cwd=tmp_path, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    metrics = None
+    deadline = time.time() + 300
+    while proc.poll() is None and time.time() < deadline:
+        partial = [p for p in (cut / "models").glob(".*.partial")] if (cut / "models").exists() else []
+        if partial and (partial[0] / "checkpoints" / "last.ckpt").exists():
+            metrics = partial[0] / "csv" / "metrics.csv"
+            break
+        time.sleep(0.01)
+    time.sleep(0.15)  # into the next epoch's batches
+    assert proc.poll() is None, "the training finished before it could be killed"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert metrics is not None and not any(p.name[0] != "." for p in (cut / "models").iterdir())
+    done = subprocess.run(_finetune(tiny_dataset, cut), cwd=tmp_path, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "resuming training" in done.stderr
+
+    a, b = _model(whole), _model(cut)
+    assert (a / "csv" / "metrics.csv").read_bytes() == (b / "csv" / "metrics.csv").read_bytes()
+    for name in ("last", "best"):
+        wa, wb = _weights(a / "checkpoints" / f"{name}.ckpt"), _weights(b / "checkpoints" / f"{name}.ckpt")
+        assert wa.keys() == wb.keys() and all(torch.equal(wa[k], wb[k]) for k in wa), name
