@@ -30,3 +30,5 @@ def test_bench_produces_every_figure(tmp_path):
     machine = set(bench[bench.section == "machine"].metric)
     assert {"cpu", "cores (available)", "torch", "pybullet", "precision", "allocator"} <= machine
     assert "## servo-cpu" in (out / "bench.md").read_text()
+    summary = (out / "bench_summary.md").read_text()
+    assert "Deep-3DMTS servo rate" in summary and "table3_series2 from an empty cache: total" in summary

@@ -198,3 +198,16 @@ def test_bad_training_values_fail_before_training(tmp_path, override, key):
     message = result.stderr.strip()
     assert "\n" not in message and key in message, message
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_data_order_is_a_function_of_seed_and_epoch_alone():
+    sampler = EpochShuffle(50, seed=3, jitter_px=4)
+    epochs = []
+    for epoch in (0, 1, 2):
+        sampler.set_epoch(epoch)
+        epochs.append(list(sampler))
+    assert epochs[0] != epochs[1] != epochs[2]  # a new order and new shifts every epoch
+    assert sorted(i for i, _, _ in epochs[1]) == list(range(50))
+    again = EpochShuffle(50, seed=3, jitter_px=4)
+    again.set_epoch(1)
+    assert list(again) == epochs[1] == list(again)  # no state carried from one pass to the next

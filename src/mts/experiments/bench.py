@@ -144,6 +144,35 @@ def pipeline_stages(cfg: RootConfig, results: Results) -> None:
     results.add("pipeline", "total", sum(info["seconds"] for info in stages.values()), "s")
 
 
+# The README's performance table: (label, section, metric, format), the value read from the run.
+HEADLINES = (
+    ("Deep-3DMTS servo rate (median step)", "servo-cpu", "deep_3dmts servo rate (median step)", "{:.1f} Hz"),
+    ("3DMTS servo rate (median step)", "servo-cpu", "3dmts servo rate (median step)", "{:.1f} Hz"),
+    ("Render limit, one process", "render", None, "{:.0f} renders/s"),
+    ("Data generation, serial, over the render limit", "datagen", "1 worker(s): ratio to the render limit",
+     "{:.2f}x"),
+    ("Data generation, 2 workers over serial", "datagen", "2 workers over serial", "{:.2f}x"),
+    ("Training, Lightning loop over a bare loop", "train", "Lightning over bare", "{:.2f}x"),
+    ("Training, ReLU on the bit pattern over torchvision's", "train",
+     "ReLU on the bit pattern over torchvision ReLU", "{:.2f}x"),
+    ("Training, mimalloc over glibc malloc", "train", "mimalloc over system allocator", "{:.2f}x"),
+    ("table3_series2 from an empty cache: dataset", "pipeline", "dataset", "{:.0f} s"),
+    ("table3_series2 from an empty cache: training", "pipeline", "train", "{:.0f} s"),
+    ("table3_series2 from an empty cache: evaluation", "pipeline", "evaluate", "{:.0f} s"),
+    ("table3_series2 from an empty cache: total", "pipeline", "total", "{:.0f} s"),
+)
+
+
+def headline_table(frame: pd.DataFrame) -> str:
+    """The few figures the README quotes, as a Markdown table (rows absent from this run left out)."""
+    rows = []
+    for label, section, metric, fmt in HEADLINES:
+        hits = frame[(frame.section == section) & ((frame.metric == metric) if metric else True)]
+        if len(hits):
+            rows.append({"What": label, "Value": fmt.format(float(hits.value.iloc[0]))})
+    return markdown_table(pd.DataFrame(rows))
+
+
 def run_bench(cfg: RootConfig, out_dir: Path) -> float:
     from mts.experiments.bench_training import training_speed
     from mts.pipeline.evaluation import resolve_device
@@ -171,5 +200,6 @@ def run_bench(cfg: RootConfig, out_dir: Path) -> float:
     for section, rows in frame.groupby("section", sort=False):
         sections.append(f"## {section}\n\n" + markdown_table(rows[["metric", "value", "unit"]]))
     write_text("# mts benchmark\n\n" + "\n".join(sections), out_dir / "bench.md")
+    write_text(headline_table(frame), out_dir / "bench_summary.md")
     deep = frame[frame.metric == "deep_3dmts servo rate (median step)"]
     return float(deep.value.iloc[0]) if len(deep) else float("nan")

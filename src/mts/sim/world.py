@@ -9,6 +9,7 @@ in-memory vertex arrays).
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import hashlib
 import os
 import pkgutil
@@ -29,20 +30,23 @@ _LEAF_BASE = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
 @contextlib.contextmanager
-def _quiet_stdout():
-    """Silence output written straight to file descriptor 1 by C code."""
-    sys.stdout.flush()
-    saved = os.dup(1)
+def _quiet_c_output(fd: int = 1):
+    """Silence what C code writes straight to a file descriptor (1 or 2). C's own buffer is
+    flushed while the descriptor still points at /dev/null: into a pipe or file it is not
+    line-buffered."""
+    (sys.stdout if fd == 1 else sys.stderr).flush()
+    saved = os.dup(fd)
     with open(os.devnull, "w") as devnull:
-        os.dup2(devnull.fileno(), 1)
+        os.dup2(devnull.fileno(), fd)
         try:
             yield
         finally:
-            os.dup2(saved, 1)
+            ctypes.CDLL(None).fflush(None)
+            os.dup2(saved, fd)
             os.close(saved)
 
 
-with _quiet_stdout():  # pybullet prints its build time when first imported
+with _quiet_c_output(2):  # pybullet prints its build time to stderr when first imported
     import pybullet as pb
     from pybullet_utils.bullet_client import BulletClient
 
@@ -64,7 +68,7 @@ class World:
     def __init__(self, scene: SceneConfig, camera: CameraConfig, renderer: RendererConfig,
                  leaf_position: np.ndarray, leaf_angle: float, with_leaf: bool) -> None:
         self.cfg, self.camera = scene, camera
-        with _quiet_stdout():  # pybullet's C side prints "argv[0]=" on every connect
+        with _quiet_c_output(1):  # pybullet's C side prints "argv[0]=" on every connect
             self.client = BulletClient(connection_mode=pb.DIRECT)
         self._renderer = self._select_renderer(renderer.backend)
         self._light = dict(lightDirection=list(renderer.light_direction), lightAmbientCoeff=renderer.ambient,
