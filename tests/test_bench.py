@@ -4,7 +4,6 @@ import pandas as pd
 
 from conftest import compose_raw
 from mts.core.allocator import mimalloc_library
-from mts.pipeline.training_run import cpu_bf16, resolve_precision
 from mts.experiments.run import run
 
 
@@ -25,8 +24,6 @@ def test_bench_produces_every_figure(tmp_path):
         assert expected in metrics, expected
     if mimalloc_library() is not None:
         assert "mimalloc over system allocator" in metrics
-    if cpu_bf16(resolve_precision("auto")):
-        assert "ReLU on the bit pattern over torchvision ReLU" in metrics
     machine = set(bench[bench.section == "machine"].metric)
     assert {"cpu", "cores (available)", "torch", "pybullet", "precision", "allocator"} <= machine
     assert "## servo-cpu" in (out / "bench.md").read_text()

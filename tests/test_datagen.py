@@ -55,7 +55,7 @@ def test_layout_counts_and_sampling_rule(reference):
         assert (reference / image).stat().st_size > 0
     assert meta["scene_seeds"] == sorted(meta["scene_seeds"]) and min(meta["scene_seeds"]) >= 100000
     assert (reference / "dataset_preview.png").stat().st_size > 0
-    assert not (reference / "seeds").exists() and not list(reference.parent.glob(".*.work"))  # work is gone
+    assert not (reference / "seeds").exists() and not list(reference.parent.glob(".*"))  # no work, partial or lock
 
 
 def test_same_config_gives_the_same_bytes_and_the_cache_is_reused(reference, tmp_path):

@@ -13,7 +13,6 @@ from torchvision.models import resnet18
 from conftest import TINY_DATA, TINY_TRAIN, compose_config
 from mts.experiments.finetune import run_finetune
 from mts.models.checkpoint import load_regressor
-from mts.models.cpu_kernels import ReLUOnBits, use_cpu_kernels
 from mts.models.data import (EpochShuffle, GradientDataModule, GradientImages, collate_shifted, load_images,
                              normalised_channels_last, shift_images)
 from mts.models.module import GradientRegressionModule, regression_metrics
@@ -107,50 +106,6 @@ def test_local_imagenet_weights_are_loaded_and_recorded(tiny_dataset, tmp_path):
     cfg = _config(tiny_dataset, tmp_path / "cache", "model.pretrained=true", f"model.weights_path={weights}")
     model_dir, _ = ensure_model(cfg)
     assert json.loads((model_dir / "metrics.json").read_text())["pretrained"] is True
-
-
-@pytest.mark.parametrize("dtype", [torch.bfloat16, torch.float32])
-def test_relu_on_bits_equals_relu_in_value_and_gradient(dtype):
-    x = torch.randn(4, 8, 6, 6, dtype=torch.float64).to(dtype).contiguous(memory_format=torch.channels_last)
-    x[0, 0] = 0.0
-    x[0, 1] = -0.0
-    x[1, :, 0, 0] = torch.tensor([float("inf"), -float("inf"), 1e-38, -1e-38, 3.0, -3.0, 0.5, -0.5])
-    grad = torch.randn_like(x)
-    expected_in, ours_in = x.clone().requires_grad_(), x.clone().requires_grad_()
-    expected = torch.relu(expected_in.clone())
-    ours = ReLUOnBits()(ours_in.clone())
-    assert torch.equal(ours, expected) and ours.dtype == dtype
-    assert not torch.signbit(ours).any()  # -0.0 and negatives become +0.0
-    expected.backward(grad)
-    ours.backward(grad)
-    assert torch.equal(ours_in.grad, expected_in.grad)
-    with torch.no_grad():
-        y = x.clone()
-        assert ReLUOnBits()(y) is y and torch.equal(y, torch.relu(x))  # in place, like nn.ReLU(inplace=True)
-
-
-def test_regressor_trains_exactly_like_torchvisions_layers():
-    """Two SGD steps in bf16 autocast: same loss and weights as with torchvision's nn.ReLU."""
-    def trained(torchvision_relu: bool):
-        torch.manual_seed(0)
-        net = GradientRegressor()
-        if not torchvision_relu:
-            use_cpu_kernels(net)
-        optimiser = torch.optim.SGD(net.parameters(), lr=1e-3, momentum=0.9)
-        images, targets = torch.randn(2, 4, 3, 64, 64, generator=torch.Generator().manual_seed(1)), torch.ones(4, 3)
-        for batch in images:
-            with torch.autocast("cpu", dtype=torch.bfloat16):
-                loss = ((net(batch).float() - targets) ** 2).sum()
-            optimiser.zero_grad()
-            loss.backward()
-            optimiser.step()
-        return net.state_dict(), loss
-
-    (ours, our_loss), (theirs, their_loss) = trained(False), trained(True)
-    assert not any(isinstance(m, torch.nn.ReLU) for m in use_cpu_kernels(GradientRegressor()).modules())
-    assert list(ours) == ["backbone." + k for k in resnet18(num_classes=3).state_dict()]
-    assert torch.equal(our_loss, their_loss)
-    assert all(torch.equal(ours[k], theirs[k]) for k in ours)
 
 
 def test_metrics_and_jitter():

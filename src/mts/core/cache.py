@@ -3,7 +3,8 @@
 An entry is `<root>/<kind>/<key>/`, the key a fingerprint of every value that affects the
 content, the entry format version included (an entry of an older format has another key, so
 it is rebuilt, never reused). It is built in `.<key>.partial/`, with resumable work in
-`.<key>.work/`, and renamed into place only when complete, with `manifest.json` listing every
+`.<key>.work/`, and renamed into place only when complete (the work folder and the lock file
+are then removed), with `manifest.json` listing every
 file with its size and SHA-256. A published entry is never written to again. Using an entry
 checks it against its manifest: a missing, truncated or edited file is a `CacheDamaged` error
 naming the file and how to rebuild it, never a silently different result. An exclusive file
@@ -91,12 +92,16 @@ class CacheEntry:
         manifest = {"kind": self.kind, "key": self.key, "files": _listing(self.partial)}
         write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n", self.partial / MANIFEST)
         os.replace(self.partial, self.final)
-        self.discard_work()
+        self.tidy()
         return self.final
 
-    def discard_work(self) -> None:
+    def tidy(self) -> None:
+        """Once the entry is complete, and under its lock: remove the work folder, any partial
+        folder and the lock file, so that nothing is left beside the entry. A process still
+        waiting on the removed lock file gets it next and finds the entry complete."""
         shutil.rmtree(self.work, ignore_errors=True)
         shutil.rmtree(self.partial, ignore_errors=True)
+        self._lock_path.unlink(missing_ok=True)
 
     def verify(self) -> Path:
         """The entry's folder, after checking every file against the manifest."""

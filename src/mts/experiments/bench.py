@@ -153,8 +153,6 @@ HEADLINES = (
      "{:.2f}x"),
     ("Data generation, 2 workers over serial", "datagen", "2 workers over serial", "{:.2f}x"),
     ("Training, Lightning loop over a bare loop", "train", "Lightning over bare", "{:.2f}x"),
-    ("Training, ReLU on the bit pattern over torchvision's", "train",
-     "ReLU on the bit pattern over torchvision ReLU", "{:.2f}x"),
     ("Training, mimalloc over glibc malloc", "train", "mimalloc over system allocator", "{:.2f}x"),
     ("table3_series2 from an empty cache: dataset", "pipeline", "dataset", "{:.0f} s"),
     ("table3_series2 from an empty cache: training", "pipeline", "train", "{:.0f} s"),

@@ -1,5 +1,5 @@
-"""The bench's training figures: our Lightning loop against a bare PyTorch loop, the ReLU on the
-bit pattern against torchvision's, and mimalloc against glibc's malloc, each side by side."""
+"""The bench's training figures: our Lightning loop against a bare PyTorch loop, and mimalloc
+against glibc's malloc, each side by side."""
 
 from __future__ import annotations
 
@@ -16,21 +16,16 @@ from mts.config.schema import RootConfig
 from mts.core.allocator import allocator_environment, mimalloc_library
 
 
-def bare_training_rate(data, cfg: RootConfig, precision: str, n_batches: int, warmup_batches: int = 0,
-                       relu_on_bits: bool = True) -> float:
+def bare_training_rate(data, cfg: RootConfig, precision: str, n_batches: int, warmup_batches: int = 0) -> float:
     """Images per second of a bare PyTorch training loop: the model, data, batch and precision
     of the Lightning loop, nothing around them. The first `warmup_batches` are run, not timed."""
     import lightning as L
     import torch
 
-    from mts.models.cpu_kernels import use_cpu_kernels
     from mts.models.network import GradientRegressor
 
     L.seed_everything(0, verbose=False)
-    net = GradientRegressor(cfg.model.n_outputs)
-    if relu_on_bits:
-        use_cpu_kernels(net)
-    net = net.to(memory_format=torch.channels_last)
+    net = GradientRegressor(cfg.model.n_outputs).to(memory_format=torch.channels_last)
     optimiser = torch.optim.SGD(net.parameters(), lr=cfg.train.lr, momentum=cfg.train.momentum)
     images, t0 = 0, time.perf_counter()
     for index, (x, y) in enumerate(data.train_dataloader()):
@@ -48,36 +43,28 @@ def bare_training_rate(data, cfg: RootConfig, precision: str, n_batches: int, wa
 
 
 def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results) -> None:
-    """Training images per second: our Lightning loop against a bare loop, same everything; the
-    bare loop with torchvision's ReLU; and the bare loop under glibc's malloc against mimalloc,
-    each in a fresh process. Every loop runs one untimed warm-up batch first (where the data has
-    a batch to spare)."""
+    """Training images per second: our Lightning loop against a bare loop, same everything; and the
+    bare loop under glibc's malloc against mimalloc, each in a fresh process. Every loop runs one
+    untimed warm-up batch first (where the data has a batch to spare)."""
     import lightning as L
     import torch
 
     from mts.models.callbacks import TrainTimer
-    from mts.models.cpu_kernels import use_cpu_kernels
     from mts.models.data import GradientDataModule
     from mts.models.module import GradientRegressionModule
     from mts.models.network import GradientRegressor
-    from mts.pipeline.training_run import cpu_bf16, skip_nan_fill_of_new_tensors
+    from mts.pipeline.training_run import skip_nan_fill_of_new_tensors
 
     data = GradientDataModule(dataset_dir, cfg.train.batch_size, cfg.model.input_size)
     data.setup()
     available = len(data.train_dataloader())
     n_batches = min(cfg.bench.train_batches, available)
     warmup = 1 if available > n_batches else 0
-    on_bits = cpu_bf16(precision)
     skip_nan_fill_of_new_tensors()
-    bare = bare_training_rate(data, cfg, precision, n_batches, warmup, relu_on_bits=on_bits)
-    if on_bits:
-        plain = bare_training_rate(data, cfg, precision, n_batches, warmup, relu_on_bits=False)
-        results.add("train", "bare loop, torchvision ReLU", plain, "images/s")
-        results.add("train", "ReLU on the bit pattern over torchvision ReLU", bare / plain, "x")
+    bare = bare_training_rate(data, cfg, precision, n_batches, warmup)
 
     L.seed_everything(0, verbose=False)
-    net = GradientRegressor(cfg.model.n_outputs)
-    net = (use_cpu_kernels(net) if on_bits else net).to(memory_format=torch.channels_last)
+    net = GradientRegressor(cfg.model.n_outputs).to(memory_format=torch.channels_last)
     module = GradientRegressionModule(net, cfg.train.lr, cfg.train.momentum, cfg.train.lr_decay_epoch,
                                       cfg.train.lr_decay_factor)
     timer = TrainTimer(warmup)
@@ -118,12 +105,11 @@ def _bare_rate_in_process(dataset_dir: Path, cfg: RootConfig, precision: str, n_
 if __name__ == "__main__":  # one bare training-loop measurement, for _bare_rate_in_process
     from mts.config.schema import validate_config
     from mts.models.data import GradientDataModule
-    from mts.pipeline.training_run import cpu_bf16, skip_nan_fill_of_new_tensors
+    from mts.pipeline.training_run import skip_nan_fill_of_new_tensors
 
     spec = json.loads(Path(sys.argv[1]).read_text())
     job_cfg = validate_config(spec["cfg"])
     job_data = GradientDataModule(Path(spec["dataset_dir"]), job_cfg.train.batch_size, job_cfg.model.input_size)
     job_data.setup()
     skip_nan_fill_of_new_tensors()
-    print(bare_training_rate(job_data, job_cfg, spec["precision"], spec["n_batches"], spec["warmup_batches"],
-                             relu_on_bits=cpu_bf16(spec["precision"])))
+    print(bare_training_rate(job_data, job_cfg, spec["precision"], spec["n_batches"], spec["warmup_batches"]))

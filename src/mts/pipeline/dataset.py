@@ -47,7 +47,7 @@ def ensure_dataset(cfg: RootConfig) -> tuple[Path, bool]:
             if not entry.is_complete():  # else another process finished it while we waited
                 _build(cfg, entry)
                 return entry.final, False
-            entry.discard_work()
+            entry.tidy()
     return entry.verify(), True
 
 

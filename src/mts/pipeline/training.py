@@ -76,7 +76,7 @@ def ensure_model(cfg: RootConfig, stages: dict | None = None) -> tuple[Path, boo
                     work, _ = entry.start()
                     fit_in_best_process(cfg, dataset_dir, dataset_key, weights, precision, work)
                     return entry.publish(), False
-                entry.discard_work()
+                entry.tidy()
         return entry.verify(), True
 
     return _timed(stages, "train", build)

@@ -131,7 +131,6 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
 
         from mts.models.callbacks import TrainingProgress, TrainTimer
     from mts.core.cpus import available_cpus
-    from mts.models.cpu_kernels import use_cpu_kernels
     from mts.models.data import GradientDataModule
     from mts.models.module import GradientRegressionModule
     from mts.models.network import GradientRegressor
@@ -141,8 +140,6 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     net = GradientRegressor(cfg.model.n_outputs)
     if weights is not None:
         net.load_imagenet(torch.load(weights, map_location="cpu", weights_only=True))
-    if cpu_bf16(precision):
-        use_cpu_kernels(net)  # same values, 5x faster ReLU in bf16 on the CPU
     net = net.to(memory_format=torch.channels_last)
     scene_seeds = json.loads((dataset_dir / "dataset.json").read_text()).get("scene_seeds", [])
     run_config = {"model": asdict(cfg.model), "train": asdict(cfg.train), "dataset_fingerprint": dataset_key,

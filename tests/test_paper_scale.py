@@ -1,0 +1,55 @@
+"""The paper-scale runs and the acceptance figures they must meet (slow: minutes each).
+
+`pytest -m slow` runs them: the baseline calibration on 24 eligible scenes (about a minute and a
+half) and the whole table3_series2 and table3_series1 pipeline from an empty cache (about 20
+minutes on the 2-core machine).
+"""
+
+import json
+
+import pandas as pd
+import pytest
+
+from conftest import compose_raw
+from mts.analysis.table3 import per_trial
+from mts.experiments.run import run
+from mts.paper_numbers import UNOCCLUDED_FINAL
+
+pytestmark = pytest.mark.slow
+
+
+def test_baseline_calibration_on_24_scenes(tmp_path):
+    out = tmp_path / "run"
+    run(compose_raw(["+experiment=baseline_3dmts", "trials.n_trials=24", "progress=false"]), out)
+    trials = pd.read_csv(out / "trials.csv")
+    assert len(trials) == 24
+    assert 0.012 <= trials.start_size.mean() <= 0.025
+    assert 0.26 <= trials.final_size.mean() <= 0.36
+    assert 25 <= trials.steps.mean() <= 50
+    assert (trials.final_occlusion <= UNOCCLUDED_FINAL).sum() >= 22
+
+
+def _check_table3(run_dir):
+    trials = pd.read_csv(run_dir / "trials.csv")
+    deep = trials[trials.method == "deep_3dmts"]
+    metrics = per_trial(trials)
+    assert (deep.final_occlusion <= UNOCCLUDED_FINAL).sum() >= 11
+    assert metrics.final_position_delta_mm.mean() <= 20
+    assert metrics.final_size_delta_pp.mean() <= 3
+    assert deep.final_size.mean() >= 0.25
+    assert deep.final_size.mean() / deep.start_size.mean() >= 10
+
+
+def test_the_paper_pipeline_meets_the_table3_criteria(tmp_path):
+    cache = tmp_path / "cache"
+    s2, s1 = tmp_path / "series2", tmp_path / "series1"
+    run(compose_raw(["+experiment=table3_series2", f"paths.cache_dir={cache}", "progress=false"]), s2)
+    run(compose_raw(["+experiment=table3_series1", f"paths.cache_dir={cache}", "progress=false"]), s1)
+    (model,) = (cache / "models").iterdir()
+    metrics = json.loads((model / "metrics.json").read_text())["final"]
+    assert metrics["val/median_cos"] >= 0.9 and min(metrics["val/r2_x"], metrics["val/r2_y"]) >= 0.7
+    (dataset,) = (cache / "datasets").iterdir()
+    meta = json.loads((dataset / "dataset.json").read_text())
+    assert (meta["n_trajectories"], meta["n_train"], meta["n_val"]) == (55, 1155, 495)
+    _check_table3(s2)
+    _check_table3(s1)
