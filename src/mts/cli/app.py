@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import shutil
 import sys
 from pathlib import Path
 from typing import Callable, NoReturn
@@ -19,7 +20,7 @@ from omegaconf import DictConfig
 
 from mts.config.files import CONF_DIR, available_experiments
 from mts.core.cpus import share_with_parallel_jobs
-from mts.core.errors import UserError
+from mts.core.errors import UserError, user_error_of
 from mts.core.files import write_text
 
 log = logging.getLogger("mts")
@@ -45,6 +46,64 @@ def check_experiment_names(argv: list[str]) -> None:
                 sys.exit(2)
 
 
+_HYDRA_OWN_FLAGS = ("-h", "--help", "--hydra-help", "-i", "--info", "-c", "--cfg", "-p", "--package", "-sc",
+                    "--shell-completion", "-cn", "--config-name", "-cp", "--config-path", "-cd", "--config-dir",
+                    "--resolve", "--version")
+
+
+def _first_of_each_sweep(overrides: list[str]) -> list[str]:
+    """A sweep's overrides with each swept key at its first value (interval sweeps left out), to
+    compose one representative job."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    single = []
+    for override in OverridesParser.create().parse_overrides(overrides):
+        if not override.is_sweep_override():
+            single.append(override.input_line)
+            continue
+        try:
+            first = next(iter(override.sweep_string_iterator()))
+        except (StopIteration, HydraException):  # interval(...): the sweeper draws it
+            continue
+        single.append(f"{override.get_key_element()}={first}")
+    return single
+
+
+def _one_line(err: Exception) -> str:
+    """Hydra's composition errors in one line: the first line, and the available options if listed."""
+    lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+    options = []
+    if "Available options" in str(err):
+        block = str(err).split("Available options", 1)[1].split("Config search path", 1)[0]
+        options = [line.strip() for line in block.splitlines()[1:] if line.strip()]
+    shown = lines if lines and lines[0].startswith("Ambiguous value") else lines[:2]
+    message = "; ".join(line.rstrip(".") for line in shown) if not options else \
+        f"{lines[0]}; available: {', '.join(options)}"
+    return message.removeprefix("In 'hydra/config': ").removeprefix("In 'config': ")
+
+
+def check_composition(argv: list[str]) -> None:
+    """Compose the config as Hydra is about to, so that an unknown key, an unknown group option
+    (a sweeper or launcher too) or a malformed value fails in one line with status 2 instead of
+    Hydra's several lines; nothing is written."""
+    if any(arg in _HYDRA_OWN_FLAGS for arg in argv):
+        return
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException
+
+    multirun = any(arg in ("-m", "--multirun") for arg in argv)
+    overrides = [arg for arg in argv if not arg.startswith("-")]
+    try:
+        if multirun:
+            overrides = _first_of_each_sweep(overrides)
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            compose(config_name="config", overrides=overrides, return_hydra_config=True)
+    except HydraException as err:
+        print(f"mts: {_one_line(err)}", file=sys.stderr)
+        sys.exit(2)
+
+
 def parallel_jobs(launcher: DictConfig) -> int:
     """How many jobs of this sweep share the machine at once: joblib's n_jobs (-1 = one per
     CPU); other launchers start jobs with CPUs of their own (SLURM sets each job's affinity)."""
@@ -59,9 +118,13 @@ def parallel_jobs(launcher: DictConfig) -> int:
 def run_job(run: Run, cfg: DictConfig, out_dir: Path, overrides: list[str], multirun: bool) -> float:
     """Run one Hydra job and record its outcome in `result.json`."""
     try:
-        objective = run(cfg, out_dir, overrides)
+        try:
+            objective = run(cfg, out_dir, overrides)
+        except OSError as err:
+            raise (user_error_of(err) or err) from None
     except UserError as err:
         if not multirun:
+            remove_if_empty(out_dir)
             exit_with(err)
         return record(out_dir, overrides, "failed", error=str(err))
     except Exception as err:  # noqa: BLE001 - a sweep records any failure and goes on
@@ -70,6 +133,19 @@ def run_job(run: Run, cfg: DictConfig, out_dir: Path, overrides: list[str], mult
         log.exception("job failed: %s", " ".join(overrides))
         return record(out_dir, overrides, "failed", error=f"{type(err).__name__}: {err}")
     return record(out_dir, overrides, "ok", objective=objective)
+
+
+def remove_if_empty(out_dir: Path) -> None:
+    """A single run that failed on bad input leaves no run folder behind when it holds only what
+    Hydra put there (its config copy and the log), nor the empty folders above it."""
+    if not out_dir.is_dir() or not {p.name for p in out_dir.iterdir()} <= {".hydra", "mts.log"}:
+        return
+    shutil.rmtree(out_dir, ignore_errors=True)
+    cwd = Path.cwd().resolve()
+    parent = out_dir.resolve().parent
+    while parent != cwd and cwd in parent.parents and not any(parent.iterdir()):
+        parent.rmdir()
+        parent = parent.parent
 
 
 def record(out_dir: Path, overrides: list[str], status: str, objective: float = math.nan,
@@ -96,6 +172,7 @@ def command_line(run: Run) -> Callable[[], None]:
 
     def main() -> None:
         check_experiment_names(sys.argv[1:])
+        check_composition(sys.argv[1:])
         try:
             hydra_entry()
         except KeyboardInterrupt:

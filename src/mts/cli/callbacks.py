@@ -6,16 +6,19 @@ from pathlib import Path
 from typing import Any
 
 from hydra.experimental.callback import Callback
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from mts.cli.app import exit_with
+from mts.config.checks import creatable_dir, require
 from mts.config.schema import ConfigError, validate_config
 
 
-def exit_on_config_error(cfg: DictConfig) -> None:
+def exit_on_config_error(cfg: DictConfig, output_key: str) -> None:
     """Validate, or report the reason in one line and exit with status 2."""
     try:
         validate_config(cfg)
+        folder = OmegaConf.select(cfg, output_key)
+        require(creatable_dir(Path(folder)), output_key, folder, "must be a writable folder (or creatable inside one)")
     except ConfigError as err:
         exit_with(err)
 
@@ -24,10 +27,10 @@ class ValidateOnStart(Callback):
     """Runs before Hydra creates the output folder, so a bad value leaves nothing behind."""
 
     def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
-        exit_on_config_error(config)
+        exit_on_config_error(config, "hydra.run.dir")
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        exit_on_config_error(config)
+        exit_on_config_error(config, "hydra.sweep.dir")
 
 
 class Table2Writer(Callback):

@@ -57,6 +57,11 @@ def _listing(folder: Path) -> dict[str, dict]:
             for p in sorted(folder.rglob("*")) if p.is_file() and p.name != MANIFEST}
 
 
+def folder_digest(folder: Path) -> str:
+    """A digest of every file's name, size and content under `folder`."""
+    return fingerprint(_listing(folder))
+
+
 class CacheEntry:
     def __init__(self, root: Path, kind: str, key: str, rebuild: str) -> None:
         """`rebuild`: the command that builds this entry, quoted in the damage report."""
@@ -95,6 +100,13 @@ class CacheEntry:
         self.tidy()
         return self.final
 
+    def discard_unfinished(self) -> None:
+        """After a build failed before it made anything worth resuming: the partial and work
+        folders go, so that a bad input leaves nothing in the cache (the lock file stays: another
+        process may be waiting on it)."""
+        shutil.rmtree(self.work, ignore_errors=True)
+        shutil.rmtree(self.partial, ignore_errors=True)
+
     def tidy(self) -> None:
         """Once the entry is complete, and under its lock: remove the work folder, any partial
         folder and the lock file, so that nothing is left beside the entry. A process still
@@ -105,20 +117,26 @@ class CacheEntry:
 
     def verify(self) -> Path:
         """The entry's folder, after checking every file against the manifest."""
-        try:
-            listed = json.loads((self.final / MANIFEST).read_text())["files"]
-        except (OSError, ValueError, KeyError):
-            self._damaged(MANIFEST, "is missing or unreadable")
-        for name, expected in listed.items():
-            path = self.final / name
-            if not path.is_file():
-                self._damaged(name, "is missing")
-            if path.stat().st_size != expected["size"]:
-                self._damaged(name, f"has {path.stat().st_size} bytes, the manifest says {expected['size']}")
-            if file_digest(path) != expected["sha256"]:
-                self._damaged(name, "differs from the manifest (edited?)")
-        return self.final
+        return verify_folder(self.final, f"remove the entry (rm -r {self.final}) and rerun `{self.rebuild}` "
+                                         "with the same overrides to rebuild it")
 
-    def _damaged(self, name: str, problem: str) -> None:
-        raise CacheDamaged(f"cache entry {self.final}: {name} {problem}; remove the entry "
-                           f"(rm -r {self.final}) and rerun `{self.rebuild}` with the same overrides to rebuild it")
+
+def verify_folder(folder: Path, remedy: str) -> Path:
+    """`folder`, after checking every file its manifest lists; CacheDamaged (ending in `remedy`)
+    for a missing, truncated or edited file."""
+    def damaged(name: str, problem: str) -> None:
+        raise CacheDamaged(f"cache entry {folder}: {name} {problem}; {remedy}")
+
+    try:
+        listed = json.loads((folder / MANIFEST).read_text())["files"]
+    except (OSError, ValueError, KeyError):
+        damaged(MANIFEST, "is missing or unreadable")
+    for name, expected in listed.items():
+        path = folder / name
+        if not path.is_file():
+            damaged(name, "is missing")
+        if path.stat().st_size != expected["size"]:
+            damaged(name, f"has {path.stat().st_size} bytes, the manifest says {expected['size']}")
+        if file_digest(path) != expected["sha256"]:
+            damaged(name, "differs from the manifest (edited?)")
+    return folder

@@ -6,7 +6,6 @@ anything that is not a checkpoint of this network is refused in one line.
 
 from __future__ import annotations
 
-import pickle
 from pathlib import Path
 
 import torch
@@ -23,7 +22,7 @@ def load_regressor(path: Path) -> tuple[GradientRegressor, dict]:
         net = GradientRegressor(run_config["model"]["n_outputs"])
         state = {k.removeprefix("net."): v for k, v in checkpoint["state_dict"].items() if k.startswith("net.")}
         net.load_state_dict(state)
-    except (OSError, RuntimeError, KeyError, TypeError, ValueError, EOFError, pickle.UnpicklingError) as err:
+    except Exception as err:  # noqa: BLE001 - whatever a foreign file makes the unpickler raise
         reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
         raise UserError(f"{path} is not a Deep-3DMTS checkpoint this version can load ({reason[:200]})") from None
     return net.eval(), run_config

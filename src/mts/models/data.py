@@ -17,6 +17,20 @@ from mts.models.network import normalise
 TARGETS = ("grad_x", "grad_y", "grad_z")
 
 
+def read_samples(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
+    """samples.csv with the columns training needs, or a one-line error naming what is missing."""
+    try:
+        samples = pd.read_csv(path)
+    except (OSError, ValueError) as err:
+        raise UserError(f"cannot read {path}: {str(err).splitlines()[0]}") from None
+    missing = [c for c in columns if c not in samples.columns]
+    if missing:
+        raise UserError(f"{path} lacks the column(s) {', '.join(missing)}")
+    if not set(samples.split) <= {"train", "val"}:
+        raise UserError(f"{path}: split must be 'train' or 'val', found {sorted(set(samples.split) - {'train', 'val'})}")
+    return samples
+
+
 def load_images(dataset_dir: Path, relative_paths: list[str], size: int) -> torch.Tensor:
     """uint8 tensor (N, 3, size, size): decoded, RGB, resized once with area interpolation."""
     out = np.empty((len(relative_paths), size, size, 3), np.uint8)
@@ -123,7 +137,7 @@ class GradientDataModule(L.LightningDataModule):
     def setup(self, stage: str | None = None) -> None:
         if self.train_set is not None:
             return
-        samples = pd.read_csv(self.dataset_dir / "samples.csv")
+        samples = read_samples(self.dataset_dir / "samples.csv", ("split", "image", *self.targets))
         for split in ("train", "val"):
             rows = samples[samples.split == split]
             images = normalised_channels_last(load_images(self.dataset_dir, rows.image.tolist(), self.image_size))

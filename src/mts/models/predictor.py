@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 import torch
 
+from mts.core.errors import UserError
 from mts.models.checkpoint import load_regressor
 from mts.models.network import normalise
 
@@ -18,6 +19,10 @@ class CnnPredictor:
 
     def __init__(self, checkpoint: Path, device: str = "cpu") -> None:
         self.net, self.run_config = load_regressor(checkpoint)
+        n_outputs = self.run_config["model"]["n_outputs"]
+        if n_outputs != 3:
+            raise UserError(f"{checkpoint} regresses {n_outputs} value(s); Deep-3DMTS servoing needs the "
+                            "3 of the gradient (grad_x, grad_y, grad_z)")
         self.device = torch.device(device)
         self.net = self.net.to(self.device, memory_format=torch.channels_last)
         self.input_size = self.run_config["model"]["input_size"]

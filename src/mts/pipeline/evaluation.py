@@ -57,6 +57,7 @@ def evaluate_trial(cfg: RootConfig, methods: list, trial: Trial, out_dir: Path) 
     """Both methods from the trial's start; writes the start image and closes the trial's scene."""
     with trial.scene as scene:
         ok, png = cv2.imencode(".png", cv2.cvtColor(scene.render(scene.layout.start), cv2.COLOR_RGB2BGR))
+        (out_dir / "start_images").mkdir(exist_ok=True)
         write_bytes(png.tobytes(), out_dir / "start_images" / f"trial_{trial.index:02d}.png")
         return run_trial(cfg, trial, methods)
 
@@ -85,7 +86,6 @@ def evaluate_trials(cfg: RootConfig, predictor, checkpoint: Path, device: str, f
                     skipped: Counter, out_dir: Path) -> TrialRecord:
     """Every eligible trial's rows, in trial order, run here or in worker processes."""
     n_trials = cfg.trials.n_trials
-    (out_dir / "start_images").mkdir(parents=True, exist_ok=True)
     bar = tqdm(total=n_trials, desc=f"{cfg.evaluation.series} trials", unit="trial", disable=not cfg.progress,
                dynamic_ncols=True)
     # One process on a GPU, which the processes would only share.

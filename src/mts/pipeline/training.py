@@ -17,7 +17,8 @@ from dataclasses import asdict
 from pathlib import Path
 
 from mts.config.schema import RootConfig
-from mts.core.cache import CacheEntry, fingerprint
+from mts.core.cache import MANIFEST, CacheEntry, fingerprint, folder_digest, verify_folder
+from mts.core.errors import UserError
 from mts.core.weights_files import find_weights
 from mts.pipeline.dataset import ensure_dataset, read_dataset_meta
 from mts.pipeline.training_run import fit_in_best_process, resolve_precision
@@ -38,10 +39,21 @@ def model_key(cfg: RootConfig, dataset_key: str, weights: Path | None, precision
                         "trainer": cfg.trainer, "callbacks": cfg.callbacks, "logger": cfg.logger})
 
 
+def dataset_identity(dataset_dir: Path) -> str:
+    """What the model key says of its data: the fingerprint of a (verified) cache entry or a copy
+    with its manifest; for any other folder also a digest of its files, so that an edited copy
+    never reuses a model trained on the original."""
+    key = read_dataset_meta(dataset_dir)["fingerprint"]
+    return key if (dataset_dir / MANIFEST).is_file() else f"{key}+{folder_digest(dataset_dir)}"
+
+
 def resolve_dataset(cfg: RootConfig) -> tuple[Path, bool]:
     """The dataset to train on: the configured folder, or the generated/cached one."""
     if cfg.train.dataset_dir is not None:
-        return Path(cfg.train.dataset_dir), True
+        folder = Path(cfg.train.dataset_dir)
+        if (folder / MANIFEST).is_file():  # a copy of a cache entry: check it as one
+            verify_folder(folder, "restore the folder or point train.dataset_dir at an intact copy")
+        return folder, True
     return ensure_dataset(cfg)
 
 
@@ -61,7 +73,7 @@ def ensure_model(cfg: RootConfig, stages: dict | None = None) -> tuple[Path, boo
     stages = {} if stages is None else stages
     log.info("stage dataset: %s", "the configured folder" if cfg.train.dataset_dir else "generate or reuse")
     dataset_dir, _ = _timed(stages, "dataset", lambda: resolve_dataset(cfg))
-    dataset_key = read_dataset_meta(dataset_dir)["fingerprint"]
+    dataset_key = dataset_identity(dataset_dir)
     weights = find_weights(cfg.model.pretrained, cfg.model.weights_path)
     precision = resolve_precision(cfg.train.precision)
     entry = CacheEntry(Path(cfg.paths.cache_dir), "models", model_key(cfg, dataset_key, weights, precision),
@@ -74,7 +86,12 @@ def ensure_model(cfg: RootConfig, stages: dict | None = None) -> tuple[Path, boo
                     log.info("stage train: training model %s (%s, %s)", entry.key, precision,
                              "ImageNet weights" if weights else "random init")
                     work, _ = entry.start()
-                    fit_in_best_process(cfg, dataset_dir, dataset_key, weights, precision, work)
+                    try:
+                        fit_in_best_process(cfg, dataset_dir, dataset_key, weights, precision, work)
+                    except UserError:
+                        if not (work / "checkpoints" / "last.ckpt").exists():  # nothing to resume
+                            entry.discard_unfinished()
+                        raise
                     return entry.publish(), False
                 entry.tidy()
         return entry.verify(), True

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from mts.config.schema import validate_config
-from mts.core.errors import UserError
+from mts.core.errors import UserError, user_error_of
 from mts.pipeline.training_run import train_model
 
 
@@ -16,10 +16,13 @@ def main(job_file: str) -> int:
     logging.basicConfig(level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
     job = json.loads(Path(job_file).read_text())
     try:
-        train_model(validate_config(job["cfg"]), Path(job["dataset_dir"]), job["dataset_key"],
-                    Path(job["weights"]) if job["weights"] else None, job["precision"], Path(job["work"]))
-    except UserError as err:
-        print(f"mts: {err}", file=sys.stderr)
+        try:
+            train_model(validate_config(job["cfg"]), Path(job["dataset_dir"]), job["dataset_key"],
+                        Path(job["weights"]) if job["weights"] else None, job["precision"], Path(job["work"]))
+        except OSError as err:
+            raise (user_error_of(err) or err) from None
+    except UserError as err:  # the parent reports it, in one line
+        Path(job_file).with_suffix(".error").write_text(str(err))
         return err.exit_code
     return 0
 

@@ -73,8 +73,13 @@ def fit_in_best_process(cfg: RootConfig, dataset_dir: Path, dataset_key: str, we
             child.kill()
             child.wait()
             raise
+        error = job_file.with_suffix(".error")
+        if error.exists():
+            failure = UserError(error.read_text())
+            failure.exit_code = code
+            raise failure
     if code != 0:
-        raise UserError(f"training failed in its process (exit status {code}); the messages above say why")
+        raise RuntimeError(f"training failed in its process (exit status {code}); the messages above say why")
 
 
 def _die_with_parent() -> None:

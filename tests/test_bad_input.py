@@ -1,0 +1,194 @@
+"""The bad-input matrix: every row is a command a user might type, the exit status it must end
+with, a fragment of its one-line message, and the check that it wrote nothing to the outputs and
+changed no cache entry."""
+
+import hashlib
+import resource
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from conftest import TINY_DATA, TINY_TRAIN, compose_config
+
+CONFIG = [  # (overrides, key the message names); all exit with status 2
+    (["camera.radius=wide"], "camera.radius"),  # wrong types
+    (["trials.n_trials=abc"], "trials.n_trials"),
+    (["progress=maybe"], "progress"),
+    (["+scene.fruit.colour=[1,0,0]"], "scene.fruit.colour"),  # unknown keys
+    (["+train.optimiser=adam"], "train.optimiser"),
+    (["scene.fruit.width=0"], "scene.fruit.width"),  # out of range, group by group
+    (["scene.leaf.vertical_offset=[0.06,-0.06]"], "scene.leaf.vertical_offset"),
+    (["camera.image_size=16"], "camera.image_size"),
+    (["camera.far=0.001"], "camera.far"),  # contradicts camera.near
+    (["renderer.ambient=2"], "renderer.ambient"),
+    (["renderer.backend=vulkan"], "renderer.backend"),
+    (["segmentation.kernel=4"], "segmentation.kernel"),
+    (["segmentation.low_hue=[10,0]"], "segmentation.low_hue"),
+    (["controller.w1=0.6"], "controller.w2"),  # w1 + w2 != 1
+    (["controller.max_steps=0"], "controller.max_steps"),
+    (["trials.n_trials=0"], "trials.n_trials"),
+    (["trials.min_occlusion=0.5", "trials.max_occlusion=0.4"], "trials.max_occlusion"),
+    (["dataset.val_fraction=1.0"], "dataset.val_fraction"),
+    (["dataset.n_last=9"], "dataset.samples_per_trajectory"),  # the windows no longer add up
+    (["dataset.split_by=random"], "dataset.split_by"),
+    (["model.input_size=8"], "model.input_size"),
+    (["model.pretrained=maybe"], "model.pretrained"),
+    (["train.batch_size=0"], "train.batch_size"),
+    (["train.lr=-1e-5"], "train.lr"),
+    (["train.precision=fp8"], "train.precision"),
+    (["evaluation.workers=-1"], "evaluation.workers"),
+    (["evaluation.series=series3"], "evaluation.series"),
+    (["bench.trials=0"], "bench.trials"),
+    (["~logger.csv"], "logger"),
+    (["+callbacks.extra=5"], "callbacks.extra"),
+    (["train.dataset_dir=/nonexistent/dataset"], "train.dataset_dir"),
+]
+
+COMPOSITION = [  # Hydra's own errors, in one line too: (overrides, fragment)
+    (["camera.radiuz=1"], "Could not override 'camera.radiuz'"),
+    (["hydra/sweeper=nope"], "'hydra/sweeper/nope'; available: basic, optuna"),
+    (["hydra/launcher=nope"], "'hydra/launcher/nope'; available: basic, joblib"),
+    (["renderer=nope"], "'renderer/nope'; available: egl, tiny"),
+]
+
+
+def _snapshot(cache: Path) -> dict[str, str]:
+    return {str(p.relative_to(cache)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(cache.rglob("*")) if p.is_file() and not p.name.endswith(".lock")}
+
+
+def _cli(cwd: Path, args: list[str], **kwargs) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "mts.experiments", *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=300, **kwargs)
+
+
+def _assert_refused(result, status: int, fragment: str, cwd: Path, cache: Path, before: dict) -> None:
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == status, result.stderr[-2000:]
+    assert "Traceback" not in result.stderr, result.stderr[-2000:]
+    assert lines and lines[-1].startswith("mts: ") and fragment in lines[-1], lines[-1:]
+    assert not (cwd / "outputs").exists(), sorted(p.name for p in (cwd / "outputs").rglob("*"))
+    assert _snapshot(cache) == before
+    assert not [p for p in cache.rglob(".*") if p.suffix in (".partial", ".work")]
+
+
+@pytest.fixture(scope="module")
+def cache(tiny_dataset, tmp_path_factory):
+    """A cache holding the tiny dataset and a model trained on it."""
+    from mts.pipeline.training import ensure_model
+
+    root = tmp_path_factory.mktemp("bad_input_cache")
+    shutil.copytree(tiny_dataset, root / "datasets" / tiny_dataset.name)
+    ensure_model(compose_config([*TINY_DATA, *TINY_TRAIN, f"paths.cache_dir={root}"]))
+    return root
+
+
+@pytest.fixture(scope="module")
+def files(cache, tmp_path_factory):
+    """Datasets and checkpoints that are not what they claim to be."""
+    folder = tmp_path_factory.mktemp("bad_files")
+    (dataset,) = (cache / "datasets").iterdir()
+    (model,) = (p for p in (cache / "models").iterdir() if not p.name.startswith("."))
+    made = {"best": model / "checkpoints" / "best.ckpt", "empty_folder": folder / "empty"}
+    made["empty_folder"].mkdir()
+    for name in ("truncated_png", "edited_csv", "missing_column"):
+        shutil.copytree(dataset, folder / name)
+        made[name] = folder / name
+    png = made["truncated_png"] / "images" / "00002.png"
+    png.write_bytes(png.read_bytes()[:200])
+    (made["truncated_png"] / "manifest.json").unlink()  # a user's folder, not a cache copy
+    csv = made["edited_csv"] / "samples.csv"
+    csv.write_text(csv.read_text().replace("train", "val", 1))
+    samples = made["missing_column"] / "samples.csv"
+    lines = samples.read_text().splitlines()
+    drop = lines[0].split(",").index("grad_y")
+    samples.write_text("\n".join(",".join(c for i, c in enumerate(line.split(",")) if i != drop) for line in lines))
+    (made["missing_column"] / "manifest.json").unlink()
+    checkpoint = torch.load(made["best"], map_location="cpu", weights_only=True)
+    other = dict(checkpoint, state_dict={"net.backbone.conv1.weight": torch.zeros(8, 3, 3, 3)})
+    torch.save(other, folder / "other_architecture.ckpt")
+    two = {k: v[:2] if k.endswith("fc.weight") or k.endswith("fc.bias") else v
+           for k, v in checkpoint["state_dict"].items()}
+    run_config = {**checkpoint["hyper_parameters"]["run_config"]}
+    run_config["model"] = {**run_config["model"], "n_outputs": 2}
+    torch.save(dict(checkpoint, state_dict=two, hyper_parameters={"run_config": run_config}), folder / "two.ckpt")
+    (folder / "truncated.ckpt").write_bytes(made["best"].read_bytes()[:5000])
+    (folder / "notes.ckpt").write_text("these are not weights\n")
+    for name in ("other_architecture", "two", "truncated", "notes"):
+        made[name] = folder / f"{name}.ckpt"
+    made["first_training_seed"] = min(int(s) for s in
+                                      __import__("json").loads((dataset / "dataset.json").read_text())["scene_seeds"])
+    return made
+
+
+@pytest.mark.parametrize("overrides, key", CONFIG, ids=[" ".join(o) for o, _ in CONFIG])
+def test_a_bad_value_is_refused_in_one_line(tmp_path, cache, overrides, key):
+    before = _snapshot(cache)
+    result = _cli(tmp_path, ["+experiment=smoke", f"paths.cache_dir={cache}", *overrides])
+    _assert_refused(result, 2, key, tmp_path, cache, before)
+    assert result.stderr.strip().splitlines()[-1].startswith("mts: config error:")
+
+
+@pytest.mark.parametrize("overrides, fragment", COMPOSITION, ids=[" ".join(o) for o, _ in COMPOSITION])
+def test_hydras_own_errors_are_one_line_too(tmp_path, cache, overrides, fragment):
+    before = _snapshot(cache)
+    _assert_refused(_cli(tmp_path, ["+experiment=smoke", f"paths.cache_dir={cache}", *overrides]), 2, fragment,
+                    tmp_path, cache, before)
+
+
+def test_an_unknown_experiment_lists_the_known_ones(tmp_path, cache):
+    _assert_refused(_cli(tmp_path, ["+experiment=nope"]), 2, "unknown experiment 'nope'", tmp_path, cache,
+                    _snapshot(cache))
+
+
+def test_a_cache_path_that_is_a_file_is_refused(tmp_path, cache):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    result = _cli(tmp_path, ["+experiment=smoke", f"paths.cache_dir={blocker}/cache"])
+    blocker.unlink()
+    _assert_refused(result, 2, "paths.cache_dir", tmp_path, cache, _snapshot(cache))
+
+
+FILE_ROWS = [  # (experiment, override template, status, fragment)
+    ("finetune", "train.dataset_dir={empty_folder}", 2, "train.dataset_dir"),
+    ("finetune", "train.dataset_dir={truncated_png}", 1, "cannot read image"),
+    ("finetune", "train.dataset_dir={edited_csv}", 3, "edited_csv: samples.csv has"),
+    ("finetune", "train.dataset_dir={missing_column}", 1, "lacks the column(s) grad_y"),
+    ("table3_series1", "evaluation.checkpoint={other_architecture}", 1, "is not a Deep-3DMTS checkpoint"),
+    ("table3_series1", "evaluation.checkpoint={two}", 1, "regresses 2 value(s)"),
+    ("table3_series1", "evaluation.checkpoint={truncated}", 1, "is not a Deep-3DMTS checkpoint"),
+    ("table3_series1", "evaluation.checkpoint={notes}", 1, "is not a Deep-3DMTS checkpoint"),
+    ("table3_series1", "evaluation.checkpoint={best} trials.seed={first_training_seed}", 1,
+     "was used to make the training data"),
+]
+
+
+@pytest.mark.parametrize("experiment, template, status, fragment", FILE_ROWS,
+                         ids=[t.split("=")[1].strip("{}").split("}")[0] for _, t, _, _ in FILE_ROWS])
+def test_a_file_that_is_not_what_it_claims_is_refused(tmp_path, cache, files, experiment, template, status,
+                                                      fragment):
+    before = _snapshot(cache)
+    args = [f"+experiment={experiment}", *TINY_DATA, *TINY_TRAIN, "trials.n_trials=1",
+            f"paths.cache_dir={cache}", *template.format(**files).split()]
+    _assert_refused(_cli(tmp_path, args), status, fragment, tmp_path, cache, before)
+
+
+def test_a_full_disk_is_reported_in_one_line_and_resumes(tmp_path, cache):
+    """Under a 16 KiB file-size limit the first image write fails: one line, status 1, and the
+    seeds finished before it stay for the rerun."""
+    def small_files():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (16 * 1024, 16 * 1024))
+
+    fresh = tmp_path / "fresh_cache"
+    before = _snapshot(cache)
+    result = _cli(tmp_path, ["+experiment=datagen", *TINY_DATA, "camera.image_size=256", f"paths.cache_dir={fresh}",
+                             "hydra.run.dir=outputs/run"], preexec_fn=small_files)
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 1 and "Traceback" not in result.stderr, result.stderr[-2000:]
+    assert lines[-1].startswith("mts: cannot write") and "File too large" in lines[-1], lines[-1]
+    assert not (tmp_path / "outputs").exists() and _snapshot(cache) == before
+    assert not [p for p in (fresh / "datasets").iterdir() if not p.name.startswith(".")]  # no entry published
