@@ -20,5 +20,7 @@ class AtomicCheckpointIO(TorchCheckpointIO):
         if storage_options is not None:
             return super().save_checkpoint(checkpoint, path, storage_options)
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        with atomic_path(Path(path)) as tmp:
-            torch.save(checkpoint, tmp)
+        # Saved through a file object: torch names the archive's root after a file *name*, which
+        # for the temporary file would put a process id into the bytes.
+        with atomic_path(Path(path)) as tmp, open(tmp, "wb") as handle:
+            torch.save(checkpoint, handle)

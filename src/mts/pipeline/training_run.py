@@ -23,6 +23,7 @@ from mts.config.schema import ConfigError, RootConfig
 from mts.core.allocator import active_allocator, allocator_environment, mimalloc_wanted
 from mts.core.errors import UserError
 from mts.core.files import write_csv, write_text
+from mts.core.pools import die_with_parent
 
 log = logging.getLogger(__name__)
 
@@ -84,11 +85,9 @@ def fit_in_best_process(cfg: RootConfig, dataset_dir: Path, dataset_key: str, we
 
 def _die_with_parent() -> None:
     """In the child, before exec: be killed when the parent dies, so a killed run leaves no
-    orphan training beside its rerun."""
-    import ctypes
-
-    PR_SET_PDEATHSIG = 1
-    ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    orphan training beside its rerun; and leave Ctrl-C to the parent, which stops the child."""
+    die_with_parent()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def build_trainer(cfg: RootConfig, work: Path, precision: str, extra_callbacks: list):
