@@ -182,24 +182,37 @@ def skip_nan_fill_of_new_tensors() -> None:
     torch.utils.deterministic.fill_uninitialized_memory = False
 
 
-def _set_aside_metrics(work: Path) -> pd.DataFrame | None:
-    """Lightning's CSVLogger deletes an existing metrics.csv; keep its rows for the merge."""
-    path = work / "csv" / "metrics.csv"
-    if not path.exists():
-        return None
-    frame = pd.read_csv(path)
-    path.unlink()
-    return frame
+def _set_aside_metrics(work: Path) -> Path:
+    """Lightning's CSVLogger deletes an existing metrics.csv, so before a resume its rows move to
+    csv/metrics.before_resume.csv (by a rename, so a kill loses nothing). A resume that was
+    itself interrupted adds its newer rows to that file first."""
+    path, kept = work / "csv" / "metrics.csv", work / "csv" / "metrics.before_resume.csv"
+    if kept.exists() and path.exists():
+        write_csv(_merged(pd.read_csv(kept), pd.read_csv(path)), kept)
+        path.unlink()
+    elif path.exists():
+        os.replace(path, kept)
+    return kept
 
 
-def _write_metrics_csv(work: Path, earlier: pd.DataFrame | None) -> None:
-    """metrics.csv in one fixed format: the epochs before a resume, then the resumed ones. Written
-    the same way with or without a resume, so an interrupted training ends with the same bytes."""
+def _merged(earlier: pd.DataFrame, later: pd.DataFrame) -> pd.DataFrame:
+    """The epochs before the resumed ones, then the resumed ones."""
+    if later.empty:
+        return earlier
+    return pd.concat([earlier[earlier.epoch < later.epoch.min()], later], ignore_index=True)
+
+
+def _write_metrics_csv(work: Path, kept: Path | None) -> None:
+    """metrics.csv in one fixed format: the epochs before a resume, then the resumed ones (none
+    when the resume found the training complete). Written the same way with or without a
+    resume, so an interrupted training ends with the same bytes."""
     path = work / "csv" / "metrics.csv"
-    later = pd.read_csv(path)
-    if earlier is not None:
-        later = pd.concat([earlier[earlier.epoch < later.epoch.min()], later], ignore_index=True)
+    later = pd.read_csv(path) if path.exists() else pd.DataFrame({"epoch": []})
+    if kept is not None and kept.exists():
+        later = _merged(pd.read_csv(kept), later)
     write_csv(later, path)
+    if kept is not None:
+        kept.unlink(missing_ok=True)
 
 
 def summarise(work: Path, run_config: dict, wall: float, timer) -> dict:
