@@ -111,8 +111,7 @@ class CacheEntry:
         """Once the entry is complete, and under its lock: remove the work folder, any partial
         folder and the lock file, so that nothing is left beside the entry. A process still
         waiting on the removed lock file gets it next and finds the entry complete."""
-        shutil.rmtree(self.work, ignore_errors=True)
-        shutil.rmtree(self.partial, ignore_errors=True)
+        self.discard_unfinished()
         self._lock_path.unlink(missing_ok=True)
 
     def verify(self) -> Path:
