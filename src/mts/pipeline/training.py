@@ -10,7 +10,6 @@ checkpoints/{best,last}.ckpt, metrics.json, fig3_loss.png/.pdf, manifest.json.
 
 from __future__ import annotations
 
-import json
 import logging
 import time
 from dataclasses import asdict
