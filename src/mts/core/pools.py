@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import multiprocessing
 import signal
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -33,13 +34,27 @@ def spawn_pool(workers: int, initializer: Callable | None = None, initargs: tupl
     the parent's pybullet and torch state, and a result must not depend on what the parent did.
     If the block fails or is interrupted, the workers are killed at once instead of finishing
     their jobs (whatever they finished is already stored)."""
+    before = set(multiprocessing.active_children())
     pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_start_worker,
                                initargs=(initializer, initargs))
     try:
         yield pool
     except BaseException:
-        for process in list(getattr(pool, "_processes", {}).values()):
-            process.kill()
-        pool.shutdown(wait=False, cancel_futures=True)
+        stop_workers(pool, before)
         raise
     pool.shutdown(wait=True)
+
+
+def stop_workers(pool: ProcessPoolExecutor, older: set) -> None:
+    """Kill the pool's workers and wait until they are gone. Ctrl-C can land while the pool is
+    starting a worker, after multiprocessing registered the process but before the pool did; a
+    worker missed that way would keep this process waiting for it at exit. So every child
+    process started since the pool was made is killed too (``older`` are those from before),
+    and each is reaped before the pool is shut down."""
+    newer = [p for p in multiprocessing.active_children() if p not in older]
+    workers = {id(p): p for p in [*getattr(pool, "_processes", {}).values(), *newer]}
+    for process in workers.values():
+        process.kill()
+    for process in workers.values():
+        process.join(timeout=10)
+    pool.shutdown(wait=False, cancel_futures=True)
