@@ -43,6 +43,7 @@ CONFIG = [  # (overrides, key the message names); all exit with status 2
     (["evaluation.workers=-1"], "evaluation.workers"),
     (["evaluation.series=series3"], "evaluation.series"),
     (["bench.trials=0"], "bench.trials"),
+    (["soak.episodes=20"], "soak.episodes"),  # fewer than its warm-up and window
     (["~logger.csv"], "logger"),
     (["+callbacks.extra=5"], "callbacks.extra"),
     (["train.dataset_dir=/nonexistent/dataset"], "train.dataset_dir"),

@@ -45,11 +45,6 @@ def test_missing_baseline_rows_are_an_error(hand_made):
         build_table3(hand_made[~((hand_made.trial == 1) & (hand_made.method == "3dmts"))])
 
 
-@pytest.fixture(scope="module")
-def smoke_cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("smoke_cache")
-
-
 def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache):
     from mts.experiments.run import run
 

@@ -15,6 +15,7 @@ defaults:
   - logger: csv
   - evaluation: default
   - bench: default
+  - soak: default
   - paths: default
   - _self_
 

@@ -153,3 +153,16 @@ class PathsConfig:
         require(bool(self.cache_dir), f"{key}.cache_dir", self.cache_dir, "must not be empty")
         require(creatable_dir(Path(self.cache_dir)), f"{key}.cache_dir", self.cache_dir,
                  "must be a writable folder (or creatable inside one)")
+
+
+@dataclass
+class SoakConfig:
+    episodes: int  # scenes run by both methods in one process
+    warmup: int  # episodes before the memory baseline
+    window: int  # episodes in each of the early and late step-time medians
+
+    def check(self, key: str) -> None:
+        require(self.warmup >= 1, f"{key}.warmup", self.warmup, "must be >= 1")
+        require(self.window >= 1, f"{key}.window", self.window, "must be >= 1")
+        require(self.episodes >= self.warmup + self.window, f"{key}.episodes", self.episodes,
+                f"must be >= {key}.warmup + {key}.window ({self.warmup + self.window})")

@@ -20,15 +20,15 @@ from omegaconf.errors import OmegaConfBaseException
 
 from mts.config.checks import ConfigError, require
 from mts.config.learning import (BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig, PathsConfig,
-                                 TrainConfig)
+                                 SoakConfig, TrainConfig)
 from mts.config.world import (CameraConfig, ControllerConfig, RendererConfig, SceneConfig, SegmentationConfig,
                               TrialsConfig)
 
 __all__ = ["ConfigError", "RootConfig", "validate_config", "CameraConfig", "ControllerConfig", "RendererConfig",
            "SceneConfig", "SegmentationConfig", "TrialsConfig", "BenchConfig", "DatasetConfig",
-           "EvaluationConfig", "ModelConfig", "PathsConfig", "TrainConfig"]
+           "EvaluationConfig", "ModelConfig", "PathsConfig", "SoakConfig", "TrainConfig"]
 
-TASKS = ("baseline", "datagen", "finetune", "series", "paper", "bench")
+TASKS = ("baseline", "datagen", "finetune", "series", "paper", "bench", "soak")
 
 
 def _targets(nodes: dict[str, Any], key: str) -> None:
@@ -55,6 +55,7 @@ class RootConfig:
     logger: dict[str, Any]  # name -> Lightning logger node
     evaluation: EvaluationConfig
     bench: BenchConfig
+    soak: SoakConfig
     paths: PathsConfig
     progress: bool  # progress bars on stderr
     paper_series: list[str]  # for task=paper: the experiment files of the series to run
@@ -69,7 +70,7 @@ class RootConfig:
     def check(self) -> None:
         require(self.task in TASKS, "task", self.task, f"must be one of {', '.join(TASKS)}")
         for name in ("scene", "camera", "renderer", "segmentation", "controller", "trials", "dataset",
-                     "model", "train", "evaluation", "bench", "paths"):
+                     "model", "train", "evaluation", "bench", "soak", "paths"):
             getattr(self, name).check(name)
         require("_target_" in self.trainer, "trainer", sorted(self.trainer), "must name its class in _target_")
         _targets(self.callbacks, "callbacks")

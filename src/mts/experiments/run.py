@@ -19,6 +19,7 @@ RUNNERS = {  # task -> (module, function(RootConfig, out_dir) -> float)
     "finetune": ("mts.experiments.finetune", "run_finetune"),
     "series": ("mts.experiments.series", "run_series"),
     "bench": ("mts.experiments.bench", "run_bench"),
+    "soak": ("mts.experiments.soak", "run_soak"),
 }
 
 

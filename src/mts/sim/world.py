@@ -50,6 +50,14 @@ with _quiet_c_output(2):  # pybullet prints its build time to stderr when first 
     import pybullet as pb
     from pybullet_utils.bullet_client import BulletClient
 
+# pybullet numbers its clients 0 .. 1023 (MAX_PHYSICS_CLIENTS in pybullet.c).
+_MAX_CLIENTS = 1024
+
+
+def live_clients() -> int:
+    """pybullet clients connected in this process, as pybullet itself counts them."""
+    return sum(pb.isConnected(physicsClientId=i) for i in range(_MAX_CLIENTS))
+
 
 def mesh_file(vertices: np.ndarray, indices: np.ndarray) -> Path:
     """The mesh as an OBJ file named by its content, written once per machine."""

@@ -1,0 +1,89 @@
+"""The soak (`+experiment=soak`): both methods on soak.episodes fresh scenes in one process, to
+show that nothing builds up over a long run.
+
+After every episode (its scene closed) it records the process's resident memory, open file
+descriptors and live pybullet clients, and each method's median step time. Outputs: soak.csv
+(one row per episode, rewritten every 50 episodes so an interrupted soak keeps its rows),
+soak.md and summary.json (the targets and whether they hold) and the soak figure (PNG, PDF).
+A soak measures one process, so it does not resume: a rerun starts over.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import statistics
+from collections import Counter
+from pathlib import Path
+
+from tqdm import tqdm
+
+from mts.config.schema import RootConfig
+from mts.control.methods import compared_methods
+from mts.core.files import write_csv, write_text
+from mts.core.resources import open_fds, resident_mb
+from mts.pipeline.evaluation import evaluation_config, resolve_device, training_seeds
+from mts.pipeline.records import run_trial
+from mts.sim.scenarios import eligible_trials
+from mts.sim.world import live_clients
+
+log = logging.getLogger(__name__)
+
+SAVE_EVERY = 50  # episodes between rewrites of soak.csv
+
+
+def episode_row(episode: int, seed: int, record) -> dict:
+    row = {"episode": episode, "scene_seed": seed}
+    for trial in record.trials:
+        row[f"{trial['method']}_steps"] = trial["steps"]
+        row[f"{trial['method']}_final_occlusion"] = trial["final_occlusion"]
+    step_ms: dict[str, list[float]] = {}  # method -> each step's whole time
+    for timing in record.timings:
+        if timing["stage"] == "total":
+            step_ms.setdefault(timing["method"], []).append(timing["ms"])
+    for method, times in step_ms.items():
+        row[f"{method}_step_ms"] = statistics.median(times)
+    return row
+
+
+def run_soak(cfg: RootConfig, out_dir: Path) -> float:
+    from mts.experiments.series import resolve_checkpoint
+    from mts.models.predictor import CnnPredictor
+
+    checkpoint = resolve_checkpoint(cfg, {})
+    predictor = CnnPredictor(checkpoint, resolve_device(cfg.evaluation.device))
+    forbidden = training_seeds(predictor.run_config, Path(cfg.paths.cache_dir))
+    cfg = evaluation_config(cfg)
+    methods = compared_methods(cfg, predictor)
+    episodes = cfg.soak.episodes
+    log.info("stage soak: %d episodes of both methods in one process, scenes from seed %d",
+             episodes, cfg.trials.seed)
+    rows: list[dict] = []
+    skipped: Counter = Counter()
+    bar = tqdm(total=episodes, desc="soak", unit="episode", disable=not cfg.progress, dynamic_ncols=True)
+    try:
+        for trial in eligible_trials(cfg, cfg.trials.seed, skipped, episodes, forbidden):
+            with trial.scene as scene:
+                record = run_trial(cfg, trial, methods)
+                seed = scene.layout.seed
+            row = episode_row(trial.index, seed, record)
+            row.update(rss_mb=resident_mb(), open_fds=open_fds(), pybullet_clients=live_clients())
+            rows.append(row)
+            bar.update(1)
+            if len(rows) % SAVE_EVERY == 0:
+                write_csv(rows, out_dir / "soak.csv")
+    finally:
+        bar.close()
+        if rows:
+            write_csv(rows, out_dir / "soak.csv")
+
+    from mts.analysis.soak_report import write_soak_outputs
+
+    summary = write_soak_outputs(out_dir, cfg.soak.warmup, cfg.soak.window)
+    summary["skipped_seeds"] = dict(skipped)
+    write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n", out_dir / "summary.json")
+    log.info("soak: memory %+.1f %% after episode %d, fds %s, clients %s, step-time drift %s",
+             summary["memory_growth_pct"], cfg.soak.warmup, summary["open_fds"], summary["pybullet_clients"],
+             ", ".join(f"{m} {d:+.1f} %" for m, d in summary["step_time_drift_pct"].items()))
+    log.info("outputs in %s", out_dir)
+    return float(summary["memory_growth_pct"])
