@@ -11,8 +11,10 @@ from __future__ import annotations
 import json
 import logging
 import math
+import os
 import shutil
 import sys
+import time
 from pathlib import Path
 from typing import Callable, NoReturn
 
@@ -24,6 +26,7 @@ from mts.core.errors import UserError, user_error_of
 from mts.core.files import write_text
 
 log = logging.getLogger("mts")
+SWEEP_JOBS = "MTS_SWEEP_JOBS"  # jobs in this sweep, for the jobs' share of the CPUs
 Run = Callable[[DictConfig, Path, list[str]], float]
 
 
@@ -91,32 +94,58 @@ def check_composition(argv: list[str]) -> None:
         return
     from hydra import compose, initialize_config_dir
     from hydra.errors import HydraException
+    from hydra.types import RunMode
 
     multirun = any(arg in ("-m", "--multirun") for arg in argv)
     overrides = [arg for arg in argv if not arg.startswith("-")]
     try:
-        if multirun:
-            overrides = _first_of_each_sweep(overrides)
+        single = _first_of_each_sweep(overrides) if multirun else overrides
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            compose(config_name="config", overrides=overrides, return_hydra_config=True)
+            cfg = compose(config_name="config", overrides=single, return_hydra_config=True)
     except HydraException as err:
         print(f"mts: {_one_line(err)}", file=sys.stderr)
         sys.exit(2)
+    if multirun or cfg.hydra.mode == RunMode.MULTIRUN:
+        params = cfg.hydra.sweeper.get("params") or {}
+        os.environ[SWEEP_JOBS] = str(_grid_size([*overrides, *(f"{k}={v}" for k, v in params.items())]))
+
+
+def _grid_size(overrides: list[str]) -> int:
+    """Jobs of a grid sweep over these overrides (the last value list of a key wins, as in
+    Hydra); interval sweeps count as one (their sweeper draws the values)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    counts = {}
+    for override in OverridesParser.create().parse_overrides(overrides):
+        try:
+            counts[override.get_key_element()] = (len(list(override.sweep_string_iterator()))
+                                                  if override.is_sweep_override() else 1)
+        except HydraException:
+            counts[override.get_key_element()] = 1
+    return max(1, math.prod(counts.values()))
 
 
 def parallel_jobs(launcher: DictConfig) -> int:
     """How many jobs of this sweep share the machine at once: joblib's n_jobs (-1 = one per
-    CPU); other launchers start jobs with CPUs of their own (SLURM sets each job's affinity)."""
-    if "joblib" not in str(launcher.get("_target_", "")):
-        return 1
+    CPU) and submitit-local's array_parallelism, neither more than the sweep has jobs (the
+    command line counts them into MTS_SWEEP_JOBS before Hydra starts the sweep). Other
+    launchers start jobs with CPUs of their own (SLURM sets each job's affinity)."""
     from mts.core.cpus import available_cpus
 
-    n_jobs = int(launcher.get("n_jobs", 1) or 1)
-    return available_cpus() if n_jobs < 0 else n_jobs
+    target = str(launcher.get("_target_", ""))
+    jobs = int(os.environ.get(SWEEP_JOBS, 0)) or math.inf
+    if "joblib" in target:
+        n_jobs = int(launcher.get("n_jobs", 1) or 1)
+        return int(min(available_cpus() if n_jobs < 0 else n_jobs, jobs))
+    if target.endswith("LocalLauncher"):  # submitit's local launcher: the whole array at once
+        return int(min(int(launcher.get("array_parallelism", 256)), jobs, available_cpus()))
+    return 1
 
 
 def run_job(run: Run, cfg: DictConfig, out_dir: Path, overrides: list[str], multirun: bool) -> float:
-    """Run one Hydra job and record its outcome in `result.json`."""
+    """Run one Hydra job and record its outcome and wall time in `result.json`."""
+    t0 = time.perf_counter()
     try:
         try:
             objective = run(cfg, out_dir, overrides)
@@ -126,13 +155,13 @@ def run_job(run: Run, cfg: DictConfig, out_dir: Path, overrides: list[str], mult
         if not multirun:
             remove_if_empty(out_dir)
             exit_with(err)
-        return record(out_dir, overrides, "failed", error=str(err))
+        return record(out_dir, overrides, "failed", time.perf_counter() - t0, error=str(err))
     except Exception as err:  # noqa: BLE001 - a sweep records any failure and goes on
         if not multirun:
             raise
         log.exception("job failed: %s", " ".join(overrides))
-        return record(out_dir, overrides, "failed", error=f"{type(err).__name__}: {err}")
-    return record(out_dir, overrides, "ok", objective=objective)
+        return record(out_dir, overrides, "failed", time.perf_counter() - t0, error=f"{type(err).__name__}: {err}")
+    return record(out_dir, overrides, "ok", time.perf_counter() - t0, objective=objective)
 
 
 def remove_if_empty(out_dir: Path) -> None:
@@ -148,11 +177,11 @@ def remove_if_empty(out_dir: Path) -> None:
         parent = parent.parent
 
 
-def record(out_dir: Path, overrides: list[str], status: str, objective: float = math.nan,
+def record(out_dir: Path, overrides: list[str], status: str, wall_s: float, objective: float = math.nan,
            error: str | None = None) -> float:
     out_dir.mkdir(parents=True, exist_ok=True)
     result = {"status": status, "objective": None if math.isnan(objective) else objective,
-              "overrides": overrides, "error": error}
+              "overrides": overrides, "error": error, "wall_s": round(wall_s, 3)}
     write_text(json.dumps(result, indent=2) + "\n", out_dir / "result.json")
     return objective
 

@@ -1,4 +1,4 @@
-"""Hydra callbacks: validation before anything is written, and gathering a Table 2 sweep."""
+"""Hydra callbacks: validation before anything is written, and gathering a sweep's jobs."""
 
 from __future__ import annotations
 
@@ -40,3 +40,16 @@ class Table2Writer(Callback):
         from mts.analysis.table2 import write_table2
 
         write_table2(Path(config.hydra.sweep.dir))
+
+
+class SweepWriter(Callback):
+    """At the end of every multirun, gather its jobs into sweep.csv/.md and a figure of `metrics`
+    (dotted keys of the jobs' figures) against the swept key `x` (the first swept key if null)."""
+
+    def __init__(self, metrics: list[str] | None = None, x: str | None = None, title: str = "Sweep") -> None:
+        self.metrics, self.x, self.title = list(metrics or []), x, title
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from mts.analysis.sweep import write_sweep
+
+        write_sweep(Path(config.hydra.sweep.dir), self.metrics, self.x, self.title)

@@ -39,3 +39,10 @@ hydra:
     validate:
       # Checks every value before Hydra creates the run folder, so bad input writes nothing.
       _target_: mts.cli.callbacks.ValidateOnStart
+    sweep:
+      # Gathers every multirun's jobs into sweep.csv, sweep.md and sweep.png/.pdf (a study file
+      # names the metrics to plot and the key to plot them against).
+      _target_: mts.cli.callbacks.SweepWriter
+      metrics: []
+      x: null
+      title: Sweep

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 from collections import Counter
 from pathlib import Path
@@ -12,7 +13,7 @@ from tqdm import tqdm
 
 from mts.config.schema import RootConfig
 from mts.control.methods import baseline_method
-from mts.core.files import write_csv
+from mts.core.files import write_csv, write_text
 from mts.pipeline.records import TrialRecord, run_trial
 from mts.sim.scenarios import eligible_trials
 
@@ -20,7 +21,8 @@ log = logging.getLogger(__name__)
 
 
 def run_baseline(cfg: RootConfig, out_dir: Path) -> float:
-    """Run 3DMTS on `trials.n_trials` eligible scenes; write CSVs and the figure. Returns mean steps."""
+    """Run 3DMTS on `trials.n_trials` eligible scenes; write CSVs, summary.json and the figure.
+    Returns mean steps."""
     methods = [baseline_method(cfg)]
     skipped: Counter = Counter()
     record = TrialRecord()
@@ -39,7 +41,10 @@ def run_baseline(cfg: RootConfig, out_dir: Path) -> float:
     write_csv(record.timings, out_dir / "timings.csv")
     from mts.analysis.baseline_figure import draw_baseline_figure  # matplotlib only when needed
 
+    from mts.analysis.series_report import method_summary
+
     draw_baseline_figure(out_dir)
+    write_text(json.dumps(method_summary(trials_df), indent=2) + "\n", out_dir / "summary.json")
     log.info(summary(trials_df, pd.DataFrame(record.timings), skipped))
     log.info("outputs in %s", out_dir)
     return float(trials_df["steps"].mean())

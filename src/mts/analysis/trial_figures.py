@@ -1,0 +1,69 @@
+"""A job's trial figures with 95 % bootstrap intervals, from its trials.csv (and timings.csv):
+per method, and, where two methods ran on the same scenes, their paired differences."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from mts.analysis.bootstrap import mean_ci
+from mts.paper_numbers import UNOCCLUDED_FINAL
+
+BASELINE, DEEP = "3dmts", "deep_3dmts"
+
+
+def _final_positions(rows: pd.DataFrame) -> np.ndarray:
+    return rows[["final_x", "final_y", "final_z"]].to_numpy()
+
+
+def per_trial_measures(rows: pd.DataFrame) -> dict[str, np.ndarray]:
+    """One value per trial of a method: success (final occlusion <= 5 %, as 0/1), final size in
+    percent of the image, steps, and the final position's distance from the mean final position
+    of all trials (the spread, mm)."""
+    final = _final_positions(rows)
+    return {
+        "success": (rows.final_occlusion <= UNOCCLUDED_FINAL).to_numpy(float),
+        "final_size_pct": 100 * rows.final_size.to_numpy(float),
+        "steps": rows.steps.to_numpy(float),
+        "final_spread_mm": 1000 * np.linalg.norm(final - final.mean(axis=0), axis=1),
+    }
+
+
+def paired_measures(trials: pd.DataFrame) -> dict[str, np.ndarray]:
+    """Deep-3DMTS against the baseline on the same scenes: final-position distance (mm), final
+    size difference (percentage points), step difference."""
+    deep = trials[trials.method == DEEP].set_index("trial").sort_index()
+    base = trials[trials.method == BASELINE].set_index("trial").reindex(deep.index)
+    return {
+        "final_position_delta_mm": 1000 * np.linalg.norm(_final_positions(deep) - _final_positions(base), axis=1),
+        "final_size_delta_pp": 100 * (deep.final_size - base.final_size).to_numpy(float),
+        "steps_delta": (deep.steps - base.steps).to_numpy(float),
+    }
+
+
+def _with_ci(prefix: str, measures: dict[str, np.ndarray]) -> dict[str, float]:
+    out = {}
+    for name, values in measures.items():
+        mean, low, high = mean_ci(values)
+        out.update({f"{prefix}.{name}": mean, f"{prefix}.{name}.lo": low, f"{prefix}.{name}.hi": high})
+    return out
+
+
+def trial_figures(job_dir: Path) -> dict[str, float]:
+    """Flat figures of a job folder that holds trials.csv; {} when it holds none."""
+    if not (job_dir / "trials.csv").exists():
+        return {}
+    trials = pd.read_csv(job_dir / "trials.csv")
+    out: dict[str, float] = {}
+    for method, rows in trials.groupby("method"):
+        out[f"{method}.trials"] = float(len(rows))
+        out.update(_with_ci(method, per_trial_measures(rows)))
+    if {BASELINE, DEEP} <= set(trials.method):
+        out.update(_with_ci("paired", paired_measures(trials)))
+    if (job_dir / "timings.csv").exists():
+        timings = pd.read_csv(job_dir / "timings.csv")
+        for method, rows in timings[timings.stage == "total"].groupby("method"):
+            out[f"{method}.step_ms_median"] = float(rows.ms.median())
+    return out

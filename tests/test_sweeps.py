@@ -1,0 +1,91 @@
+"""Sweeps gathered by the framework: the interval code against hand-computed cases, the job
+count and CPU share, and a tiny two-value sweep on each launcher (one with a failing job)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+from omegaconf import OmegaConf
+
+from mts.analysis.bootstrap import mean_ci
+from mts.cli.app import SWEEP_JOBS, _grid_size, parallel_jobs
+
+BASE = ["+experiment=baseline_3dmts", "trials.n_trials=1", "camera.image_size=128", "controller.max_steps=25",
+        "progress=false"]
+
+
+def test_a_constant_sample_has_a_zero_width_interval():
+    assert mean_ci([0.3] * 7) == pytest.approx((0.3, 0.3, 0.3))
+
+
+def test_the_interval_of_a_small_sample_matches_the_exact_bootstrap_distribution():
+    # Resampled means of [0, 0, 0, 1]: 0, 1/4, 1/2, 3/4, 1 with probabilities
+    # (3/4)^4 = .316, .422, .211, .047, .004: the 2.5 % point is 0 and the 97.5 % point 3/4.
+    assert mean_ci([0, 0, 0, 1]) == pytest.approx((0.25, 0.0, 0.75))
+    # [0, 1]: means 0, 1/2, 1 with probabilities 1/4, 1/2, 1/4.
+    assert mean_ci([0, 1]) == pytest.approx((0.5, 0.0, 1.0))
+    assert mean_ci([np.nan, 2.0]) == pytest.approx((2.0, 2.0, 2.0))  # NaNs are not trials
+
+
+def test_the_interval_is_reproducible_and_narrows_with_more_trials():
+    rng = np.random.default_rng(1)
+    small, large = rng.normal(size=10), rng.normal(size=1000)
+    assert mean_ci(small) == mean_ci(small)
+    width = lambda ci: ci[2] - ci[1]  # noqa: E731
+    assert width(mean_ci(large)) < width(mean_ci(small)) / 5
+
+
+def test_the_job_count_multiplies_the_value_lists():
+    assert _grid_size(["a=1,2", "b=3,4,5", "c=1", "+experiment=x"]) == 6
+    assert _grid_size(["a=1,2", "a=1,2,3"]) == 3  # the later list wins, as in Hydra
+    assert _grid_size(["lr=interval(0,1)"]) == 1
+
+
+def test_side_by_side_jobs_divide_the_cpus(monkeypatch):
+    local = OmegaConf.create({"_target_": "hydra_plugins.hydra_submitit_launcher.submitit_launcher.LocalLauncher",
+                              "array_parallelism": 256})
+    joblib = OmegaConf.create({"_target_": "hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher",
+                               "n_jobs": 8})
+    slurm = OmegaConf.create({"_target_": "hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher"})
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(16)))
+    monkeypatch.setenv(SWEEP_JOBS, "3")
+    assert parallel_jobs(local) == 3 and parallel_jobs(joblib) == 3 and parallel_jobs(slurm) == 1
+    monkeypatch.setenv(SWEEP_JOBS, "40")
+    assert parallel_jobs(local) == 16 and parallel_jobs(joblib) == 8
+
+
+def sweep(tmp_path, *extra: str) -> tuple[subprocess.CompletedProcess, pd.DataFrame | None]:
+    out = tmp_path / "sweep"
+    proc = subprocess.run([sys.executable, "-m", "mts.experiments", "-m", *BASE, f"paths.cache_dir={tmp_path}/cache",
+                           f"hydra.sweep.dir={out}", *extra], capture_output=True, text=True, timeout=600)
+    table = pd.read_csv(out / "sweep.csv") if (out / "sweep.csv").exists() else None
+    return proc, table
+
+
+@pytest.mark.parametrize("launcher", [[], ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"],
+                                      ["hydra/launcher=submitit_local"]], ids=["basic", "joblib", "submitit_local"])
+def test_a_two_value_sweep_gathers_one_row_per_job(tmp_path, launcher):
+    proc, table = sweep(tmp_path, "camera.radius=0.05,0.07", *launcher)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert list(table["camera.radius"]) == [0.05, 0.07] and list(table.status) == ["ok", "ok"]
+    assert (table.wall_s > 0).all()
+    assert (table["3dmts.trials"] == 1).all() and (table["3dmts.steps"] >= 1).all()
+    assert (table["3dmts.final_size_pct.lo"] <= table["3dmts.final_size_pct"]).all()
+    assert (table["3dmts.final_size_pct"] <= table["3dmts.final_size_pct.hi"]).all()
+    assert (table["3dmts.step_ms_median"] > 0).all() and "3dmts.steps_mean" in table  # from summary.json
+    folder = tmp_path / "sweep"
+    assert "| camera.radius |" in (folder / "sweep.md").read_text()
+    assert (folder / "sweep.png").stat().st_size > 0 and (folder / "sweep.pdf").stat().st_size > 0
+
+
+def test_a_failing_job_is_a_failed_row_and_the_sweep_goes_on(tmp_path):
+    proc, table = sweep(tmp_path, "controller.max_steps=25,0")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert list(table.status) == ["ok", "failed"]
+    assert "controller.max_steps" in table.error[1] and pd.isna(table.error[0])
+    assert "Failed jobs" in (tmp_path / "sweep" / "sweep.md").read_text()
