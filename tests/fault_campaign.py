@@ -86,7 +86,8 @@ def run_point(work: Path, name: str, stage: str, at: float, sig: int, reference:
     proc, cache, run = start(work, name)
     time.sleep(at)
     if proc.poll() is not None:
-        return False, "finished before the signal"
+        err = proc.stderr.read().strip().splitlines()
+        return False, f"finished before the signal (exit {proc.returncode}: {err[-1:] or 'no output'})"
     (os.killpg if sig == signal.SIGKILL else os.kill)(proc.pid, sig)
     _, err = proc.communicate(timeout=300)
     notes = []

@@ -24,6 +24,7 @@ CONFIG = [  # (overrides, key the message names); all exit with status 2
     (["scene.leaf.vertical_offset=[0.06,-0.06]"], "scene.leaf.vertical_offset"),
     (["camera.image_size=16"], "camera.image_size"),
     (["camera.far=0.001"], "camera.far"),  # contradicts camera.near
+    (["camera.layout=ring"], "camera.layout"),
     (["renderer.ambient=2"], "renderer.ambient"),
     (["renderer.backend=vulkan"], "renderer.backend"),
     (["segmentation.kernel=4"], "segmentation.kernel"),

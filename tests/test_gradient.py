@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from mts.control.gradient import ArrayGradient, relative_differences
-from mts.geometry import REFERENCE_INDEX, camera_array_offsets
+from mts.config.world import ARRAY_LAYOUTS
+from mts.geometry import ARRAY_LAYOUT_CAMERAS, REFERENCE_INDEX, camera_array_offsets, reference_index
 
 
 @pytest.mark.parametrize("radius, angle", [(0.07, 30.0), (0.12, 30.0), (0.05, 20.0)])
@@ -44,3 +45,20 @@ def test_bigger_fruit_to_the_right_pulls_the_camera_right():
     sizes[[2, 5, 8]] = 0.03  # the a=+1 column (image right) sees more fruit
     grad = ArrayGradient(offsets, 1.0, 0.0)(sizes, np.ones(9))
     assert grad[0] > 0 and abs(grad[1]) < 1e-9
+
+
+@pytest.mark.parametrize("layout, observed", [("grid9", [1, 1, 1]), ("plus5", [1, 1, 1]),
+                                              ("row3", [1, 0, 1]), ("column3", [0, 1, 1])])
+def test_each_array_layout_recovers_the_linear_field_along_the_directions_it_spans(layout, observed):
+    offsets = camera_array_offsets(0.07, 30.0, layout)
+    ref = reference_index(layout)
+    np.testing.assert_array_equal(offsets[ref], 0.0)  # the reference camera is the end effector's
+    estimator = ArrayGradient(offsets, w1=1.0, w2=0.0, reference_index=ref)
+    g = np.array([12.0, -7.0, 3.0])
+    sizes = 0.1 * (1.0 + offsets @ g)
+    # A line of cameras sees no derivative across it: that component comes back as 0.
+    np.testing.assert_allclose(estimator(sizes, np.ones(len(offsets))), g * observed, rtol=0, atol=1e-9)
+
+
+def test_the_layout_names_of_the_config_are_the_geometry_s():
+    assert set(ARRAY_LAYOUTS) == set(ARRAY_LAYOUT_CAMERAS)

@@ -67,8 +67,13 @@ class SceneConfig:
         interval(self.start_offset, f"{key}.start_offset")
 
 
+# The 3DMTS array layouts (their cameras: mts.geometry.ARRAY_LAYOUT_CAMERAS).
+ARRAY_LAYOUTS = ("grid9", "plus5", "row3", "column3")
+
+
 @dataclass
 class CameraConfig:
+    layout: str  # which cameras of the 3x3 array 3DMTS uses (ARRAY_LAYOUTS)
     radius: float  # paper Table 1
     angle_step_deg: float
     image_size: int
@@ -77,6 +82,7 @@ class CameraConfig:
     far: float
 
     def check(self, key: str) -> None:
+        require(self.layout in ARRAY_LAYOUTS, f"{key}.layout", self.layout, f"must be one of {', '.join(ARRAY_LAYOUTS)}")
         positive(self.radius, f"{key}.radius")
         require(0 < self.angle_step_deg < 90, f"{key}.angle_step_deg", self.angle_step_deg, "must lie in (0, 90)")
         require(32 <= self.image_size <= 2048, f"{key}.image_size", self.image_size, "must lie in [32, 2048]")

@@ -5,13 +5,15 @@ from __future__ import annotations
 from mts.config.schema import RootConfig
 from mts.control.episode import Method
 from mts.control.sources import ArraySource, CnnSource
-from mts.geometry import camera_array_offsets
+from mts.geometry import camera_array_offsets, reference_index
 from mts.vision.segmentation import FruitSegmenter
 
 
 def array_source(cfg: RootConfig) -> ArraySource:
-    offsets = camera_array_offsets(cfg.camera.radius, cfg.camera.angle_step_deg)
-    return ArraySource(offsets, FruitSegmenter(cfg.segmentation), cfg.controller.w1, cfg.controller.w2)
+    camera = cfg.camera
+    offsets = camera_array_offsets(camera.radius, camera.angle_step_deg, camera.layout)
+    return ArraySource(offsets, FruitSegmenter(cfg.segmentation), cfg.controller.w1, cfg.controller.w2,
+                       reference=reference_index(camera.layout))
 
 
 def baseline_method(cfg: RootConfig) -> Method:

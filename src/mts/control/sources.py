@@ -40,14 +40,15 @@ def no_arm_mobility(n_cameras: int) -> np.ndarray:
 
 
 class ArraySource:
-    """Standard 3DMTS: segment all nine views and fit the gradient by least squares."""
+    """Standard 3DMTS: segment every view of the array (nine in the paper) and fit the
+    gradient by least squares."""
 
     method = "3dmts"
 
     def __init__(self, offsets: np.ndarray, segmenter: FruitSegmenter, w1: float, w2: float,
-                 mobility: Callable[[int], np.ndarray] = no_arm_mobility) -> None:
+                 mobility: Callable[[int], np.ndarray] = no_arm_mobility, reference: int = REFERENCE_INDEX) -> None:
         self.offsets = np.asarray(offsets, dtype=float)
-        self.reference_index = REFERENCE_INDEX
+        self.reference_index = reference
         self.segmenter = segmenter
         self.estimator = ArrayGradient(self.offsets, w1, w2, self.reference_index)
         self.mobility = mobility
