@@ -42,9 +42,3 @@ def tiny_dataset(tmp_path_factory) -> Path:
     cache = tmp_path_factory.mktemp("tiny_cache")
     path, _ = ensure_dataset(compose_config([*TINY_DATA, f"paths.cache_dir={cache}"]))
     return path
-
-
-@pytest.fixture(scope="session")
-def smoke_cache(tmp_path_factory) -> Path:
-    """One cache for the tests that run the smoke pipeline (its tiny model is trained once)."""
-    return tmp_path_factory.mktemp("smoke_cache")

@@ -14,6 +14,11 @@ from mts.experiments.run import run
 from conftest import compose_raw
 
 
+@pytest.fixture(scope="module")
+def smoke_cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("smoke_cache")
+
+
 def hand_made(episodes: int = 20) -> pd.DataFrame:
     e = np.arange(episodes)
     return pd.DataFrame({

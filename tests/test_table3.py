@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from conftest import compose_raw
+from conftest import compose_config, compose_raw
 from mts.analysis.table3 import build_table3, vs_paper_markdown
 from mts.core.errors import UserError
 
@@ -26,6 +26,11 @@ def hand_made():
         _row(2, "deep_3dmts", 20, 0.03, 0.29, (0.29, 0.62, 0.69)),   # rows need not be ordered
         _row(2, "3dmts", 32, 0.03, 0.29, (0.29, 0.62, 0.69)),        # same end point
     ])
+
+
+@pytest.fixture(scope="module")
+def smoke_cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("smoke_cache")
 
 
 def test_means_maxima_minima_and_deltas(hand_made):
@@ -59,10 +64,23 @@ def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache):
     assert list(pd.read_csv(out / "table3.csv")["row"]) == ["mean", "max", "min", "Ex 1", "Ex 2"]
     stages = json.loads((out / "stages.json").read_text())
     assert not stages["dataset"]["cache_hit"] and not stages["train"]["cache_hit"]
+    assert_videos_outline_the_fruit(out, trials=[0, 1])
+    from mts.pipeline.videos import main as redraw_videos
+
+    from omegaconf import OmegaConf
+
+    drawn = (out / "videos" / "trial_01.gif").read_bytes()
+    (out / ".hydra").mkdir()  # where the command line's Hydra keeps the run's config
+    OmegaConf.save(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}"]), out / ".hydra" / "config.yaml")
+    assert redraw_videos([str(out), "1"]) == 0  # redrawn from the run's files and the scene seed
+    assert (out / "videos" / "trial_01.gif").read_bytes() == drawn
+    assert redraw_videos([str(tmp_path / "nowhere")]) == 1 and redraw_videos([str(out), "7"]) == 1  # one line each
     # a second run reuses both caches and only evaluates; its trials run in two worker
     # processes, which must not change a byte of what they record
     again = tmp_path / "again"
-    run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}", "evaluation.workers=2"]), again)
+    run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}", "evaluation.workers=2",
+                     "evaluation.videos=[]"]), again)
+    assert not (again / "videos").exists()  # and, compared below, the same trajectories without videos
     stages = json.loads((again / "stages.json").read_text())
     assert stages["dataset"]["cache_hit"] and stages["train"]["cache_hit"]
     compared = ["trials.csv", "trajectories.csv", "table3.csv", "summary.json",
@@ -93,3 +111,25 @@ def test_paper_experiment_reports_both_series(tmp_path, smoke_cache):
     for name in ("table3_series1/fig4_series1.png", "table3_series2/fig5_series2.png", "fig3_loss.png"):
         assert (out / name).stat().st_size > 0, name
     assert len(pd.read_csv(out / "table3_series1" / "trials.csv")) == 4  # the override reached both series
+
+
+def assert_videos_outline_the_fruit(run_dir, trials):
+    """Each trial's GIF exists; in its first frame the green outline surrounds the fruit that the
+    segmenter finds in the start image (the same pose for both methods)."""
+    from PIL import Image
+
+    from mts.vision.segmentation import FruitSegmenter
+
+    for trial in trials:
+        gif = Image.open(run_dir / "videos" / f"trial_{trial:02d}.gif")
+        assert gif.n_frames >= 2
+        frame = np.asarray(gif.convert("RGB"))
+        start = np.asarray(Image.open(run_dir / "start_images" / f"trial_{trial:02d}.png").convert("RGB"))
+        scale = frame.shape[0] // start.shape[0]
+        u, v = FruitSegmenter(compose_config().segmentation)(start).centroid
+        for half in (frame[:, :frame.shape[1] // 2], frame[:, frame.shape[1] // 2:]):
+            green = (half[..., 1] > 200) & (half[..., 0] < 90) & (half[..., 2] < 90)
+            rows, cols = np.nonzero(green)
+            assert len(rows) > 20
+            assert cols.min() < u * scale < cols.max() and rows.min() < v * scale < rows.max()
+            assert abs(cols.mean() - u * scale) < 0.25 * frame.shape[0]  # the outline sits on the fruit

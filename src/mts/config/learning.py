@@ -109,6 +109,7 @@ class EvaluationConfig:
     # [-0.05, 0.05]); the training data always starts where scene.start_offset says.
     start_offset: list[float]
     examples: list[int]  # trials shown as Ex 1-4 in Table 3 and Fig. 4 (Series 1)
+    videos: list[int]  # trials drawn as side-by-side GIFs in videos/ (default: the examples)
     checkpoint: str | None  # evaluate this trained checkpoint instead of the cached pipeline model
     grad_window: int  # N of the running-mean stop rule for Deep-3DMTS (reference doc: 3)
     device: str  # where the CNN runs: auto (GPU if present), cpu or cuda
@@ -120,6 +121,7 @@ class EvaluationConfig:
         interval(self.start_offset, f"{key}.start_offset")
         require(all(e >= 0 for e in self.examples), f"{key}.examples", list(self.examples),
                  "trial indices must be >= 0")
+        require(all(v >= 0 for v in self.videos), f"{key}.videos", list(self.videos), "trial indices must be >= 0")
         if self.checkpoint is not None:
             require(Path(self.checkpoint).is_file(), f"{key}.checkpoint", self.checkpoint,
                      "must be an existing checkpoint file")

@@ -3,8 +3,8 @@
 Pipeline: dataset (cached) -> trained model (cached) -> evaluation. Each eligible evaluation
 scene runs the 3DMTS baseline and Deep-3DMTS from the identical start. Outputs in the run
 folder: trials.csv, trajectories.csv, timings.csv, start_images/, table3.csv/.md,
-table3_vs_paper.md, summary.json, stages.json, settings.json and the series' figures (drawn
-from those files).
+table3_vs_paper.md, summary.json, stages.json, settings.json, the series' figures (drawn
+from those files) and videos/trial_NN.gif for evaluation.videos.
 """
 
 from __future__ import annotations
@@ -63,6 +63,11 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     from mts.analysis.series_report import write_series_outputs
 
     summary = write_series_outputs(out_dir)
+    videos = [t for t in cfg.evaluation.videos if t in {row["trial"] for row in record.trials}]
+    if videos:
+        from mts.pipeline.videos import write_videos
+
+        write_videos(cfg, out_dir, videos)
     write_text(json.dumps(stages, indent=2) + "\n", out_dir / "stages.json")
     log.info("stage times: %s", ", ".join(f"{k} {v['seconds']:.0f} s ({'cache hit' if v['cache_hit'] else 'ran'})"
                                           for k, v in stages.items()))

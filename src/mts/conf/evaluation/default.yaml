@@ -2,6 +2,7 @@
 series: series1
 start_offset: [0.0, 0.0]   # m, evaluation starts only; Series 2 uses [-0.05, 0.05]
 examples: [0, 1, 2, 3]   # trials reported as Ex 1-4 and drawn in Fig. 4
+videos: ${.examples}     # trials drawn as side-by-side GIFs in videos/ ([] = none)
 checkpoint: null         # path to a trained .ckpt to evaluate; null = dataset + training pipeline
 grad_window: 3           # running-mean window of the stop rule for Deep-3DMTS
 device: auto             # the CNN's device: auto (GPU if present), cpu, cuda
