@@ -2,7 +2,9 @@
 with, a fragment of its one-line message, and the check that it wrote nothing to the outputs and
 changed no cache entry."""
 
+import contextlib
 import hashlib
+import os
 import resource
 import shutil
 import subprocess
@@ -153,6 +155,37 @@ def test_a_cache_path_that_is_a_file_is_refused(tmp_path, cache):
     result = _cli(tmp_path, ["+experiment=smoke", f"paths.cache_dir={blocker}/cache"])
     blocker.unlink()
     _assert_refused(result, 2, "paths.cache_dir", tmp_path, cache, _snapshot(cache))
+
+
+@contextlib.contextmanager
+def read_only_folder(folder: Path):
+    """A folder nobody may write into: mode 555, and, for root (whom modes do not stop), the
+    immutable attribute. Skips where neither holds, so the row never passes by not testing."""
+    folder.mkdir()
+    folder.chmod(0o555)
+    immutable = os.geteuid() == 0 and subprocess.run(["chattr", "+i", str(folder)], capture_output=True).returncode == 0
+    try:
+        probe = folder / "probe"
+        try:
+            probe.mkdir()
+        except OSError:
+            pass
+        else:
+            probe.rmdir()
+            pytest.skip("cannot make a read-only folder here (root without chattr)")
+        yield folder
+    finally:
+        if immutable:
+            subprocess.run(["chattr", "-i", str(folder)], check=True)
+        folder.chmod(0o755)
+
+
+def test_a_read_only_outputs_folder_is_refused(tmp_path, cache):
+    before = _snapshot(cache)
+    with read_only_folder(tmp_path / "outputs_ro") as outputs:
+        result = _cli(tmp_path, ["+experiment=smoke", f"paths.cache_dir={cache}", f"hydra.run.dir={outputs}/run"])
+        assert not any(outputs.iterdir())
+    _assert_refused(result, 2, "hydra.run.dir", tmp_path, cache, before)
 
 
 FILE_ROWS = [  # (experiment, override template, status, fragment)

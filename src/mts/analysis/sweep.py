@@ -3,7 +3,9 @@
 
 A job folder gives its overrides (`.hydra/overrides.yaml`), its outcome (`result.json`: status,
 error, wall time), its task's figures (`summary.json`, flattened to dotted keys) and, where it
-ran trials, their means with 95 % bootstrap intervals (`trial_figures`). A job without
+ran trials, their means with 95 % bootstrap intervals (`trial_figures`), and, for a series, its
+model's training figures (`model.json`, as `model.*`) and stage times (`stages.json`, as
+`stages.*`). A job without
 `result.json` (killed, or still running) is a row with status `missing`. The swept keys are the
 overrides whose values differ between jobs.
 """
@@ -68,8 +70,9 @@ def job_row(job: Path) -> tuple[dict, dict]:
     else:
         row.update(status="missing", error="no result.json: the job was killed or is still running")
     if row["status"] == "ok":
-        if (job / "summary.json").exists():
-            row.update(flatten(json.loads((job / "summary.json").read_text())))
+        for name, prefix in (("summary.json", ""), ("model.json", "model."), ("stages.json", "stages.")):
+            if (job / name).exists():
+                row.update(flatten(json.loads((job / name).read_text()), prefix))
         row.update(trial_figures(job))
     return overrides, row
 
@@ -127,7 +130,7 @@ def draw_sweep_figure(frame: pd.DataFrame, swept: list[str], metrics: list[str],
         ax.set_ylabel(metric, fontsize=8)
         ax.grid(alpha=0.3)
         if not numeric:
-            ax.set_xticks(range(len(ticks)), ticks)
+            ax.set_xticks(range(len(ticks)), ticks, fontsize=7 if max(map(len, ticks), default=0) > 8 else None)
         if others:
             ax.legend(fontsize=7)
     axes[-1, 0].set_xlabel(x)

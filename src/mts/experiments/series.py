@@ -69,7 +69,18 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
 
         write_videos(cfg, out_dir, videos)
     write_text(json.dumps(stages, indent=2) + "\n", out_dir / "stages.json")
+    write_model_figures(checkpoint, out_dir)
     log.info("stage times: %s", ", ".join(f"{k} {v['seconds']:.0f} s ({'cache hit' if v['cache_hit'] else 'ran'})"
                                           for k, v in stages.items()))
     log.info("outputs in %s", out_dir)
     return float(summary["deep_3dmts"]["final_position_delta_mm_mean"])
+
+
+def write_model_figures(checkpoint: Path, out_dir: Path) -> None:
+    """model.json: the evaluated model's training figures (validation MSE and cosine, training
+    speed and wall time), when its folder has them; a sweep gathers them beside the trials'."""
+    metrics_file = checkpoint.parent.parent / "metrics.json"
+    if metrics_file.exists():
+        metrics = json.loads(metrics_file.read_text())
+        figures = {k: metrics.get(k) for k in ("final", "best", "train_images_per_s", "wall_s", "precision")}
+        write_text(json.dumps(figures, indent=2) + "\n", out_dir / "model.json")
