@@ -39,7 +39,8 @@ def test_the_report_measures_growth_after_the_warmup_and_drift_between_windows()
     assert summary["step_time_drift_pct"]["deep_3dmts"] == 0.0
     met = summary["targets_met"]
     assert not met["memory_growth_le_5pct"] and not met["open_fds_flat"]
-    assert met["pybullet_clients_flat"] and met["step_time_drift_le_10pct"]
+    assert met["pybullet_clients_flat"] and met["3dmts_step_time_drift_le_10pct"]
+    assert met["deep_3dmts_step_time_drift_le_10pct"]
 
 
 def test_a_short_soak_records_every_episode_and_closes_every_client(tmp_path, smoke_cache):
@@ -53,7 +54,8 @@ def test_a_short_soak_records_every_episode_and_closes_every_client(tmp_path, sm
     assert (soak["3dmts_steps"] > 0).all() and (soak["3dmts_step_ms"] > 0).all()
     summary = json.loads((out / "summary.json").read_text())
     assert summary["episodes"] == 3 and set(summary["targets_met"]) == {
-        "memory_growth_le_5pct", "open_fds_flat", "pybullet_clients_flat", "step_time_drift_le_10pct"}
+        "memory_growth_le_5pct", "open_fds_flat", "pybullet_clients_flat", "3dmts_step_time_drift_le_10pct",
+        "deep_3dmts_step_time_drift_le_10pct"}
     assert (out / "soak.png").stat().st_size > 0 and (out / "soak.pdf").stat().st_size > 0
 
 

@@ -44,7 +44,7 @@ def soak_summary(soak: pd.DataFrame, warmup: int, window: int) -> dict:
             "open_fds_flat": counts["open_fds"]["max_after_warmup"] <= counts["open_fds"]["after_warmup"],
             "pybullet_clients_flat":
                 counts["pybullet_clients"]["max_after_warmup"] <= counts["pybullet_clients"]["after_warmup"],
-            "step_time_drift_le_10pct": all(abs(d) <= STEP_DRIFT_MAX_PCT for d in drift.values()),
+            **{f"{m}_step_time_drift_le_10pct": abs(d) <= STEP_DRIFT_MAX_PCT for m, d in drift.items()},
         },
     }
 
@@ -60,7 +60,7 @@ def summary_markdown(summary: dict) -> str:
          f"{summary['pybullet_clients']['after_warmup']} -> {summary['pybullet_clients']['max_after_warmup']}",
          "no growth", summary["targets_met"]["pybullet_clients_flat"]),
         *[(f"median step time drift, {label}", f"{summary['step_time_drift_pct'][m]:+.2f} %",
-           f"within ±{STEP_DRIFT_MAX_PCT:g} %", summary["targets_met"]["step_time_drift_le_10pct"])
+           f"within ±{STEP_DRIFT_MAX_PCT:g} %", summary["targets_met"][f"{m}_step_time_drift_le_10pct"])
           for m, label in METHODS.items()],
     ]
     table = pd.DataFrame(rows, columns=["measure", "measured", "target", "met"])
