@@ -82,6 +82,9 @@ def draw_soak_figure(soak: pd.DataFrame, warmup: int, out_dir: Path) -> list[Pat
         line, = axes[3].plot(soak.episode, column, lw=0.5, alpha=0.3)
         axes[3].plot(soak.episode, column.rolling(25, min_periods=1).median(), color=line.get_color(),
                      lw=1.5, label=f"{label} (25-episode median)")
+    # Scaled to the settled medians: the first episode's CNN warm-up would flatten every trend.
+    settled = [soak[f"{m}_step_ms"].iloc[warmup:].rolling(25, min_periods=1).median().max() for m in METHODS]
+    axes[3].set_ylim(0, 1.4 * max(settled))
     axes[3].set_ylabel("median step time [ms]")
     axes[3].set_xlabel("episode")
     axes[3].legend(fontsize=7)
