@@ -125,7 +125,9 @@ def assert_videos_outline_the_fruit(run_dir, trials):
         assert gif.n_frames >= 2
         frame = np.asarray(gif.convert("RGB"))
         start = np.asarray(Image.open(run_dir / "start_images" / f"trial_{trial:02d}.png").convert("RGB"))
-        scale = frame.shape[0] // start.shape[0]
+        view = frame.shape[1] // 2
+        frame = frame[frame.shape[0] - view:]  # the views, below the text band
+        scale = view // start.shape[0]
         u, v = FruitSegmenter(compose_config().segmentation)(start).centroid
         for half in (frame[:, :frame.shape[1] // 2], frame[:, frame.shape[1] // 2:]):
             green = (half[..., 1] > 200) & (half[..., 0] < 90) & (half[..., 2] < 90)

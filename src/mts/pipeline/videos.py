@@ -28,6 +28,7 @@ from mts.vision.segmentation import FruitSegmenter
 
 LABELS = {"3dmts": "3DMTS", "deep_3dmts": "Deep-3DMTS"}
 FRAME_MS = 200
+BAND_PX = 62  # the text band above each view
 OUTLINE, TEXT, ARROW = (0, 255, 0), (255, 255, 255), (255, 220, 0)
 
 
@@ -51,10 +52,10 @@ def annotate(rgb: np.ndarray, segmenter: FruitSegmenter, row, label: str, stoppe
         cv2.arrowedLine(frame, (size // 2, size // 2), tip, ARROW, 2, tipLength=0.2)
         direction = f"  z{'+' if unit[2] >= 0 else '-'}"
     lines = [f"{label}  step {int(row.step)}", f"fruit {100 * row.fruit_size:.1f} %{direction}", stopped or ""]
-    cv2.rectangle(frame, (0, 0), (size - 1, 62), (40, 40, 40), thickness=cv2.FILLED)  # text on a dark band
+    band = np.full((BAND_PX, size, 3), 40, np.uint8)  # the text goes above the view, hiding none of it
     for i, text in enumerate(lines):
-        cv2.putText(frame, text, (6, 18 + 18 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.45, TEXT, 1, cv2.LINE_AA)
-    return frame
+        cv2.putText(band, text, (6, 18 + 18 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.45, TEXT, 1, cv2.LINE_AA)
+    return np.concatenate([band, frame], axis=0)
 
 
 def trial_frames(cfg: RootConfig, trials: pd.DataFrame, trajectories: pd.DataFrame, trial: int) -> list[np.ndarray]:
