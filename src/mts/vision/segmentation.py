@@ -48,28 +48,27 @@ class FruitSegmenter:
         red = cv2.bitwise_or(cv2.inRange(hsv, lo1, hi1), cv2.inRange(hsv, lo2, hi2))
         return cv2.dilate(cv2.erode(red, self._kernel), self._kernel)
 
-    @staticmethod
-    def largest_contour(red: np.ndarray) -> np.ndarray | None:
-        """The outline of the largest red region of a mask (what the fruit is taken to be)."""
-        contours, _ = cv2.findContours(red, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-        return max(contours, key=cv2.contourArea) if contours else None
-
     def outline(self, rgb: np.ndarray) -> np.ndarray | None:
         """The segmented fruit's outline (OpenCV contour), None when no fruit is found."""
-        largest = self.largest_contour(self.mask(rgb))
-        return largest if largest is not None and self(rgb).found else None
+        blob, contour = self.segment(rgb)
+        return contour if blob.found else None
 
     def __call__(self, rgb: np.ndarray) -> FruitBlob:
+        return self.segment(rgb)[0]
+
+    def segment(self, rgb: np.ndarray) -> tuple[FruitBlob, np.ndarray | None]:
+        """The fruit blob and the outline of the largest red region it was measured in."""
         red = self.mask(rgb)
-        largest = self.largest_contour(red)
-        if largest is None:
-            return NO_FRUIT
+        contours, _ = cv2.findContours(red, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        if not contours:
+            return NO_FRUIT, None
+        largest = max(contours, key=cv2.contourArea)
         region = np.zeros_like(red)
         cv2.drawContours(region, [largest], -1, 255, thickness=cv2.FILLED)
         region = cv2.bitwise_and(region, red)
         moments = cv2.moments(region, binaryImage=True)
         pixels = int(moments["m00"])
         if pixels < self.cfg.min_area_px:
-            return NO_FRUIT
+            return NO_FRUIT, largest
         centroid = (moments["m10"] / pixels, moments["m01"] / pixels)
-        return FruitBlob(size=pixels / red.size, centroid=centroid, pixels=pixels)
+        return FruitBlob(size=pixels / red.size, centroid=centroid, pixels=pixels), largest
