@@ -19,10 +19,20 @@ COLUMNS = ("steps_deep", "steps_delta", "final_position_delta_mm", "start_size_p
 HEADERS = ("Guidance steps: Deep 3DMTS", "Guidance steps: Δ_BL", "Final position Δ_BL [mm]",
            "Fruit size [% image]: Start", "Fruit size [% image]: Deep 3DMTS", "Fruit size [% image]: Δ_BL")
 
+
+BASELINE, DEEP = "3dmts", "deep_3dmts"
+
+
+def paired_rows(trials: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Deep-3DMTS's rows and the baseline's for the same trials, both indexed by trial in trial
+    order (NaN where a trial lacks its baseline row)."""
+    deep = trials[trials.method == DEEP].set_index("trial").sort_index()
+    return deep, trials[trials.method == BASELINE].set_index("trial").reindex(deep.index)
+
+
 def per_trial(trials: pd.DataFrame) -> pd.DataFrame:
     """The six Table 3 quantities for every trial that has both methods."""
-    deep = trials[trials.method == "deep_3dmts"].set_index("trial").sort_index()
-    base = trials[trials.method == "3dmts"].set_index("trial").reindex(deep.index)
+    deep, base = paired_rows(trials)
     if base.steps.isna().any():
         raise ValueError("trials.csv lacks a 3dmts row for trials " + str(list(deep.index[base.steps.isna()])))
     xyz = ["final_x", "final_y", "final_z"]

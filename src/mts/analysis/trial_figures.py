@@ -9,9 +9,8 @@ import numpy as np
 import pandas as pd
 
 from mts.analysis.bootstrap import mean_ci
+from mts.analysis.table3 import BASELINE, DEEP, paired_rows
 from mts.paper_numbers import UNOCCLUDED_FINAL
-
-BASELINE, DEEP = "3dmts", "deep_3dmts"
 
 
 def _final_positions(rows: pd.DataFrame) -> np.ndarray:
@@ -34,8 +33,7 @@ def per_trial_measures(rows: pd.DataFrame) -> dict[str, np.ndarray]:
 def paired_measures(trials: pd.DataFrame) -> dict[str, np.ndarray]:
     """Deep-3DMTS against the baseline on the same scenes: final-position distance (mm), final
     size difference (percentage points), step difference."""
-    deep = trials[trials.method == DEEP].set_index("trial").sort_index()
-    base = trials[trials.method == BASELINE].set_index("trial").reindex(deep.index)
+    deep, base = paired_rows(trials)
     return {
         "final_position_delta_mm": 1000 * np.linalg.norm(_final_positions(deep) - _final_positions(base), axis=1),
         "final_size_delta_pp": 100 * (deep.final_size - base.final_size).to_numpy(float),
