@@ -8,7 +8,7 @@ from pathlib import Path
 
 from mts.config.schema import RootConfig
 from mts.core.files import copy_file, write_text
-from mts.pipeline.training import MODEL_FILES, ensure_model
+from mts.pipeline.training import MODEL_FILES, ensure_model, model_figures
 
 log = logging.getLogger(__name__)
 
@@ -19,10 +19,7 @@ def run_finetune(cfg: RootConfig, out_dir: Path) -> float:
         copy_file(model_dir / name, out_dir / name)
     metrics = json.loads((model_dir / "metrics.json").read_text())
     final = metrics["final"]
-    summary = {"final": final, "best": metrics["best"], "train_images_per_s": metrics["train_images_per_s"],
-               "training_wall_s": metrics["wall_s"], "precision": metrics["precision"],
-               "pretrained": metrics["pretrained"]}
-    write_text(json.dumps(summary, indent=2) + "\n", out_dir / "summary.json")
+    write_text(json.dumps(model_figures(model_dir), indent=2) + "\n", out_dir / "summary.json")
     log.info("model %s (%s); %s, %s; final train/mse %.3f val/mse %.3f, R2 x %.2f y %.2f z %.2f, "
              "median cos %.3f; best val/mse %.3f at epoch %d; %.1f train images/s, training wall %.0f s",
              model_dir.resolve(), "cache hit" if hit else "trained", metrics["precision"],

@@ -63,24 +63,20 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     from mts.analysis.series_report import write_series_outputs
 
     summary = write_series_outputs(out_dir)
-    videos = [t for t in cfg.evaluation.videos if t in {row["trial"] for row in record.trials}]
+    evaluated = {row["trial"] for row in record.trials}
+    videos = [t for t in cfg.evaluation.videos if t in evaluated]
     if videos:
         from mts.pipeline.videos import write_videos
 
         write_videos(cfg, out_dir, videos)
     write_text(json.dumps(stages, indent=2) + "\n", out_dir / "stages.json")
-    write_model_figures(checkpoint, out_dir)
+    from mts.pipeline.training import model_figures
+
+    figures = model_figures(checkpoint.parent.parent)  # none for a checkpoint from elsewhere
+    if figures is not None:  # a sweep gathers them beside the trials' figures
+        write_text(json.dumps(figures, indent=2) + "\n", out_dir / "model.json")
     log.info("stage times: %s", ", ".join(f"{k} {v['seconds']:.0f} s ({'cache hit' if v['cache_hit'] else 'ran'})"
                                           for k, v in stages.items()))
     log.info("outputs in %s", out_dir)
     return float(summary["deep_3dmts"]["final_position_delta_mm_mean"])
 
-
-def write_model_figures(checkpoint: Path, out_dir: Path) -> None:
-    """model.json: the evaluated model's training figures (validation MSE and cosine, training
-    speed and wall time), when its folder has them; a sweep gathers them beside the trials'."""
-    metrics_file = checkpoint.parent.parent / "metrics.json"
-    if metrics_file.exists():
-        metrics = json.loads(metrics_file.read_text())
-        figures = {k: metrics.get(k) for k in ("final", "best", "train_images_per_s", "wall_s", "precision")}
-        write_text(json.dumps(figures, indent=2) + "\n", out_dir / "model.json")

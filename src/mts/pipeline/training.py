@@ -10,6 +10,7 @@ checkpoints/{best,last}.ckpt, metrics.json, fig3_loss.png/.pdf, manifest.json.
 
 from __future__ import annotations
 
+import json
 import logging
 import time
 from dataclasses import asdict
@@ -44,6 +45,16 @@ def dataset_identity(dataset_dir: Path) -> str:
     never reuses a model trained on the original."""
     key = read_dataset_meta(dataset_dir)["fingerprint"]
     return key if (dataset_dir / MANIFEST).is_file() else f"{key}+{folder_digest(dataset_dir)}"
+
+
+def model_figures(model_dir: Path) -> dict | None:
+    """A trained model's figures from its metrics.json (final and best validation metrics,
+    training images per second, wall time, precision, initialisation); None without one."""
+    metrics_file = model_dir / "metrics.json"
+    if not metrics_file.exists():
+        return None
+    metrics = json.loads(metrics_file.read_text())
+    return {k: metrics.get(k) for k in ("final", "best", "train_images_per_s", "wall_s", "precision", "pretrained")}
 
 
 def resolve_dataset(cfg: RootConfig) -> tuple[Path, bool]:
