@@ -40,7 +40,6 @@ def run_baseline(cfg: RootConfig, out_dir: Path) -> float:
     write_csv(record.trajectories, out_dir / "trajectories.csv")
     write_csv(record.timings, out_dir / "timings.csv")
     from mts.analysis.baseline_figure import draw_baseline_figure  # matplotlib only when needed
-
     from mts.analysis.series_report import method_summary
 
     draw_baseline_figure(out_dir)

@@ -32,8 +32,8 @@ log = logging.getLogger(__name__)
 SAVE_EVERY = 50  # episodes between rewrites of soak.csv
 
 
-def episode_row(episode: int, seed: int, record) -> dict:
-    row = {"episode": episode, "scene_seed": seed}
+def episode_row(episode: int, record) -> dict:
+    row = {"episode": episode, "scene_seed": record.trials[0]["scene_seed"]}
     for trial in record.trials:
         row[f"{trial['method']}_steps"] = trial["steps"]
         row[f"{trial['method']}_final_occlusion"] = trial["final_occlusion"]
@@ -63,10 +63,9 @@ def run_soak(cfg: RootConfig, out_dir: Path) -> float:
     bar = tqdm(total=episodes, desc="soak", unit="episode", disable=not cfg.progress, dynamic_ncols=True)
     try:
         for trial in eligible_trials(cfg, cfg.trials.seed, skipped, episodes, forbidden):
-            with trial.scene as scene:
+            with trial.scene:
                 record = run_trial(cfg, trial, methods)
-                seed = scene.layout.seed
-            row = episode_row(trial.index, seed, record)
+            row = episode_row(trial.index, record)
             row.update(rss_mb=resident_mb(), open_fds=open_fds(), pybullet_clients=live_clients())
             rows.append(row)
             bar.update(1)
