@@ -46,6 +46,7 @@ CONFIG = [  # (overrides, key the message names); all exit with status 2
     (["evaluation.workers=-1"], "evaluation.workers"),
     (["evaluation.series=series3"], "evaluation.series"),
     (["bench.trials=0"], "bench.trials"),
+    (["bench.recipes=[paper,quick]"], "bench.recipes"),
     (["soak.episodes=20"], "soak.episodes"),  # fewer than its warm-up and window
     (["~logger.csv"], "logger"),
     (["+callbacks.extra=5"], "callbacks.extra"),
@@ -57,6 +58,7 @@ COMPOSITION = [  # Hydra's own errors, in one line too: (overrides, fragment)
     (["hydra/sweeper=nope"], "'hydra/sweeper/nope'; available: basic, optuna"),
     (["hydra/launcher=nope"], "'hydra/launcher/nope'; available: basic, joblib"),
     (["renderer=nope"], "'renderer/nope'; available: egl, tiny"),
+    (["recipe=quick"], "'recipe/quick'; available: fast, paper"),
 ]
 
 

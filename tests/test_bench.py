@@ -4,13 +4,20 @@ import pandas as pd
 
 from conftest import compose_raw
 from mts.core.allocator import mimalloc_library
+from mts.config.schema import validate_config
 from mts.experiments.run import run
 
 
 def test_bench_produces_every_figure(tmp_path):
     out = tmp_path / "run"
-    run(compose_raw(["+experiment=bench_smoke", f"paths.cache_dir={tmp_path}/cache"]), out)
+    overrides = ["+experiment=bench_smoke", f"paths.cache_dir={tmp_path}/cache"]
+    run(compose_raw(overrides), out, overrides)
     bench = pd.read_csv(out / "bench.csv")
+    assert list(dict.fromkeys(bench.recipe)) == ["all", "paper", "fast"]
+    for recipe in ("paper", "fast"):  # each recipe has its own pipeline and servo figures
+        own = set(bench[bench.recipe == recipe].metric)
+        assert {"deep_3dmts servo rate (median step)", "dataset", "train", "evaluate", "total"} <= own, recipe
+    assert not (tmp_path / "cache").exists()  # the pipelines ran in empty caches of their own
     numbers = bench[bench.section != "machine"]
     values = pd.to_numeric(numbers.value)
     assert (values > 0).all(), numbers[values <= 0]
@@ -29,3 +36,16 @@ def test_bench_produces_every_figure(tmp_path):
     assert "## servo-cpu" in (out / "bench.md").read_text()
     summary = (out / "bench_summary.md").read_text()
     assert "Deep-3DMTS servo rate" in summary and "table3_series2 from an empty cache: total" in summary
+    assert "| paper recipe | fast recipe |" in summary
+
+
+def test_each_recipe_is_the_command_line_with_its_recipe():
+    from mts.experiments.bench import recipe_configs
+
+    overrides = ["+experiment=bench", "recipe=fast", "trials.n_trials=2", "renderer=egl"]
+    configs = recipe_configs(validate_config(compose_raw(overrides)), overrides)
+    assert list(configs) == ["paper", "fast"]
+    fast = validate_config(compose_raw(["recipe=fast"]))
+    assert [c.model.input_size for c in configs.values()] == [224, fast.model.input_size]
+    assert all(c.trials.n_trials == 2 and c.renderer.backend == "egl" and c.task == "bench"
+               for c in configs.values())  # the user's other overrides reach every recipe

@@ -5,7 +5,7 @@ import json
 
 from omegaconf import OmegaConf
 
-from conftest import TINY_DATA, TINY_TRAIN, compose_config
+from conftest import TINY_DATA, TINY_TRAIN, compose_config, compose_raw
 from mts.cli.app import parallel_jobs
 from mts.config.schema import validate_config
 from mts.experiments.paper import series_configs
@@ -22,6 +22,31 @@ def test_paper_series_take_group_overrides_and_deletions():
     s1, s2 = (validate_config(c) for c in configs.values())
     assert s1.evaluation.series == "series1" and s2.evaluation.start_offset == [-0.05, 0.05]
     assert (s1.trials.seed, s2.trials.seed) == (1000, 2000)  # each series' own file still applies
+
+
+def _differences(a: dict, b: dict, prefix: str = "") -> set[str]:
+    keys = set(a) | set(b)
+    out = set()
+    for key in keys:
+        if isinstance(a.get(key), dict) and isinstance(b.get(key), dict):
+            out |= _differences(a[key], b[key], f"{prefix}{key}.")
+        elif a.get(key) != b.get(key):
+            out.add(f"{prefix}{key}")
+    return out
+
+
+def test_the_fast_recipe_changes_only_input_size_epochs_and_lr_drop():
+    paper = OmegaConf.to_container(compose_raw(["+experiment=table3_series2"]), resolve=True)
+    assert paper == OmegaConf.to_container(compose_raw(["+experiment=table3_series2", "recipe=paper"]), resolve=True)
+    fast = OmegaConf.to_container(compose_raw(["+experiment=table3_series2", "recipe=fast"]), resolve=True)
+    assert _differences(paper, fast) == {"model.input_size", "train.epochs", "train.lr_decay_epoch",
+                                         "trainer.max_epochs"}  # max_epochs follows train.epochs
+    assert (paper["model"]["input_size"], paper["train"]["epochs"], paper["train"]["lr_decay_epoch"]) == (224, 50, 25)
+    assert fast["train"]["lr_decay_epoch"] * 2 == fast["train"]["epochs"]  # the drop halfway, as in the paper
+    smoke = validate_config(compose_raw(["+experiment=smoke", "recipe=fast"]))
+    assert (smoke.model.input_size, smoke.train.epochs) == (64, 1)  # an experiment's own values win
+    study = validate_config(compose_raw(["+experiment=study_training_set"]))
+    assert (study.model.input_size, study.train.epochs) == (fast["model"]["input_size"], fast["train"]["epochs"])
 
 
 def test_trainer_callbacks_and_logger_come_from_their_groups():

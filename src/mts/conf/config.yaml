@@ -10,6 +10,7 @@ defaults:
   - dataset: paper
   - model: resnet18
   - train: paper
+  - recipe: paper     # paper (224 px, 50 epochs) or fast (README: the fast recipe)
   - trainer: default
   - callbacks: default
   - logger: csv

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mts.config.checks import ConfigError, creatable_dir, interval, require, unit_interval, workers_in_range
+from mts.config.files import available_options
 
 
 @dataclass
@@ -137,14 +138,17 @@ class BenchConfig:
     render_repeats: int  # bare renders timed for the render limit
     datagen_trajectories: int  # trajectories of the timed data generation runs (serial, 2 workers)
     train_batches: int  # training batches timed in the Lightning and bare loops
-    series_run: str | None  # a table3_series2 run folder to read stage times from; null = run it
+    recipes: list[str]  # fine-tuning recipes (conf/recipe/) whose pipelines and servo rates are compared
 
     def check(self, key: str) -> None:
         for name in ("trials", "render_repeats", "datagen_trajectories", "train_batches"):
             require(getattr(self, name) >= 1, f"{key}.{name}", getattr(self, name), "must be >= 1")
-        if self.series_run is not None:
-            require((Path(self.series_run) / "stages.json").is_file(), f"{key}.series_run", self.series_run,
-                     "must be a series run folder holding stages.json")
+        known = available_options("recipe")
+        require(len(self.recipes) >= 1, f"{key}.recipes", self.recipes, f"must name at least one of {', '.join(known)}")
+        for name in self.recipes:
+            require(name in known, f"{key}.recipes", name, f"must name recipes among {', '.join(known)}")
+        require(len(set(self.recipes)) == len(self.recipes), f"{key}.recipes", self.recipes,
+                "must name each recipe once")
 
 
 @dataclass

@@ -1,8 +1,11 @@
 """`+experiment=bench`: servo rate, rendering and data-generation throughput, training speed and
 the Table 3 pipeline's stage times, measured side by side in one run.
 
-Writes bench.csv (section, metric, value, unit) and bench.md. Numbers are for reading, not for
-asserting: the tests only check that every figure is produced and positive.
+Each fine-tuning recipe of `bench.recipes` (paper, fast) runs table3_series2 from an empty cache
+of its own, and its model's servo loop is timed; rendering, data generation and training speed
+are measured once, on the first recipe's data. Writes bench.csv (recipe, section, metric, value,
+unit), bench.md and bench_summary.md. Numbers are for reading, not for asserting: the tests only
+check that every figure is produced and positive.
 """
 
 from __future__ import annotations
@@ -28,13 +31,17 @@ from mts.core.files import write_csv, write_text
 log = logging.getLogger(__name__)
 
 
+ALL_RECIPES = "all"  # the recipe column of figures that do not depend on the recipe
+
+
 class Results:
     def __init__(self) -> None:
         self.rows: list[dict] = []
 
-    def add(self, section: str, metric: str, value, unit: str = "") -> None:
-        self.rows.append({"section": section, "metric": metric, "value": value, "unit": unit})
-        log.info("bench %-9s %-44s %s %s", section, metric, f"{value:.4g}" if isinstance(value, float) else value, unit)
+    def add(self, section: str, metric: str, value, unit: str = "", recipe: str = ALL_RECIPES) -> None:
+        self.rows.append({"recipe": recipe, "section": section, "metric": metric, "value": value, "unit": unit})
+        log.info("bench %-6s %-9s %-44s %s %s", recipe, section, metric,
+                 f"{value:.4g}" if isinstance(value, float) else value, unit)
 
 
 def machine(results: Results, precision: str) -> None:
@@ -55,7 +62,7 @@ def machine(results: Results, precision: str) -> None:
     results.add("machine", "allocator", active_allocator())
 
 
-def servo_rate(cfg: RootConfig, checkpoint: Path, results: Results, device: str) -> None:
+def servo_rate(cfg: RootConfig, checkpoint: Path, results: Results, device: str, recipe: str) -> None:
     """Per-step stage times of both methods on the same eligible scenes, from the evaluation's
     starts (Series 2's offsets in +experiment=bench)."""
     from mts.control.methods import compared_methods
@@ -73,10 +80,10 @@ def servo_rate(cfg: RootConfig, checkpoint: Path, results: Results, device: str)
     timings = pd.DataFrame(record.timings)
     section = f"servo-{device}"
     for (method, stage), ms in timings.groupby(["method", "stage"]).ms:
-        results.add(section, f"{method} {stage} median", float(ms.median()), "ms")
-        results.add(section, f"{method} {stage} p95", float(ms.quantile(0.95)), "ms")
+        results.add(section, f"{method} {stage} median", float(ms.median()), "ms", recipe)
+        results.add(section, f"{method} {stage} p95", float(ms.quantile(0.95)), "ms", recipe)
     for method, ms in timings[timings.stage == "total"].groupby("method").ms:
-        results.add(section, f"{method} servo rate (median step)", 1000.0 / float(ms.median()), "Hz")
+        results.add(section, f"{method} servo rate (median step)", 1000.0 / float(ms.median()), "Hz", recipe)
 
 
 def render_limit(cfg: RootConfig, results: Results) -> float:
@@ -128,50 +135,65 @@ def datagen_throughput(cfg: RootConfig, limit: float, results: Results) -> None:
             results.add("datagen", "2 workers over serial", rate / serial_rate, "x")
 
 
-def pipeline_stages(cfg: RootConfig, results: Results) -> None:
-    """Stage times of a table3_series2 run from an empty cache (bench.series_run, else run it)."""
-    if cfg.bench.series_run is not None:
-        stages = json.loads((Path(cfg.bench.series_run) / "stages.json").read_text())
-    else:
-        from mts.experiments.series import run_series
+def recipe_configs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfig]:
+    """Each recipe's config: this command line with `recipe=` set to it."""
+    from mts.config.schema import validate_config
+    from mts.experiments.compose import compose_config
 
-        with tempfile.TemporaryDirectory(prefix="mts-bench-") as tmp:
-            scfg = replace(cfg, progress=False, paths=replace(cfg.paths, cache_dir=f"{tmp}/cache"))
-            run_series(scfg, Path(tmp))
-            stages = json.loads((Path(tmp) / "stages.json").read_text())
+    return {name: validate_config(compose_config(overrides, "recipe", name)) for name in cfg.bench.recipes}
+
+
+def pipeline_stages(cfg: RootConfig, work_dir: Path, results: Results, recipe: str) -> RootConfig:
+    """Run table3_series2 with this recipe from an empty cache in `work_dir`; record its stage
+    times and return its config (pointing at that cache, which holds its dataset and model)."""
+    from mts.experiments.series import run_series
+
+    cfg = replace(cfg, progress=False, paths=replace(cfg.paths, cache_dir=str(work_dir / "cache")))
+    (work_dir / "run").mkdir(parents=True)
+    run_series(cfg, work_dir / "run")
+    stages = json.loads((work_dir / "run" / "stages.json").read_text())
     for stage, info in stages.items():
-        results.add("pipeline", f"{stage}{' (cache hit)' if info['cache_hit'] else ''}", info["seconds"], "s")
-    results.add("pipeline", "total", sum(info["seconds"] for info in stages.values()), "s")
+        results.add("pipeline", f"{stage}{' (cache hit)' if info['cache_hit'] else ''}", info["seconds"], "s", recipe)
+    results.add("pipeline", "total", sum(info["seconds"] for info in stages.values()), "s", recipe)
+    return cfg
 
 
-# The README's performance table: (label, section, metric, format), the value read from the run.
+# The README's performance table: (label, section, metric, format), the value read from the run;
+# the servo and pipeline rows come once per recipe.
 HEADLINES = (
     ("Deep-3DMTS servo rate (median step)", "servo-cpu", "deep_3dmts servo rate (median step)", "{:.1f} Hz"),
     ("3DMTS servo rate (median step)", "servo-cpu", "3dmts servo rate (median step)", "{:.1f} Hz"),
+    ("table3_series2 from an empty cache: dataset", "pipeline", "dataset", "{:.0f} s"),
+    ("table3_series2 from an empty cache: training", "pipeline", "train", "{:.0f} s"),
+    ("table3_series2 from an empty cache: evaluation", "pipeline", "evaluate", "{:.0f} s"),
+    ("table3_series2 from an empty cache: total", "pipeline", "total", "{:.0f} s"),
     ("Render limit, one process", "render", None, "{:.0f} renders/s"),
     ("Data generation, serial, over the render limit", "datagen", "1 worker(s): ratio to the render limit",
      "{:.2f}x"),
     ("Data generation, 2 workers over serial", "datagen", "2 workers over serial", "{:.2f}x"),
     ("Training, Lightning loop over a bare loop", "train", "Lightning over bare", "{:.2f}x"),
     ("Training, mimalloc over glibc malloc", "train", "mimalloc over system allocator", "{:.2f}x"),
-    ("table3_series2 from an empty cache: dataset", "pipeline", "dataset", "{:.0f} s"),
-    ("table3_series2 from an empty cache: training", "pipeline", "train", "{:.0f} s"),
-    ("table3_series2 from an empty cache: evaluation", "pipeline", "evaluate", "{:.0f} s"),
-    ("table3_series2 from an empty cache: total", "pipeline", "total", "{:.0f} s"),
 )
 
 
 def headline_table(frame: pd.DataFrame) -> str:
-    """The few figures the README quotes, as a Markdown table (rows absent from this run left out)."""
+    """The few figures the README quotes, as a Markdown table with a column per recipe (figures
+    shared by the recipes in every column; rows absent from this run left out)."""
+    recipes = [r for r in dict.fromkeys(frame.recipe) if r != ALL_RECIPES]
     rows = []
     for label, section, metric, fmt in HEADLINES:
         hits = frame[(frame.section == section) & ((frame.metric == metric) if metric else True)]
-        if len(hits):
-            rows.append({"What": label, "Value": fmt.format(float(hits.value.iloc[0]))})
+        if not len(hits):
+            continue
+        row = {"What": label}
+        for recipe in recipes:
+            value = hits[hits.recipe.isin([recipe, ALL_RECIPES])].value
+            row[f"{recipe} recipe"] = fmt.format(float(value.iloc[0])) if len(value) else ""
+        rows.append(row)
     return markdown_table(pd.DataFrame(rows))
 
 
-def run_bench(cfg: RootConfig, out_dir: Path) -> float:
+def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
     from mts.experiments.bench_training import training_speed
     from mts.pipeline.evaluation import resolve_device
     from mts.pipeline.training import ensure_model, resolve_dataset
@@ -180,23 +202,27 @@ def run_bench(cfg: RootConfig, out_dir: Path) -> float:
     results = Results()
     precision = resolve_precision(cfg.train.precision)
     machine(results, precision)
-    model_dir, _ = ensure_model(cfg)
-    dataset_dir, _ = resolve_dataset(cfg)  # cached by now
-    checkpoint = model_dir / "checkpoints" / "best.ckpt"
-    servo_rate(cfg, checkpoint, results, "cpu")
-    if resolve_device("auto") == "cuda":
-        gpu_cfg = replace(cfg, renderer=replace(cfg.renderer, backend="egl"))
-        servo_rate(gpu_cfg, checkpoint, results, "cuda")
-    limit = render_limit(cfg, results)
-    datagen_throughput(cfg, limit, results)
-    training_speed(cfg, dataset_dir, precision, results)
-    pipeline_stages(cfg, results)
+    with tempfile.TemporaryDirectory(prefix="mts-bench-") as tmp:
+        # Every recipe's pipeline first, each from an empty cache; then the servo loops one
+        # after the other in this process, so the rates are measured side by side.
+        built = {name: pipeline_stages(rcfg, Path(tmp) / name, results, name)
+                 for name, rcfg in recipe_configs(cfg, overrides).items()}
+        for name, rcfg in built.items():
+            checkpoint = ensure_model(rcfg)[0] / "checkpoints" / "best.ckpt"  # cached by its pipeline
+            servo_rate(rcfg, checkpoint, results, "cpu", name)
+            if resolve_device("auto") == "cuda":
+                servo_rate(replace(rcfg, renderer=replace(rcfg.renderer, backend="egl")), checkpoint, results,
+                           "cuda", name)
+        first = next(iter(built.values()))
+        limit = render_limit(first, results)
+        datagen_throughput(first, limit, results)
+        training_speed(first, resolve_dataset(first)[0], precision, results)
 
     frame = pd.DataFrame(results.rows)
     write_csv(frame, out_dir / "bench.csv")
     sections = []
     for section, rows in frame.groupby("section", sort=False):
-        sections.append(f"## {section}\n\n" + markdown_table(rows[["metric", "value", "unit"]]))
+        sections.append(f"## {section}\n\n" + markdown_table(rows[["recipe", "metric", "value", "unit"]]))
     write_text("# mts benchmark\n\n" + "\n".join(sections), out_dir / "bench.md")
     write_text(headline_table(frame), out_dir / "bench_summary.md")
     deep = frame[frame.metric == "deep_3dmts servo rate (median step)"]

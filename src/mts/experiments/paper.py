@@ -7,39 +7,20 @@ deletions (`~key`) reach both series.
 
 from __future__ import annotations
 
-import contextlib
 import logging
 from pathlib import Path
 
 from omegaconf import DictConfig
 
+from mts.experiments.compose import compose_config
+
 log = logging.getLogger(__name__)
-
-
-@contextlib.contextmanager
-def _hydra_ready():
-    """Inside the command line Hydra is set up already; elsewhere (tests, scripts) set it up here."""
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    from mts.config.files import CONF_DIR
-
-    if GlobalHydra.instance().is_initialized():
-        yield
-    else:
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            yield
 
 
 def series_configs(paper_series: list[str], overrides: list[str]) -> dict[str, DictConfig]:
     """Each series' config: its experiment file, then the user's overrides (the paper's own
-    `+experiment=` left out)."""
-    from hydra import compose
-
-    user = [o for o in overrides if o.lstrip("+~").partition("=")[0] != "experiment"]
-    with _hydra_ready():
-        return {name: compose(config_name="config", overrides=[f"+experiment={name}", *user])
-                for name in paper_series}
+    `+experiment=` replaced)."""
+    return {name: compose_config(overrides, "experiment", name) for name in paper_series}
 
 
 def run_paper(cfg: DictConfig, out_dir: Path, overrides: list[str]) -> float:

@@ -18,7 +18,6 @@ RUNNERS = {  # task -> (module, function(RootConfig, out_dir) -> float)
     "datagen": ("mts.experiments.datagen", "run_datagen"),
     "finetune": ("mts.experiments.finetune", "run_finetune"),
     "series": ("mts.experiments.series", "run_series"),
-    "bench": ("mts.experiments.bench", "run_bench"),
     "soak": ("mts.experiments.soak", "run_soak"),
 }
 
@@ -27,9 +26,13 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] = ()) -> float:
     root = validate_config(cfg)
     out_dir.mkdir(parents=True, exist_ok=True)
     log.info("task %s -> %s", root.task, out_dir)
-    if root.task == "paper":  # composes one config per series, so it needs the raw config
+    if root.task == "paper":  # composes one config per series from the command line's overrides
         from mts.experiments.paper import run_paper
 
         return run_paper(cfg, out_dir, list(overrides))
+    if root.task == "bench":  # composes one config per recipe from the command line's overrides
+        from mts.experiments.bench import run_bench
+
+        return run_bench(root, out_dir, list(overrides))
     module, function = RUNNERS[root.task]
     return getattr(importlib.import_module(module), function)(root, out_dir)

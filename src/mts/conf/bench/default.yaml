@@ -3,4 +3,4 @@ trials: 3                 # eligible scenes timed per method
 render_repeats: 300       # bare renders timed for the render limit (views of one trajectory)
 datagen_trajectories: 30  # trajectories per timed data-generation run (serial, then 2 workers)
 train_batches: 8          # training batches timed in the Lightning and the bare loop
-series_run: null          # a table3_series2 run folder (stages.json); null = run it from an empty cache
+recipes: [paper, fast]    # conf/recipe/: each runs table3_series2 from an empty cache and has its servo rate timed

@@ -9,3 +9,4 @@ bench:
   render_repeats: 10
   datagen_trajectories: 2
   train_batches: 2
+  recipes: [paper, fast]  # the smoke experiment's own sizes and epochs win over both recipes here
