@@ -1,8 +1,8 @@
 """The paper-scale runs and the acceptance figures they must meet (slow: minutes each).
 
 `pytest -m slow` runs them: the baseline calibration on 24 eligible scenes (about a minute and a
-half) and the whole table3_series2 and table3_series1 pipeline from an empty cache (about 20
-minutes on the 2-core machine).
+half), and the whole table3_series2 and table3_series1 pipeline from an empty cache with the
+paper's recipe (about 20 minutes on the 2-core machine) and with the fast recipe (about 8).
 """
 
 import json
@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from conftest import compose_raw
-from mts.analysis.table3 import per_trial
+from mts.analysis.table3 import table3_criteria
 from mts.experiments.run import run
 from mts.paper_numbers import UNOCCLUDED_FINAL
 
@@ -30,14 +30,8 @@ def test_baseline_calibration_on_24_scenes(tmp_path):
 
 
 def _check_table3(run_dir):
-    trials = pd.read_csv(run_dir / "trials.csv")
-    deep = trials[trials.method == "deep_3dmts"]
-    metrics = per_trial(trials)
-    assert (deep.final_occlusion <= UNOCCLUDED_FINAL).sum() >= 11
-    assert metrics.final_position_delta_mm.mean() <= 20
-    assert metrics.final_size_delta_pp.mean() <= 3
-    assert deep.final_size.mean() >= 0.25
-    assert deep.final_size.mean() / deep.start_size.mean() >= 10
+    criteria = table3_criteria(pd.read_csv(run_dir / "trials.csv"))
+    assert criteria.holds.all(), criteria.to_string()
 
 
 def test_the_paper_pipeline_meets_the_table3_criteria(tmp_path):
@@ -51,5 +45,15 @@ def test_the_paper_pipeline_meets_the_table3_criteria(tmp_path):
     (dataset,) = (cache / "datasets").iterdir()
     meta = json.loads((dataset / "dataset.json").read_text())
     assert (meta["n_trajectories"], meta["n_train"], meta["n_val"]) == (55, 1155, 495)
+    _check_table3(s2)
+    _check_table3(s1)
+
+
+def test_the_fast_recipe_meets_the_table3_criteria(tmp_path):
+    cache = tmp_path / "cache"
+    s2, s1 = tmp_path / "series2", tmp_path / "series1"
+    fast = [f"paths.cache_dir={cache}", "progress=false", "recipe=fast"]
+    run(compose_raw(["+experiment=table3_series2", *fast]), s2)
+    run(compose_raw(["+experiment=table3_series1", *fast]), s1)
     _check_table3(s2)
     _check_table3(s1)

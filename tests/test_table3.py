@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from conftest import compose_config, compose_raw
-from mts.analysis.table3 import build_table3, vs_paper_markdown
+from mts.analysis.table3 import build_table3, table3_criteria, vs_paper_markdown
 from mts.core.errors import UserError
 
 
@@ -43,6 +43,15 @@ def test_means_maxima_minima_and_deltas(hand_made):
     np.testing.assert_allclose(table.loc["Ex 2"], [35, -5, 10.0, 2.0, 31.0, 1.0])
     text = vs_paper_markdown(table, "series1")
     assert "(33.4)" in text and "(-12)" in text  # our cells beside the paper's
+
+
+def test_the_criteria_judge_deep_3dmts_against_the_baseline(hand_made):
+    trials = hand_made.assign(final_occlusion=[0.0, 0.0, 0.0, 0.2, 0.05, 0.0])  # trial 1's Deep run stays hidden
+    criteria = table3_criteria(trials).set_index("criterion").value
+    np.testing.assert_allclose(criteria.values, [8.0, 20.0, 4 / 3, 85 / 3, (0.85 / 3) / (0.06 / 3)])
+    holds = table3_criteria(trials).holds.tolist()
+    assert holds[0] is False and holds[2:] == [True, True, True]  # 8 of 12 clear fails; the rest hold
+    assert table3_criteria(trials.assign(final_occlusion=0.0)).holds.iloc[0]  # 12 of 12 clear
 
 
 def test_missing_baseline_rows_are_an_error(hand_made):

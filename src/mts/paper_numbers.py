@@ -30,3 +30,13 @@ SERIES2_GROWTH = (17.8, 16.8)
 
 # A trial ends with the fruit unoccluded when at most this fraction of it is hidden.
 UNOCCLUDED_FINAL = 0.05
+
+# Our acceptance criteria for a Table 3 series of 12 trials (Deep-3DMTS against the baseline on
+# the same scenes): (name, threshold, direction). Judged by mts.analysis.table3.table3_criteria.
+TABLE3_CRITERIA = (
+    ("clear trials (final occlusion <= 5 %) per 12", 11, ">="),
+    ("mean final-position delta to the baseline [mm]", 20.0, "<="),
+    ("mean size delta to the baseline [pp]", 3.0, "<="),
+    ("mean final size [% image]", 25.0, ">="),
+    ("growth, mean final over mean start size", 10.0, ">="),
+)

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from mts.analysis.markdown import markdown_table
-from mts.paper_numbers import TABLE3
+from mts.paper_numbers import TABLE3, TABLE3_CRITERIA, UNOCCLUDED_FINAL
 
 COLUMNS = ("steps_deep", "steps_delta", "final_position_delta_mm", "start_size_pct", "final_size_deep_pct",
            "final_size_delta_pp")
@@ -74,3 +74,17 @@ def vs_paper_markdown(table: pd.DataFrame, series: str) -> str:
     frame = pd.DataFrame(rows, columns=["", *HEADERS])
     return (f"# Table 3, {series}: ours (paper)\n\nOur simulator is not the paper's V-REP scene, so the "
             "numbers are to be compared in range, not copied.\n\n" + markdown_table(frame))
+
+
+def table3_criteria(trials: pd.DataFrame) -> pd.DataFrame:
+    """Deep-3DMTS's figures against our Table 3 criteria (`TABLE3_CRITERIA`): one row per
+    criterion with its value, threshold and whether it holds. Clear trials are scaled to 12."""
+    deep = trials[trials.method == "deep_3dmts"]
+    metrics = per_trial(trials)
+    values = (12 * float((deep.final_occlusion <= UNOCCLUDED_FINAL).mean()),
+              float(metrics.final_position_delta_mm.mean()), float(metrics.final_size_delta_pp.mean()),
+              100 * float(deep.final_size.mean()), float(deep.final_size.mean() / deep.start_size.mean()))
+    rows = [{"criterion": name, "value": value, "threshold": threshold,
+             "holds": value >= threshold if direction == ">=" else value <= threshold}
+            for (name, threshold, direction), value in zip(TABLE3_CRITERIA, values)]
+    return pd.DataFrame(rows)
