@@ -166,3 +166,20 @@ def test_the_data_order_is_a_function_of_seed_and_epoch_alone():
     again = EpochShuffle(50, seed=3, jitter_px=4)
     again.set_epoch(1)
     assert list(again) == epochs[1] == list(again)  # no state carried from one pass to the next
+
+
+def test_precast_weights_give_autocasts_outputs_bit_for_bit(tiny_dataset, tmp_path):
+    from mts.models.predictor import precast_for_autocast
+
+    model_dir, _ = ensure_model(_config(tiny_dataset, tmp_path / "cache"))
+    net, run_config = load_regressor(model_dir / "checkpoints" / "best.ckpt")
+    net = net.to(memory_format=torch.channels_last)
+    data = GradientDataModule(tiny_dataset, batch_size=1, image_size=run_config["model"]["input_size"])
+    data.setup()
+    images = [batch[0] for _, batch in zip(range(4), data.val_dataloader())]
+    with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16):
+        plain = [net(image).float() for image in images]
+        precast_for_autocast(net, torch.bfloat16)
+        assert net.backbone.fc.weight.dtype == torch.bfloat16 and net.backbone.bn1.weight.dtype == torch.float32
+        for image, expected in zip(images, plain):
+            assert torch.equal(net(image).float(), expected)

@@ -14,6 +14,20 @@ from mts.models.checkpoint import load_regressor
 from mts.models.network import normalise
 
 
+def precast_for_autocast(net: torch.nn.Module, dtype: torch.dtype) -> None:
+    """Store the convolution and linear parameters in `dtype`, the type autocast casts them to.
+
+    Autocast casts every fp32 weight again on every call (its cache lives only as long as one
+    `with autocast` block), which cost about 7 ms of a 15 ms forward at 128 px in one thread
+    (10 of 23 ms at 224 px). The cast is deterministic rounding, so doing it once gives the same
+    outputs bit for bit (tested); batch norm, which autocast leaves in fp32, keeps its parameters.
+    """
+    for module in net.modules():
+        if isinstance(module, (torch.nn.Conv2d, torch.nn.Linear)):
+            for name, param in module.named_parameters(recurse=False):
+                setattr(module, name, torch.nn.Parameter(param.detach().to(dtype), requires_grad=False))
+
+
 class CnnPredictor:
     """Wraps a trained checkpoint; preprocessing is the training one (area resize, ImageNet norm)."""
 
@@ -27,6 +41,8 @@ class CnnPredictor:
         self.net = self.net.to(self.device, memory_format=torch.channels_last)
         self.input_size = self.run_config["model"]["input_size"]
         self.autocast = self.run_config["precision"].startswith("bf16")
+        if self.autocast:
+            precast_for_autocast(self.net, torch.bfloat16)
 
     def __call__(self, rgb: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
         t0 = time.perf_counter()
