@@ -31,6 +31,8 @@ def test_bench_produces_every_figure(tmp_path):
         assert expected in metrics, expected
     if mimalloc_library() is not None:
         assert "mimalloc over system allocator" in metrics
+    if bench[bench.metric == "precision"].value.iloc[0].startswith("bf16"):  # pre-casting is for bf16 models
+        assert "pre-cast over autocast per call" in metrics
     machine = set(bench[bench.section == "machine"].metric)
     assert {"cpu", "cores (available)", "torch", "pybullet", "precision", "allocator"} <= machine
     assert "## servo-cpu" in (out / "bench.md").read_text()

@@ -86,6 +86,37 @@ def servo_rate(cfg: RootConfig, checkpoint: Path, results: Results, device: str,
         results.add(section, f"{method} servo rate (median step)", 1000.0 / float(ms.median()), "Hz", recipe)
 
 
+def precast_gain(checkpoint: Path, results: Results, recipe: str, repeats: int = 60) -> None:
+    """The CNN forward of one image with autocast casting the weights on every call, against the
+    weights stored in bf16 once (what CnnPredictor does), interleaved in this process."""
+    import torch
+
+    from mts.models.checkpoint import load_regressor
+    from mts.models.predictor import precast_for_autocast
+
+    plain, run_config = load_regressor(checkpoint)
+    if not run_config["precision"].startswith("bf16"):
+        return
+    precast, _ = load_regressor(checkpoint)
+    precast_for_autocast(precast, torch.bfloat16)
+    nets = {"autocast": plain.to(memory_format=torch.channels_last),
+            "precast": precast.to(memory_format=torch.channels_last)}
+    size = run_config["model"]["input_size"]
+    image = torch.zeros(1, 3, size, size).contiguous(memory_format=torch.channels_last)
+    times: dict[str, list[float]] = {"autocast": [], "precast": []}
+    with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16):
+        for i in range(repeats + 5):
+            for name, net in nets.items():
+                t0 = time.perf_counter()
+                net(image)
+                if i >= 5:  # the first calls warm up
+                    times[name].append(time.perf_counter() - t0)
+    medians = {name: 1000 * float(pd.Series(t).median()) for name, t in times.items()}
+    results.add("forward", "autocast casting per call, median", medians["autocast"], "ms", recipe)
+    results.add("forward", "weights pre-cast to bf16, median", medians["precast"], "ms", recipe)
+    results.add("forward", "pre-cast over autocast per call", medians["autocast"] / medians["precast"], "x", recipe)
+
+
 def render_limit(cfg: RootConfig, results: Results) -> float:
     """Bare renders per second, one process: the camera views of a real 3DMTS trajectory rendered
     again with nothing else done, so that data generation is compared on the same views."""
@@ -167,6 +198,8 @@ HEADLINES = (
     ("table3_series2 from an empty cache: training", "pipeline", "train", "{:.0f} s"),
     ("table3_series2 from an empty cache: evaluation", "pipeline", "evaluate", "{:.0f} s"),
     ("table3_series2 from an empty cache: total", "pipeline", "total", "{:.0f} s"),
+    ("CNN forward, weights pre-cast over autocast per call", "forward", "pre-cast over autocast per call",
+     "{:.2f}x"),
     ("Render limit, one process", "render", None, "{:.0f} renders/s"),
     ("Data generation, serial, over the render limit", "datagen", "1 worker(s): ratio to the render limit",
      "{:.2f}x"),
@@ -210,6 +243,7 @@ def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
         for name, rcfg in built.items():
             checkpoint = ensure_model(rcfg)[0] / "checkpoints" / "best.ckpt"  # cached by its pipeline
             servo_rate(rcfg, checkpoint, results, "cpu", name)
+            precast_gain(checkpoint, results, name)
             if resolve_device("auto") == "cuda":
                 servo_rate(replace(rcfg, renderer=replace(rcfg.renderer, backend="egl")), checkpoint, results,
                            "cuda", name)
