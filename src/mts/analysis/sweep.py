@@ -23,6 +23,7 @@ import yaml
 from mts.analysis.markdown import markdown_table
 from mts.analysis.plotting import save_figure
 from mts.analysis.trial_figures import trial_figures
+from mts.config.files import split_override
 from mts.core.files import write_csv, write_text
 
 OUTCOME = ("job", "status", "wall_s", "error")
@@ -59,8 +60,8 @@ def job_row(job: Path) -> tuple[dict, dict]:
     """(overrides, the rest of the row) of one job folder."""
     overrides = {}
     for line in yaml.safe_load((job / ".hydra" / "overrides.yaml").read_text()) or []:
-        key, _, value = line.partition("=")
-        overrides[key.lstrip("+~")] = _value(value)
+        key, value = split_override(line)
+        overrides[key] = _value(value)
     row: dict[str, object] = {"job": job.name.split("_", 1)[0]}
     result_file = job / "result.json"
     if result_file.exists():

@@ -20,7 +20,7 @@ from typing import Callable, NoReturn
 
 from omegaconf import DictConfig
 
-from mts.config.files import CONF_DIR, available_experiments
+from mts.config.files import CONF_DIR, available_experiments, split_override
 from mts.core.cpus import share_with_parallel_jobs
 from mts.core.errors import UserError, user_error_of
 from mts.core.files import write_text
@@ -40,8 +40,8 @@ def check_experiment_names(argv: list[str]) -> None:
     """Fail in one line, listing what exists, when +experiment= names an unknown experiment."""
     known = available_experiments()
     for arg in argv:
-        key, _, value = arg.partition("=")
-        if key.lstrip("+~") != "experiment" or not value:
+        key, value = split_override(arg)
+        if key != "experiment" or not value:
             continue
         for name in value.split(","):
             if name not in known:

@@ -88,22 +88,20 @@ def servo_rate(cfg: RootConfig, checkpoint: Path, results: Results, device: str,
 
 def precast_gain(checkpoint: Path, results: Results, recipe: str, repeats: int = 60) -> None:
     """The CNN forward of one image with autocast casting the weights on every call, against the
-    weights stored in bf16 once (what CnnPredictor does), interleaved in this process."""
+    servo's predictor, which stores them in bf16 once; interleaved in this process."""
     import torch
 
     from mts.models.checkpoint import load_regressor
-    from mts.models.predictor import precast_for_autocast
+    from mts.models.predictor import CnnPredictor
 
-    plain, run_config = load_regressor(checkpoint)
-    if not run_config["precision"].startswith("bf16"):
+    predictor = CnnPredictor(checkpoint)
+    if not predictor.autocast:
         return
-    precast, _ = load_regressor(checkpoint)
-    precast_for_autocast(precast, torch.bfloat16)
-    nets = {"autocast": plain.to(memory_format=torch.channels_last),
-            "precast": precast.to(memory_format=torch.channels_last)}
+    plain, run_config = load_regressor(checkpoint)
+    nets = {"autocast": plain.to(memory_format=torch.channels_last), "precast": predictor.net}
     size = run_config["model"]["input_size"]
     image = torch.zeros(1, 3, size, size).contiguous(memory_format=torch.channels_last)
-    times: dict[str, list[float]] = {"autocast": [], "precast": []}
+    times: dict[str, list[float]] = {name: [] for name in nets}
     with torch.inference_mode(), torch.autocast("cpu", dtype=torch.bfloat16):
         for i in range(repeats + 5):
             for name, net in nets.items():

@@ -8,14 +8,14 @@ import contextlib
 
 from omegaconf import DictConfig
 
+from mts.config.files import CONF_DIR, split_override
+
 
 @contextlib.contextmanager
 def _hydra_ready():
     """Inside the command line Hydra is set up already; elsewhere (tests, scripts) set it up here."""
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
-
-    from mts.config.files import CONF_DIR
 
     if GlobalHydra.instance().is_initialized():
         yield
@@ -24,17 +24,12 @@ def _hydra_ready():
             yield
 
 
-def overridden_key(override: str) -> str:
-    """`+experiment=x` -> `experiment`, `~a.b` -> `a.b`, `recipe=fast` -> `recipe`."""
-    return override.lstrip("+~").partition("=")[0]
-
-
 def compose_config(overrides: list[str], replacing: str, value: str) -> DictConfig:
     """The config of `overrides` with the override of key `replacing` (if any) replaced by
     `replacing=value` (`+` added for the experiment, which the primary config has no default for)."""
     from hydra import compose
 
-    kept = [o for o in overrides if overridden_key(o) != replacing]
+    kept = [o for o in overrides if split_override(o)[0] != replacing]
     added = f"{'+' if replacing == 'experiment' else ''}{replacing}={value}"
     with _hydra_ready():
         return compose(config_name="config", overrides=[added, *kept])
