@@ -1,0 +1,118 @@
+"""Deep-3DMTS running past the best view, from series runs' files.
+
+An overshoot is a Deep-3DMTS trial that ended by the size stop (`size_reached`): the camera kept
+approaching after the view the baseline stops at. The paper had none. This module counts them
+per run, judges each run against the Table 3 criteria, and draws the gradient norm against the
+fruit size along every trajectory (the CNN's against the array's), the overshooting trials
+marked, so a reader sees where the CNN's gradient fails to vanish.
+
+    python -m mts.analysis.overshoot OUT_DIR LABEL=RUN_DIR [LABEL=RUN_DIR ...]
+
+writes overshoot.csv, overshoot.md and grad_vs_size.png/.pdf into OUT_DIR (one panel per label).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from mts.analysis.markdown import markdown_table
+from mts.analysis.plotting import save_figure
+from mts.analysis.table3 import BASELINE, DEEP, table3_criteria
+from mts.core.files import write_csv, write_text
+
+SIZE_REACHED = "size_reached"  # trials.csv's stop_reason for the size stop (mts.control.stopping)
+SIZE_BINS = (0.0, 0.25, 0.28, 0.30, 0.33, 0.36, 1.0)  # fruit-size bands of the gradient table
+
+
+def overshooting_trials(trials: pd.DataFrame) -> list[int]:
+    """Deep-3DMTS trials that ended by the size stop, in trial order."""
+    deep = trials[trials.method == DEEP]
+    return sorted(deep.trial[deep.stop_reason == SIZE_REACHED].tolist())
+
+
+def run_summary(run_dir: Path) -> dict:
+    """One run's overshoots, largest Deep-3DMTS final size and Table 3 criteria."""
+    trials = pd.read_csv(run_dir / "trials.csv")
+    deep = trials[trials.method == DEEP]
+    criteria = table3_criteria(trials)
+    row = {"trials": int(len(deep)), "overshoots": len(overshooting_trials(trials)),
+           "baseline_overshoots": int((trials[trials.method == BASELINE].stop_reason == SIZE_REACHED).sum()),
+           "max_final_size_pct": 100 * float(deep.final_size.max())}
+    names = ("clear_per_12", "position_delta_mm", "size_delta_pp", "final_size_pct", "growth")
+    row.update({name: float(value) for name, value in zip(names, criteria.value)})
+    row["criteria_hold"] = bool(criteria.holds.all())
+    return row
+
+
+def gradient_by_size(trajectories: pd.DataFrame) -> pd.DataFrame:
+    """Median gradient norm and step count per fruit-size band, for each method."""
+    bands = pd.cut(trajectories.fruit_size, SIZE_BINS, right=False)
+    grouped = trajectories.groupby([trajectories.method, bands], observed=False).grad_norm
+    return pd.DataFrame({"median_grad_norm": grouped.median(), "steps": grouped.count()}).reset_index()
+
+
+def _panel(ax, run_dir: Path, title: str, grad_stop: float) -> None:
+    trials = pd.read_csv(run_dir / "trials.csv")
+    paths = pd.read_csv(run_dir / "trajectories.csv")
+    over = set(overshooting_trials(trials))
+    base = paths[paths.method == BASELINE]
+    ax.scatter(100 * base.fruit_size, base.grad_norm, s=4, color="tab:gray", alpha=0.5, label="3DMTS (array)")
+    deep = paths[paths.method == DEEP]
+    ax.scatter(100 * deep.fruit_size, deep.grad_norm, s=4, color="tab:blue", alpha=0.5, label="Deep-3DMTS (CNN)")
+    for n, trial in enumerate(sorted(over)):
+        path = deep[deep.trial == trial].sort_values("step")
+        ax.plot(100 * path.fruit_size, path.grad_norm, "-", color="tab:red", linewidth=1.2,
+                label="overshooting trials" if n == 0 else None)
+    ax.axhline(grad_stop, color="black", linestyle=":", linewidth=1, label=f"stop threshold {grad_stop:g}")
+    ax.set_xlim(10, 50)
+    ax.set_ylim(0, 15)
+    ax.set_title(f"{title}: {len(over)} of {trials.trial.nunique()} overshoot", fontsize=9)
+    ax.set_xlabel("fruit size [% image]")
+    ax.set_ylabel("‖∇f‖ [1/m]")
+    ax.grid(alpha=0.3)
+
+
+def grad_vs_size_figure(runs: dict[str, Path], out_dir: Path, grad_stop: float = 1.5) -> list[Path]:
+    """One panel per run: every step's gradient norm against its fruit size, both methods."""
+    n = len(runs)
+    cols = min(n, 4)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.6 * rows), squeeze=False)
+    for ax, (label, run_dir) in zip(axes.flat, runs.items()):
+        _panel(ax, run_dir, label, grad_stop)
+    for ax in axes.flat[n:]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7, loc="upper left")
+    fig.suptitle("Gradient norm against fruit size along the trajectories (last 10-50 % of the approach)")
+    fig.tight_layout()
+    return save_figure(fig, out_dir, "grad_vs_size")
+
+
+def write_overshoot_report(runs: dict[str, Path], out_dir: Path) -> pd.DataFrame:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    table = pd.DataFrame([{"run": label, **run_summary(run_dir)} for label, run_dir in runs.items()])
+    write_csv(table, out_dir / "overshoot.csv")
+    write_text("# Deep-3DMTS overshoots (trials ending by the size stop) and the Table 3 criteria\n\n"
+               + markdown_table(table, float_format="{:.2f}"), out_dir / "overshoot.md")
+    grad_vs_size_figure(runs, out_dir)
+    return table
+
+
+def main(argv: list[str]) -> int:
+    runs = dict(arg.split("=", 1) for arg in argv[1:] if "=" in arg)
+    if len(argv) < 2 or len(runs) != len(argv) - 1 or not all((Path(p) / "trials.csv").is_file() for p in runs.values()):
+        print("usage: python -m mts.analysis.overshoot OUT_DIR LABEL=RUN_DIR [LABEL=RUN_DIR ...]"
+              "  (series run folders holding trials.csv)", file=sys.stderr)
+        return 2
+    table = write_overshoot_report({k: Path(v) for k, v in runs.items()}, Path(argv[0]))
+    print(markdown_table(table, float_format="{:.2f}"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,99 @@
+"""What the nine-camera array measures where the CNN went, and what the CNN predicts past the
+baseline's best view: the evidence for why Deep-3DMTS can run past it (docs/overshoot.md).
+
+Two tables from a finished series run, rendered afterwards from its recorded poses, so the run
+itself is untouched:
+- array_at_deep_poses.csv: at every recorded Deep-3DMTS pose, the CNN's gradient (from
+  trajectories.csv) beside the array's, measured there by 3DMTS's own estimator;
+- past_optimum.csv: from the baseline's final pose (its best view), the camera moved along its
+  optical axis from -3 to +6 cm; at each point the fruit size, the array's gradient and the CNN's.
+Gradients are in the camera frame (z forward): a positive z component drives the camera on.
+
+    python -m mts.pipeline.array_probe RUN_DIR
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+from mts.config.schema import RootConfig
+from mts.control.methods import array_source
+from mts.core.errors import UserError
+from mts.core.files import write_csv
+from mts.geometry import Pose, array_poses
+from mts.pipeline.videos import pose_of
+from mts.sim.scenarios import scene_for_seed
+
+RAY_CM = np.arange(-3.0, 6.5, 0.5)  # camera displacement along its optical axis from the best view
+
+
+def _array_gradient(scene, source, pose: Pose) -> tuple[float, np.ndarray]:
+    obs = source.observe([scene.render(p) for p in array_poses(pose, source.offsets)])
+    grad = obs.grad if obs.grad is not None else np.full(3, np.nan)
+    return obs.reference.size, grad
+
+
+def _row(prefix: str, grad: np.ndarray) -> dict:
+    return {f"{prefix}_x": grad[0], f"{prefix}_y": grad[1], f"{prefix}_z": grad[2],
+            f"{prefix}_norm": float(np.linalg.norm(grad))}
+
+
+def probe_run(cfg: RootConfig, run_dir: Path, predict) -> tuple[pd.DataFrame, pd.DataFrame]:
+    trials = pd.read_csv(run_dir / "trials.csv")
+    paths = pd.read_csv(run_dir / "trajectories.csv")
+    source = array_source(cfg)
+    at_deep, ray = [], []
+    for trial in tqdm(sorted(trials.trial.unique()), desc="probed trials", unit="trial", disable=not cfg.progress):
+        rows = trials[trials.trial == trial].set_index("method")
+        deep = paths[(paths.trial == trial) & (paths.method == "deep_3dmts")].sort_values("step")
+        base_end = paths[(paths.trial == trial) & (paths.method == "3dmts")].sort_values("step").iloc[-1]
+        with scene_for_seed(cfg, int(rows.scene_seed.iloc[0])) as scene:
+            for row in deep.itertuples():
+                size, grad = _array_gradient(scene, source, pose_of(row))
+                at_deep.append({"trial": trial, "step": row.step, "fruit_size": row.fruit_size,
+                                "stop_reason": rows.loc["deep_3dmts", "stop_reason"],
+                                **_row("cnn", np.array([row.grad_x, row.grad_y, row.grad_z])), **_row("array", grad)})
+            best = pose_of(base_end)
+            for d in RAY_CM:
+                pose = best.moved(np.array([0.0, 0.0, d / 100]), np.zeros(3))
+                size, grad = _array_gradient(scene, source, pose)
+                cnn, _ = predict(scene.render(pose))
+                ray.append({"trial": trial, "offset_cm": d, "fruit_size": size, **_row("array", grad),
+                            **_row("cnn", cnn)})
+    return pd.DataFrame(at_deep), pd.DataFrame(ray)
+
+
+def main(argv: list[str]) -> int:
+    from omegaconf import OmegaConf
+
+    from mts.config.schema import validate_config
+    from mts.models.predictor import CnnPredictor
+    from mts.pipeline.evaluation import evaluation_config
+
+    if len(argv) != 1:
+        print(__doc__.strip().splitlines()[-1].strip(), file=sys.stderr)
+        return 2
+    run_dir = Path(argv[0])
+    try:
+        if not ((run_dir / ".hydra" / "config.yaml").exists() and (run_dir / "settings.json").exists()):
+            raise UserError(f"{run_dir} is not a series run folder (needs .hydra/config.yaml and settings.json)")
+        cfg = evaluation_config(validate_config(OmegaConf.load(run_dir / ".hydra" / "config.yaml")))
+        checkpoint = Path(pd.read_json(run_dir / "settings.json", typ="series")["checkpoint"])
+        at_deep, ray = probe_run(cfg, run_dir, CnnPredictor(checkpoint, "cpu"))
+    except UserError as err:
+        print(f"mts: {err}", file=sys.stderr)
+        return err.exit_code
+    write_csv(at_deep, run_dir / "array_at_deep_poses.csv")
+    write_csv(ray, run_dir / "past_optimum.csv")
+    print(run_dir / "array_at_deep_poses.csv")
+    print(run_dir / "past_optimum.csv")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
