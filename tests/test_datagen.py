@@ -145,3 +145,26 @@ def test_every_pipeline_experiment_shares_the_training_data():
     keys = {dataset_fingerprint(compose_config([f"+experiment={name}"]))
             for name in ("datagen", "finetune", "table3_series1", "table3_series2", "paper")}
     assert len(keys) == 1
+
+
+def test_views_beyond_the_best_view_are_bigger_and_their_gradient_points_back(reference, tmp_path):
+    """dataset.beyond_best_view adds views past each trajectory's end along the optical axis,
+    labelled with the array's gradient there: the fruit is bigger than at the best view, and the
+    gradient's forward component is negative (the array says go back). The paper data keeps its key."""
+    assert dataset_fingerprint(_config(tmp_path, "dataset.beyond_best_view=[]")) == reference.name
+    path, _ = ensure_dataset(_config(tmp_path, "dataset.beyond_best_view=[0.02,0.04]"))
+    assert path.name != reference.name
+    samples = pd.read_csv(path / "samples.csv")
+    plain, beyond = samples[~samples.beyond], samples[samples.beyond]
+    paper = pd.read_csv(reference / "samples.csv")
+    for column in ("grad_x", "grad_y", "grad_z", "fruit_size", "x", "step"):
+        assert plain[column].tolist() == paper[column].tolist()  # the trajectories' own samples unchanged
+    assert len(beyond) == 6 and (beyond.grad_z < 0).all()
+    steps = pd.read_csv(path / "trajectories.csv")
+    assert len(steps) == len(pd.read_csv(reference / "trajectories.csv"))  # not steps of the servo
+    for trajectory_id, rows in beyond.groupby("trajectory_id"):
+        best = steps[steps.trajectory_id == trajectory_id].iloc[-1]
+        assert (rows.fruit_size.diff().dropna() > 0).all() and rows.fruit_size.min() > best.fruit_size
+        assert rows.step.tolist() == [best.step + 1, best.step + 2]
+    meta = json.loads((path / "dataset.json").read_text())
+    assert meta["n_samples"] == 24 and meta["config"]["dataset"]["beyond_best_view"] == [0.02, 0.04]

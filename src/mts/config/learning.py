@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from mts.config.checks import ConfigError, creatable_dir, interval, require, unit_interval, workers_in_range
@@ -22,6 +22,10 @@ class DatasetConfig:
     val_fraction: float  # share of the validation split (paper: 0.3)
     split_by: str  # sample: at random over samples (paper); trajectory: whole trajectories
     workers: int  # simulation worker processes, 0 = one per available CPU; the dataset is the same for any number
+    # Extra samples past 3DMTS's best view (docs/overshoot.md): camera displacements [m] along
+    # the optical axis from each trajectory's final pose, labelled with the array's gradient
+    # measured there. [] = none (the paper's data).
+    beyond_best_view: list[float] = field(default_factory=list)
 
     def check(self, key: str) -> None:
         require(1 <= self.n_trajectories <= 100000, f"{key}.n_trajectories", self.n_trajectories,
@@ -43,6 +47,9 @@ class DatasetConfig:
         require(self.split_by in ("sample", "trajectory"), f"{key}.split_by", self.split_by,
                  "must be 'sample' or 'trajectory'")
         workers_in_range(self.workers, f"{key}.workers")
+        for offset in self.beyond_best_view:
+            require(0 < offset <= 0.1, f"{key}.beyond_best_view", list(self.beyond_best_view),
+                    "every displacement must lie in (0, 0.1] m")
 
 
 @dataclass

@@ -53,32 +53,41 @@ class EpisodeResult:
         return self.records[-1].pose
 
 
+def observe_at(render: Render, source: GradientSource, pose: Pose, step: int, controller: ControllerConfig,
+               camera: CameraConfig, keep_image: bool = False) -> tuple[StepRecord, dict[str, float]]:
+    """What the source measures at `pose`: the step's record (gradient, fruit blob, centring
+    rotation) and the seconds spent rendering, observing and updating."""
+    t0 = time.perf_counter()
+    images = [render(p) for p in array_poses(pose, source.offsets)]
+    t1 = time.perf_counter()
+    obs = source.observe(images)
+    t2 = time.perf_counter()
+    rotation = centring_rotation(obs.reference.centroid, camera.image_size, np.deg2rad(camera.fov_deg),
+                                 controller.orientation_gain, controller.min_rotation)
+    record = StepRecord(step=step, pose=pose, fruit_size=obs.reference.size, centroid=obs.reference.centroid,
+                        grad=obs.grad, rotation=rotation,
+                        image=images[source.reference_index] if keep_image else None)
+    return record, {"render": t1 - t0, **obs.stage_seconds, "update": time.perf_counter() - t2}
+
+
 def run_episode(render: Render, source: GradientSource, start: Pose, controller: ControllerConfig,
                 camera: CameraConfig, grad_window: int, keep_images: bool = False) -> EpisodeResult:
     """Servo from `start` until a stop rule fires; `grad_window` is N of the running mean."""
     stop = StopRule(controller.grad_stop, grad_window, controller.size_stop, controller.max_steps)
-    fov = np.deg2rad(camera.fov_deg)
     records: list[StepRecord] = []
     timings: list[dict[str, float]] = []
     pose = start
     step = 0
     while True:
         t0 = time.perf_counter()
-        images = [render(p) for p in array_poses(pose, source.offsets)]
-        t1 = time.perf_counter()
-        obs = source.observe(images)
+        record, seconds = observe_at(render, source, pose, step, controller, camera, keep_images)
         t2 = time.perf_counter()
-        rotation = centring_rotation(obs.reference.centroid, camera.image_size, fov,
-                                     controller.orientation_gain, controller.min_rotation)
-        record = StepRecord(step=step, pose=pose, fruit_size=obs.reference.size, centroid=obs.reference.centroid,
-                            grad=obs.grad, rotation=rotation,
-                            image=images[source.reference_index] if keep_images else None)
         reason = stop.update(step, record.fruit_size, record.grad_norm)
         if reason is None:
-            next_pose = pose.moved(controller.step_gain * obs.grad, rotation)
+            next_pose = pose.moved(controller.step_gain * record.grad, record.rotation)
         t3 = time.perf_counter()
         records.append(record)
-        timings.append({"render": t1 - t0, **obs.stage_seconds, "update": t3 - t2, "total": t3 - t0})
+        timings.append({**seconds, "update": seconds["update"] + t3 - t2, "total": t3 - t0})
         if reason is not None:
             return EpisodeResult(source.method, records, reason, timings)
         pose = next_pose

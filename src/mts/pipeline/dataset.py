@@ -29,6 +29,9 @@ def content_config(cfg: RootConfig) -> dict:
     content = {name: asdict(getattr(cfg, name))
                for name in ("scene", "camera", "renderer", "segmentation", "controller", "dataset")}
     content["dataset"].pop("workers")
+    if not content["dataset"]["beyond_best_view"]:
+        # The paper's data, the only kind before the key existed: its datasets keep their keys.
+        del content["dataset"]["beyond_best_view"]
     if content["camera"]["layout"] == "grid9":
         # The paper's array, the only one before camera.layout existed: its datasets keep their keys.
         del content["camera"]["layout"]

@@ -5,6 +5,8 @@ Dataset folder:
   samples.csv          one row per sample: ids, step, split, image, gradient, orientation delta,
                        fruit size and the reference camera pose
   steps/TTT_SSS.png    every step's reference image of every trajectory
+  beyond/TTT_KKK.png   with dataset.beyond_best_view: the views past each trajectory's best view
+                       (samples.csv then has a `beyond` column; their steps continue the trajectory's)
   trajectories.csv     every step of every trajectory (resample without the simulator)
   dataset_preview.png  a grid of samples with their gradients
   dataset.json         config, fingerprint, counts, skips, version, renderer (written last)
@@ -47,7 +49,7 @@ def rendered_views(scanned: list[dict], n_cameras: int = 9) -> int:
     for summary in scanned:
         views += 2 if summary["reason"] == NOT_OCCLUDED else 3
         if "stop_reason" in summary:  # an episode ran (eligible, too short or lost the fruit)
-            views += n_cameras * (summary["steps"] + 1)
+            views += n_cameras * (summary["steps"] + 1 + summary.get("beyond_views", 0))
     return views
 
 
@@ -64,13 +66,18 @@ def assign_splits(samples: pd.DataFrame, cfg: RootConfig) -> list[str]:
     return ["val" if t in val else "train" for t in samples.trajectory_id]
 
 
-def _trajectory_rows(trajectory_id: int, seed: int, source: Path, target: Path) -> list[dict]:
-    """Every step of one stored trajectory, its images copied into target/steps/."""
-    data = np.load(source / "steps.npz")
+def _stored_rows(trajectory_id: int, seed: int, source: Path, target: Path, prefix: str = "s",
+                 folder: str = "steps") -> list[dict]:
+    """Every stored view of one trajectory (its steps, or with prefix "b" its views beyond the
+    best view), the images copied into target/<folder>/."""
+    arrays = source / ("steps.npz" if prefix == "s" else "beyond.npz")
+    if not arrays.exists():
+        return []
+    data = np.load(arrays)
     rows = []
     for i in range(len(data["fruit_size"])):
-        image = f"steps/{trajectory_id:03d}_{i:03d}.png"
-        shutil.copyfile(source / f"s{i:03d}.png", target / image)
+        image = f"{folder}/{trajectory_id:03d}_{i:03d}.png"
+        shutil.copyfile(source / f"{prefix}{i:03d}.png", target / image)
         rows.append({
             "trajectory_id": trajectory_id, "scene_seed": seed, "step": i, "image": image,
             "grad_x": data["grad"][i, 0], "grad_y": data["grad"][i, 1], "grad_z": data["grad"][i, 2],
@@ -86,20 +93,26 @@ def assemble(cfg: RootConfig, work: Path, target: Path, chosen: list[dict], skip
              meta: dict) -> int:
     """Write images, CSVs, the preview and (last) dataset.json into `target` from the seeds in
     `work`; `meta` goes into dataset.json. Returns the sample count."""
-    for sub in ("images", "steps"):
+    beyond = cfg.dataset.beyond_best_view
+    for sub in ("images", "steps", *(["beyond"] if beyond else [])):
         shutil.rmtree(target / sub, ignore_errors=True)
         (target / sub).mkdir()
     steps_rows, sample_rows = [], []
     for trajectory_id, summary in enumerate(chosen):
         seed = summary["seed"]
-        rows = _trajectory_rows(trajectory_id, seed, seed_folder(work, seed), target)
+        rows = _stored_rows(trajectory_id, seed, seed_folder(work, seed), target)
         steps_rows += rows
         rng = np.random.default_rng(np.random.SeedSequence([cfg.dataset.seed, seed, 1]))
-        for i in pick_sample_steps(len(rows), cfg, rng):
+        picked = [rows[i] for i in pick_sample_steps(len(rows), cfg, rng)]
+        if beyond:  # every view past the best one, after the trajectory's own samples
+            picked = [{**row, "beyond": False} for row in picked] + [
+                {**row, "step": len(rows) + row["step"], "beyond": True}
+                for row in _stored_rows(trajectory_id, seed, seed_folder(work, seed), target, "b", "beyond")]
+        for row in picked:
             sample_id = len(sample_rows)
             image = f"images/{sample_id:05d}.png"
-            shutil.copyfile(target / rows[i]["image"], target / image)
-            sample_rows.append({"sample_id": sample_id, **rows[i], "image": image})
+            shutil.copyfile(target / row["image"], target / image)
+            sample_rows.append({"sample_id": sample_id, **row, "image": image})
     samples = pd.DataFrame(sample_rows)
     samples.insert(4, "split", assign_splits(samples, cfg))
     write_csv(pd.DataFrame(steps_rows), target / "trajectories.csv")

@@ -19,13 +19,14 @@ import numpy as np
 from tqdm import tqdm
 
 from mts.config.schema import RootConfig
-from mts.control.episode import run_episode
+from mts.control.episode import StepRecord, observe_at, run_episode
 from mts.control.methods import array_source
 from mts.control.stopping import FRUIT_LOST
 from mts.core.cpus import worker_count
 from mts.core.errors import UserError
 from mts.core.files import write_bytes, write_text
 from mts.core.pools import spawn_pool
+from mts.geometry import Pose
 from mts.sim.scenarios import eligibility, scene_for_seed
 from mts.vision.segmentation import FruitSegmenter
 
@@ -64,17 +65,42 @@ def record_candidate(cfg: RootConfig, seed: int, work: Path) -> dict:
             elif len(records) < min_records(cfg):
                 summary["reason"] = TOO_SHORT
             else:
-                for rec in records:
-                    ok, png = cv2.imencode(".png", cv2.cvtColor(rec.image, cv2.COLOR_RGB2BGR))
-                    write_bytes(png.tobytes(), folder / f"s{rec.step:03d}.png")
-                np.savez(folder / "steps.npz",
-                         position=np.array([r.pose.position for r in records]),
-                         quaternion=np.array([r.pose.quaternion_xyzw() for r in records]),
-                         fruit_size=np.array([r.fruit_size for r in records]),
-                         grad=np.array([r.grad for r in records]),
-                         drot=np.array([r.rotation[:2] for r in records]))
+                store_records(records, folder, "s", "steps.npz")
+                if cfg.dataset.beyond_best_view:
+                    beyond = views_beyond_best(cfg, scene, result.final_pose)
+                    store_records(beyond, folder, "b", "beyond.npz")
+                    summary["beyond_views"] = len(cfg.dataset.beyond_best_view)  # rendered, kept or not
     write_text(json.dumps(summary, sort_keys=True), done)
     return summary
+
+
+def store_records(records: list[StepRecord], folder: Path, prefix: str, arrays: str) -> None:
+    """Each record's reference image as <prefix>NNN.png and its pose, size, gradient and
+    orientation delta in one .npz."""
+    for n, rec in enumerate(records):
+        ok, png = cv2.imencode(".png", cv2.cvtColor(rec.image, cv2.COLOR_RGB2BGR))
+        write_bytes(png.tobytes(), folder / f"{prefix}{n:03d}.png")
+    np.savez(folder / arrays,
+             position=np.array([r.pose.position for r in records]),
+             quaternion=np.array([r.pose.quaternion_xyzw() for r in records]),
+             fruit_size=np.array([r.fruit_size for r in records]),
+             grad=np.array([r.grad for r in records]),
+             drot=np.array([r.rotation[:2] for r in records]))
+
+
+def views_beyond_best(cfg: RootConfig, scene, best: Pose) -> list[StepRecord]:
+    """The array's observations past 3DMTS's best view: the camera moved by each of
+    dataset.beyond_best_view along its optical axis. 3DMTS never goes there, so without these
+    views a CNN never sees the gradient point back (docs/overshoot.md). Views that lose the
+    fruit are left out."""
+    source = array_source(cfg)
+    records = []
+    for offset in cfg.dataset.beyond_best_view:
+        pose = best.moved(np.array([0.0, 0.0, offset]), np.zeros(3))
+        record, _ = observe_at(scene.render, source, pose, len(records), cfg.controller, cfg.camera, keep_image=True)
+        if record.grad is not None:
+            records.append(record)
+    return records
 
 
 def _record_job(args: tuple[RootConfig, int, Path]) -> dict:

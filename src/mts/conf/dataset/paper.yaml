@@ -10,3 +10,4 @@ n_last: 10
 val_fraction: 0.3
 split_by: sample          # sample (paper) or trajectory (whole trajectories on one side)
 workers: 0                # simulation processes, 0 = one per CPU core; any number gives the same bytes
+beyond_best_view: []      # m past each trajectory's end along the optical axis: extra samples (docs/overshoot.md)
