@@ -3,7 +3,8 @@
 import numpy as np
 import pandas as pd
 
-from mts.analysis.overshoot import gradient_by_size, overshooting_trials, run_summary, write_overshoot_report
+from mts.analysis.overshoot import (gradient_by_size, overshooting_trials, replay_stop_rule, run_summary,
+                                    write_overshoot_report)
 
 
 def _trial(trial, method, stop, start, final, end, occlusion=0.0):
@@ -56,3 +57,19 @@ def test_the_report_writes_its_table_and_figure(tmp_path):
     assert table.overshoots.tolist() == [1, 1]
     for name in ("overshoot.csv", "overshoot.md", "grad_vs_size.png", "grad_vs_size.pdf"):
         assert (out / name).stat().st_size > 0
+
+
+def test_replaying_a_stop_rule_cuts_each_trajectory_where_the_rule_fires():
+    trials = pd.DataFrame([_trial(0, "3dmts", "gradient_converged", 0.02, 0.28, (0.0, 0.0, 0.0)),
+                           _trial(0, "deep_3dmts", "size_reached", 0.02, 0.41, (0.0, 0.0, 0.005))])
+    norms = [9.0, 5.0, 1.2, 2.4, 1.4, 3.0, 6.0]  # running mean of 3 never below 1.5; one value is
+    sizes = [0.05, 0.20, 0.27, 0.28, 0.29, 0.33, 0.41]
+    steps = pd.DataFrame({"trial": 0, "method": "deep_3dmts", "step": range(7), "fruit_size": sizes,
+                          "grad_norm": norms, "x": 0.0, "y": 0.0, "z": np.arange(7) / 1000})
+    recorded = replay_stop_rule(trials, steps, window=3, grad_stop=1.5).iloc[0]
+    assert (recorded.stop_step, recorded.stop_reason) == (6, "size_reached")  # what the run recorded
+    single = replay_stop_rule(trials, steps, window=1, grad_stop=1.5).iloc[0]
+    assert (single.stop_step, single.stop_reason, single.exact) == (2, "gradient_converged", True)
+    np.testing.assert_allclose([single.final_size_pct, single.final_position_delta_mm], [27.0, 2.0])  # z 2 mm on
+    pair = replay_stop_rule(trials, steps, window=2, grad_stop=1.5).iloc[0]
+    assert pair.stop_reason == "size_reached"  # (1.2 + 2.4) / 2 and (2.4 + 1.4) / 2 are 1.8 and 1.9

@@ -56,6 +56,34 @@ def gradient_by_size(trajectories: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame({"median_grad_norm": grouped.median(), "steps": grouped.count()}).reset_index()
 
 
+def replay_stop_rule(trials: pd.DataFrame, trajectories: pd.DataFrame, window: int, grad_stop: float,
+                     size_stop: float = 0.40) -> pd.DataFrame:
+    """Where another gradient stop rule would have ended each Deep-3DMTS trajectory.
+
+    A stop rule only cuts a trajectory short, so wherever the rule fires at or before the
+    recorded end the cut trajectory is exactly what a run with that rule records (`exact`); a
+    rule that has not fired by then is judged at the recorded end (`exact` False). Returns one
+    row per trial: the stop step and reason, the final size and the distance to the baseline's
+    end point [mm].
+    """
+    rows = []
+    base_ends = trials[trials.method == BASELINE].set_index("trial")[["final_x", "final_y", "final_z"]]
+    for trial, path in trajectories[trajectories.method == DEEP].groupby("trial"):
+        path = path.sort_values("step")
+        norms = path.grad_norm.to_numpy()
+        means = pd.Series(norms).rolling(window).mean().to_numpy()
+        sizes = path.fruit_size.to_numpy()
+        fires = np.flatnonzero((sizes >= size_stop) | (means < grad_stop))
+        end = int(fires[0]) if len(fires) else len(path) - 1
+        last = path.iloc[end]
+        reason = "size_reached" if sizes[end] >= size_stop else ("gradient_converged" if len(fires) else "not_fired")
+        delta = last[["x", "y", "z"]].to_numpy(float) - base_ends.loc[trial].to_numpy(float)
+        rows.append({"trial": trial, "stop_step": int(last.step), "stop_reason": reason, "exact": bool(len(fires)),
+                     "final_size_pct": 100 * float(last.fruit_size),
+                     "final_position_delta_mm": 1000 * float(np.linalg.norm(delta))})
+    return pd.DataFrame(rows)
+
+
 def _panel(ax, run_dir: Path, title: str, grad_stop: float) -> None:
     trials = pd.read_csv(run_dir / "trials.csv")
     paths = pd.read_csv(run_dir / "trajectories.csv")
