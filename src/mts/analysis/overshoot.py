@@ -116,7 +116,7 @@ def grad_vs_size_figure(runs: dict[str, Path], out_dir: Path, grad_stop: float =
     for ax in axes.flat[n:]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=7, loc="upper left")
-    fig.suptitle("Gradient norm against fruit size along the trajectories (last 10-50 % of the approach)")
+    fig.suptitle("Gradient norm against fruit size along the trajectories (sizes 10-50 % of the image)")
     fig.tight_layout()
     return save_figure(fig, out_dir, "grad_vs_size")
 
