@@ -57,3 +57,28 @@ def test_the_fast_recipe_meets_the_table3_criteria(tmp_path):
     run(compose_raw(["+experiment=table3_series1", *fast]), s1)
     _check_table3(s2)
     _check_table3(s1)
+
+
+# One pre-chosen 24-seed block of each series (docs/overshoot.md) and the overshoot bound: at
+# most 1 Deep-3DMTS trial in 72 may end by the size stop, so a block of 24 may hold at most 1.
+OVERSHOOT_BLOCKS = (("table3_series1", 3000), ("table3_series2", 4000))
+
+
+def _overshoot_blocks(tmp_path, *overrides):
+    from mts.analysis.overshoot import run_summary
+
+    cache = tmp_path / "cache"
+    for experiment, seed in OVERSHOOT_BLOCKS:
+        out = tmp_path / experiment
+        run(compose_raw([f"+experiment={experiment}", f"trials.seed={seed}", "trials.n_trials=24",
+                         "evaluation.videos=[]", f"paths.cache_dir={cache}", "progress=false", *overrides]), out)
+        summary = run_summary(out)
+        print(experiment, summary)
+        assert summary["overshoots"] <= 1, summary
+        assert summary["max_final_size_pct"] <= 36.0, summary
+        _check_table3(out)
+
+
+@pytest.mark.parametrize("recipe", ["paper", "fast"])
+def test_deep_3dmts_stops_at_the_best_view_on_fresh_blocks(tmp_path, recipe):
+    _overshoot_blocks(tmp_path, "dataset=beyond_best_view", f"recipe={recipe}")

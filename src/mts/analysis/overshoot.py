@@ -8,7 +8,8 @@ marked, so a reader sees where the CNN's gradient fails to vanish.
 
     python -m mts.analysis.overshoot OUT_DIR LABEL=RUN_DIR [LABEL=RUN_DIR ...]
 
-writes overshoot.csv, overshoot.md and grad_vs_size.png/.pdf into OUT_DIR (one panel per label).
+writes overshoot.csv, overshoot.md and grad_vs_size.png/.pdf into OUT_DIR (one panel per label),
+and past_optimum.png/.pdf for the runs that `python -m mts.pipeline.array_probe` probed.
 """
 
 from __future__ import annotations
@@ -121,6 +122,37 @@ def grad_vs_size_figure(runs: dict[str, Path], out_dir: Path, grad_stop: float =
     return save_figure(fig, out_dir, "grad_vs_size")
 
 
+def past_optimum_figure(probes: dict[str, Path], out_dir: Path) -> list[Path]:
+    """The forward gradient component along the optical axis through the baseline's best view
+    (`past_optimum.csv` of `python -m mts.pipeline.array_probe`): the array's, which turns
+    back past the best view, and each model's CNN, median and interquartile band over trials."""
+    fig, (ax_z, ax_size) = plt.subplots(1, 2, figsize=(11, 4))
+    colours = plt.cm.tab10(np.arange(len(probes) + 1) % 10)
+    for n, (label, path) in enumerate(probes.items()):
+        ray = pd.read_csv(path)
+        by = ray.groupby("offset_cm")
+        sources = [("array_z", "3DMTS array", "tab:gray")] if n == 0 else []
+        for column, name, colour in [*sources, ("cnn_z", f"CNN: {label}", colours[n + 1])]:
+            q = by[column].quantile([0.25, 0.5, 0.75]).unstack()
+            ax_z.plot(q.index, q[0.5], color=colour, label=name)
+            ax_z.fill_between(q.index, q[0.25], q[0.75], color=colour, alpha=0.2)
+        if n == 0:
+            ax_size.plot(by.fruit_size.median().index, 100 * by.fruit_size.median(), color="tab:red")
+    ax_z.axhline(0, color="black", linewidth=0.8)
+    ax_z.axvline(0, color="black", linestyle=":", linewidth=0.8)
+    ax_z.set_xlabel("camera moved along its optical axis from the baseline's end [cm]")
+    ax_z.set_ylabel("forward gradient component ∇f_z [1/m]")
+    ax_z.set_ylim(-25, 20)
+    ax_z.grid(alpha=0.3)
+    ax_z.legend(fontsize=8)
+    ax_size.set_xlabel("camera moved along its optical axis from the baseline's end [cm]")
+    ax_size.set_ylabel("fruit size [% image], median")
+    ax_size.grid(alpha=0.3)
+    fig.suptitle("Past the best view the array's gradient points back; does the CNN's?")
+    fig.tight_layout()
+    return save_figure(fig, out_dir, "past_optimum")
+
+
 def write_overshoot_report(runs: dict[str, Path], out_dir: Path) -> pd.DataFrame:
     out_dir.mkdir(parents=True, exist_ok=True)
     table = pd.DataFrame([{"run": label, **run_summary(run_dir)} for label, run_dir in runs.items()])
@@ -128,6 +160,10 @@ def write_overshoot_report(runs: dict[str, Path], out_dir: Path) -> pd.DataFrame
     write_text("# Deep-3DMTS overshoots (trials ending by the size stop) and the Table 3 criteria\n\n"
                + markdown_table(table, float_format="{:.2f}"), out_dir / "overshoot.md")
     grad_vs_size_figure(runs, out_dir)
+    probes = {label: run_dir / "past_optimum.csv" for label, run_dir in runs.items()
+              if (run_dir / "past_optimum.csv").is_file()}
+    if probes:
+        past_optimum_figure(probes, out_dir)
     return table
 
 
