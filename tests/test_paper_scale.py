@@ -2,7 +2,10 @@
 
 `pytest -m slow` runs them: the baseline calibration on 24 eligible scenes (about a minute and a
 half), and the whole table3_series2 and table3_series1 pipeline from an empty cache with the
-paper's recipe (about 20 minutes on the 2-core machine) and with the fast recipe (about 8).
+paper's recipe (about 20 minutes on a 2-core CPU with AMX, 2 h 20 min without bf16 units) and
+with the fast recipe (about 8 and 15 minutes), and the overshoot bound on one pre-chosen block
+of each series with `dataset=beyond_best_view` (the paper recipe's is as long as its pipeline;
+the fast recipe's about 15 minutes without bf16 units).
 """
 
 import json
