@@ -51,7 +51,8 @@ def test_killed_training_resumes_to_the_uninterrupted_result(tiny_dataset, tmp_p
     assert metrics is not None and not any(p.name[0] != "." for p in (cut / "models").iterdir())
     done = subprocess.run(_finetune(tiny_dataset, cut), cwd=tmp_path, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert "resuming training" in done.stderr
+    # In-process training logs through Hydra to stdout; CPU bf16 training runs in a child that logs to stderr.
+    assert "resuming training" in done.stdout + done.stderr
 
     a, b = _model(whole), _model(cut)
     assert (a / "csv" / "metrics.csv").read_bytes() == (b / "csv" / "metrics.csv").read_bytes()
