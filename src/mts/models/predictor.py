@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import cv2
@@ -28,6 +29,27 @@ def precast_for_autocast(net: torch.nn.Module, dtype: torch.dtype) -> None:
                 setattr(module, name, torch.nn.Parameter(param.detach().to(dtype), requires_grad=False))
 
 
+# The servo's CNN forward always runs on this many intra-op threads. An fp32 convolution's
+# last bits depend on how its reductions are split between threads (on a CPU without bf16
+# units, 1 and 2 threads differed by an ulp in the gradient), so a forward that took the
+# process's thread count would make a trajectory depend on how many trial workers shared the
+# cores. One thread is what each worker of the default evaluation uses anyway.
+INFERENCE_THREADS = 1
+
+
+@contextmanager
+def intra_op_threads(n: int):
+    """torch's intra-op thread count set to `n` for the block, and restored after it."""
+    before = torch.get_num_threads()
+    if before != n:
+        torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        if before != n:
+            torch.set_num_threads(before)
+
+
 class CnnPredictor:
     """Wraps a trained checkpoint; preprocessing is the training one (area resize, ImageNet norm)."""
 
@@ -50,7 +72,8 @@ class CnnPredictor:
         batch = torch.from_numpy(resized).permute(2, 0, 1).unsqueeze(0).to(self.device)
         batch = normalise(batch).contiguous(memory_format=torch.channels_last)
         t1 = time.perf_counter()
-        with torch.inference_mode(), torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.autocast):
+        with torch.inference_mode(), intra_op_threads(INFERENCE_THREADS), \
+                torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.autocast):
             grad = self.net(batch).float()[0].cpu().numpy().astype(np.float64)
         t2 = time.perf_counter()
         return grad, {"preprocess": t1 - t0, "forward": t2 - t1}

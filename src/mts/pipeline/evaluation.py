@@ -71,8 +71,8 @@ def _start_trial_worker(cfg: RootConfig, checkpoint: Path, device: str, threads:
     from mts.models.predictor import CnnPredictor
 
     global _worker
-    # A share of the cores each. The CNN's outputs did not change with its thread count here
-    # (tested: two one-thread workers give the serial run's bytes).
+    # A share of the cores each for the worker's torch work; the CNN forward itself always runs
+    # on mts.models.predictor.INFERENCE_THREADS, so any number of workers records the same bytes.
     torch.set_num_threads(threads)
     _worker = cfg, compared_methods(cfg, CnnPredictor(checkpoint, device))
 
