@@ -21,21 +21,24 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
+from mts.analysis.table3 import BASELINE, DEEP
 from mts.config.schema import RootConfig
+from mts.control.episode import StepRecord, observe_at
 from mts.control.methods import array_source
 from mts.core.errors import UserError
 from mts.core.files import write_csv
-from mts.geometry import Pose, array_poses
+from mts.geometry import Pose
 from mts.pipeline.videos import pose_of
 from mts.sim.scenarios import scene_for_seed
 
 RAY_CM = np.arange(-3.0, 6.5, 0.5)  # camera displacement along its optical axis from the best view
 
 
-def _array_gradient(scene, source, pose: Pose) -> tuple[float, np.ndarray]:
-    obs = source.observe([scene.render(p) for p in array_poses(pose, source.offsets)])
-    grad = obs.grad if obs.grad is not None else np.full(3, np.nan)
-    return obs.reference.size, grad
+def _observed(cfg: RootConfig, scene, source, pose: Pose) -> tuple[StepRecord, np.ndarray]:
+    """The array's record at `pose` (its reference image kept) and its gradient, NaN where the
+    fruit was lost."""
+    record, _ = observe_at(scene.render, source, pose, 0, cfg.controller, cfg.camera, keep_image=True)
+    return record, record.grad if record.grad is not None else np.full(3, np.nan)
 
 
 def _row(prefix: str, grad: np.ndarray) -> dict:
@@ -50,20 +53,20 @@ def probe_run(cfg: RootConfig, run_dir: Path, predict) -> tuple[pd.DataFrame, pd
     at_deep, ray = [], []
     for trial in tqdm(sorted(trials.trial.unique()), desc="probed trials", unit="trial", disable=not cfg.progress):
         rows = trials[trials.trial == trial].set_index("method")
-        deep = paths[(paths.trial == trial) & (paths.method == "deep_3dmts")].sort_values("step")
-        base_end = paths[(paths.trial == trial) & (paths.method == "3dmts")].sort_values("step").iloc[-1]
+        deep = paths[(paths.trial == trial) & (paths.method == DEEP)].sort_values("step")
+        base_end = paths[(paths.trial == trial) & (paths.method == BASELINE)].sort_values("step").iloc[-1]
         with scene_for_seed(cfg, int(rows.scene_seed.iloc[0])) as scene:
             for row in deep.itertuples():
-                size, grad = _array_gradient(scene, source, pose_of(row))
+                _, grad = _observed(cfg, scene, source, pose_of(row))
                 at_deep.append({"trial": trial, "step": row.step, "fruit_size": row.fruit_size,
-                                "stop_reason": rows.loc["deep_3dmts", "stop_reason"],
+                                "stop_reason": rows.loc[DEEP, "stop_reason"],
                                 **_row("cnn", np.array([row.grad_x, row.grad_y, row.grad_z])), **_row("array", grad)})
             best = pose_of(base_end)
             for d in RAY_CM:
                 pose = best.moved(np.array([0.0, 0.0, d / 100]), np.zeros(3))
-                size, grad = _array_gradient(scene, source, pose)
-                cnn, _ = predict(scene.render(pose))
-                ray.append({"trial": trial, "offset_cm": d, "fruit_size": size, **_row("array", grad),
+                record, grad = _observed(cfg, scene, source, pose)
+                cnn, _ = predict(record.image)  # the reference camera's view, rendered once
+                ray.append({"trial": trial, "offset_cm": d, "fruit_size": record.fruit_size, **_row("array", grad),
                             **_row("cnn", cnn)})
     return pd.DataFrame(at_deep), pd.DataFrame(ray)
 
