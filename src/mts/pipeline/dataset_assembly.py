@@ -25,7 +25,7 @@ import pandas as pd
 import mts
 from mts.config.schema import RootConfig
 from mts.core.files import write_csv, write_text
-from mts.pipeline.dataset_simulation import seed_folder
+from mts.pipeline.dataset_simulation import BEYOND_VIEWS, STEP_VIEWS, StoredViews, seed_folder
 from mts.sim.scenarios import NOT_OCCLUDED
 
 
@@ -66,18 +66,17 @@ def assign_splits(samples: pd.DataFrame, cfg: RootConfig) -> list[str]:
     return ["val" if t in val else "train" for t in samples.trajectory_id]
 
 
-def _stored_rows(trajectory_id: int, seed: int, source: Path, target: Path, prefix: str = "s",
-                 folder: str = "steps") -> list[dict]:
-    """Every stored view of one trajectory (its steps, or with prefix "b" its views beyond the
-    best view), the images copied into target/<folder>/."""
-    arrays = source / ("steps.npz" if prefix == "s" else "beyond.npz")
-    if not arrays.exists():
+def _stored_rows(trajectory_id: int, seed: int, source: Path, target: Path,
+                 views: StoredViews = STEP_VIEWS) -> list[dict]:
+    """Every stored view of one kind of one trajectory (its steps, or its views beyond the best
+    view), the images copied into target/<views.folder>/; none where the seed stored none."""
+    if not (source / views.arrays).exists():
         return []
-    data = np.load(arrays)
+    data = np.load(source / views.arrays)
     rows = []
     for i in range(len(data["fruit_size"])):
-        image = f"{folder}/{trajectory_id:03d}_{i:03d}.png"
-        shutil.copyfile(source / f"{prefix}{i:03d}.png", target / image)
+        image = f"{views.folder}/{trajectory_id:03d}_{i:03d}.png"
+        shutil.copyfile(source / f"{views.prefix}{i:03d}.png", target / image)
         rows.append({
             "trajectory_id": trajectory_id, "scene_seed": seed, "step": i, "image": image,
             "grad_x": data["grad"][i, 0], "grad_y": data["grad"][i, 1], "grad_z": data["grad"][i, 2],
@@ -94,7 +93,7 @@ def assemble(cfg: RootConfig, work: Path, target: Path, chosen: list[dict], skip
     """Write images, CSVs, the preview and (last) dataset.json into `target` from the seeds in
     `work`; `meta` goes into dataset.json. Returns the sample count."""
     beyond = cfg.dataset.beyond_best_view
-    for sub in ("images", "steps", *(["beyond"] if beyond else [])):
+    for sub in ("images", STEP_VIEWS.folder, *([BEYOND_VIEWS.folder] if beyond else [])):
         shutil.rmtree(target / sub, ignore_errors=True)
         (target / sub).mkdir()
     steps_rows, sample_rows = [], []
@@ -107,7 +106,7 @@ def assemble(cfg: RootConfig, work: Path, target: Path, chosen: list[dict], skip
         if beyond:  # every view past the best one, after the trajectory's own samples
             picked = [{**row, "beyond": False} for row in picked] + [
                 {**row, "step": len(rows) + row["step"], "beyond": True}
-                for row in _stored_rows(trajectory_id, seed, seed_folder(work, seed), target, "b", "beyond")]
+                for row in _stored_rows(trajectory_id, seed, seed_folder(work, seed), target, BEYOND_VIEWS)]
         for row in picked:
             sample_id = len(sample_rows)
             image = f"images/{sample_id:05d}.png"

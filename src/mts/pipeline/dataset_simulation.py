@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import shutil
 from collections import Counter
+from dataclasses import dataclass
 from concurrent.futures import FIRST_COMPLETED, wait
 from pathlib import Path
 
@@ -32,6 +33,19 @@ from mts.vision.segmentation import FruitSegmenter
 
 TOO_SHORT = "too_short"
 LOST_FRUIT = "lost_fruit"
+
+
+@dataclass(frozen=True)
+class StoredViews:
+    """How one kind of recorded view is stored in a seed folder and copied into the dataset."""
+
+    prefix: str  # image files <prefix>NNN.png in the seed folder
+    arrays: str  # their poses, sizes, gradients and orientation deltas, one .npz
+    folder: str  # the dataset folder's copies of the images
+
+
+STEP_VIEWS = StoredViews("s", "steps.npz", "steps")  # the servo's steps
+BEYOND_VIEWS = StoredViews("b", "beyond.npz", "beyond")  # dataset.beyond_best_view
 
 
 def min_records(cfg: RootConfig) -> int:
@@ -65,22 +79,22 @@ def record_candidate(cfg: RootConfig, seed: int, work: Path) -> dict:
             elif len(records) < min_records(cfg):
                 summary["reason"] = TOO_SHORT
             else:
-                store_records(records, folder, "s", "steps.npz")
+                store_records(records, folder, STEP_VIEWS)
                 if cfg.dataset.beyond_best_view:
                     beyond = views_beyond_best(cfg, scene, result.final_pose)
-                    store_records(beyond, folder, "b", "beyond.npz")
+                    store_records(beyond, folder, BEYOND_VIEWS)
                     summary["beyond_views"] = len(cfg.dataset.beyond_best_view)  # rendered, kept or not
     write_text(json.dumps(summary, sort_keys=True), done)
     return summary
 
 
-def store_records(records: list[StepRecord], folder: Path, prefix: str, arrays: str) -> None:
+def store_records(records: list[StepRecord], folder: Path, views: StoredViews) -> None:
     """Each record's reference image as <prefix>NNN.png and its pose, size, gradient and
     orientation delta in one .npz."""
     for n, rec in enumerate(records):
         ok, png = cv2.imencode(".png", cv2.cvtColor(rec.image, cv2.COLOR_RGB2BGR))
-        write_bytes(png.tobytes(), folder / f"{prefix}{n:03d}.png")
-    np.savez(folder / arrays,
+        write_bytes(png.tobytes(), folder / f"{views.prefix}{n:03d}.png")
+    np.savez(folder / views.arrays,
              position=np.array([r.pose.position for r in records]),
              quaternion=np.array([r.pose.quaternion_xyzw() for r in records]),
              fruit_size=np.array([r.fruit_size for r in records]),
