@@ -26,7 +26,8 @@ from mts.analysis.plotting import save_figure
 from mts.analysis.table3 import BASELINE, DEEP, table3_criteria
 from mts.core.files import write_csv, write_text
 
-SIZE_REACHED = "size_reached"  # trials.csv's stop_reason for the size stop (mts.control.stopping)
+# trials.csv's stop reasons (mts.control.stopping, which this layer does not import)
+SIZE_REACHED, GRADIENT_CONVERGED = "size_reached", "gradient_converged"
 SIZE_BINS = (0.0, 0.25, 0.28, 0.30, 0.33, 0.36, 1.0)  # fruit-size bands of the gradient table
 
 
@@ -77,7 +78,7 @@ def replay_stop_rule(trials: pd.DataFrame, trajectories: pd.DataFrame, window: i
         fires = np.flatnonzero((sizes >= size_stop) | (means < grad_stop))
         end = int(fires[0]) if len(fires) else len(path) - 1
         last = path.iloc[end]
-        reason = "size_reached" if sizes[end] >= size_stop else ("gradient_converged" if len(fires) else "not_fired")
+        reason = SIZE_REACHED if sizes[end] >= size_stop else (GRADIENT_CONVERGED if len(fires) else "not_fired")
         delta = last[["x", "y", "z"]].to_numpy(float) - base_ends.loc[trial].to_numpy(float)
         rows.append({"trial": trial, "stop_step": int(last.step), "stop_reason": reason, "exact": bool(len(fires)),
                      "final_size_pct": 100 * float(last.fruit_size),
