@@ -1,10 +1,15 @@
 """Overshoot counting and the gradient-against-size report, from hand-made run files."""
 
+import json
+
 import numpy as np
 import pandas as pd
 
 from mts.analysis.overshoot import (gradient_by_size, overshooting_trials, replay_stop_rule, run_summary,
                                     write_overshoot_report)
+
+SETTINGS = {"methods": [{"name": "3dmts", "label": "3DMTS"}, {"name": "deep_3dmts", "label": "Deep-3DMTS"}],
+            "reference": "3dmts"}
 
 
 def _trial(trial, method, stop, start, final, end, occlusion=0.0):
@@ -28,12 +33,13 @@ def _run(tmp_path):
              for i, (s, g) in enumerate(zip(sizes, scale * np.arange(1.0, 7.0)))]
     trials.to_csv(tmp_path / "trials.csv", index=False)
     pd.DataFrame(steps).to_csv(tmp_path / "trajectories.csv", index=False)
+    (tmp_path / "settings.json").write_text(json.dumps(SETTINGS))
     return tmp_path, trials, pd.DataFrame(steps)
 
 
 def test_an_overshoot_is_a_deep_3dmts_trial_ended_by_the_size_stop(tmp_path):
     run_dir, trials, _ = _run(tmp_path)
-    assert overshooting_trials(trials) == [0]
+    assert overshooting_trials(trials, "deep_3dmts") == [0]
     summary = run_summary(run_dir)
     assert summary["overshoots"] == 1 and summary["baseline_overshoots"] == 1
     assert summary["max_final_size_pct"] == 42.0
@@ -66,10 +72,10 @@ def test_replaying_a_stop_rule_cuts_each_trajectory_where_the_rule_fires():
     sizes = [0.05, 0.20, 0.27, 0.28, 0.29, 0.33, 0.41]
     steps = pd.DataFrame({"trial": 0, "method": "deep_3dmts", "step": range(7), "fruit_size": sizes,
                           "grad_norm": norms, "x": 0.0, "y": 0.0, "z": np.arange(7) / 1000})
-    recorded = replay_stop_rule(trials, steps, window=3, grad_stop=1.5).iloc[0]
+    recorded = replay_stop_rule(trials, steps, window=3, grad_stop=1.5, method="deep_3dmts", reference="3dmts").iloc[0]
     assert (recorded.stop_step, recorded.stop_reason) == (6, "size_reached")  # what the run recorded
-    single = replay_stop_rule(trials, steps, window=1, grad_stop=1.5).iloc[0]
+    single = replay_stop_rule(trials, steps, window=1, grad_stop=1.5, method="deep_3dmts", reference="3dmts").iloc[0]
     assert (single.stop_step, single.stop_reason, single.exact) == (2, "gradient_converged", True)
     np.testing.assert_allclose([single.final_size_pct, single.final_position_delta_mm], [27.0, 2.0])  # z 2 mm on
-    pair = replay_stop_rule(trials, steps, window=2, grad_stop=1.5).iloc[0]
+    pair = replay_stop_rule(trials, steps, window=2, grad_stop=1.5, method="deep_3dmts", reference="3dmts").iloc[0]
     assert pair.stop_reason == "size_reached"  # (1.2 + 2.4) / 2 and (2.4 + 1.4) / 2 are 1.8 and 1.9

@@ -33,7 +33,7 @@ def test_baseline_calibration_on_24_scenes(tmp_path):
 
 
 def _check_table3(run_dir):
-    criteria = table3_criteria(pd.read_csv(run_dir / "trials.csv"))
+    criteria = table3_criteria(pd.read_csv(run_dir / "trials.csv"), "deep_3dmts", "3dmts")
     assert criteria.holds.all(), criteria.to_string()
 
 

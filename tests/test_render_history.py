@@ -6,7 +6,7 @@ import numpy as np
 
 from conftest import compose_config
 from mts.control.episode import run_episode, run_methods
-from mts.control.methods import array_source, baseline_method
+from mts.control.methods import data_servo
 from mts.geometry import array_poses
 from mts.sim.scene import Scene, draw_layout
 
@@ -17,10 +17,9 @@ def _digest(images) -> str:
 
 def _trajectory_views(cfg, scene):
     """Every camera pose of a real 3DMTS episode (333 views at 256 px for seed 5)."""
-    source = array_source(cfg)
-    records = run_episode(scene.render, source, scene.layout.start, cfg.controller, cfg.camera,
-                          cfg.controller.grad_window).records
-    return [pose for record in records for pose in array_poses(record.pose, source.offsets)]
+    servo = data_servo(cfg)
+    records = run_episode(scene.render, servo, scene.layout.start, cfg.controller, cfg.camera).records
+    return [pose for record in records for pose in array_poses(record.pose, servo.source.offsets)]
 
 
 def test_renders_do_not_depend_on_earlier_renders_or_ground_truth_queries():
@@ -54,7 +53,7 @@ def test_the_methods_of_a_trial_see_identical_start_images():
             return image
 
         scene.occlusion(start)  # the eligibility check comes first in every trial
-        results = run_methods(recording_render, [baseline_method(cfg)] * 2, start, cfg.controller, cfg.camera)
+        results = run_methods(recording_render, [data_servo(cfg)] * 2, start, cfg.controller, cfg.camera)
         assert len(seen) == 2 and seen[0].tobytes() == seen[1].tobytes()
         assert [r.steps for r in results][0] == [r.steps for r in results][1]
         assert _digest(r.records[-1].pose.position for r in results[:1]) == _digest(

@@ -31,7 +31,7 @@ def hand_made(episodes: int = 20) -> pd.DataFrame:
 
 
 def test_the_report_measures_growth_after_the_warmup_and_drift_between_windows():
-    summary = soak_summary(hand_made(), warmup=6, window=5)
+    summary = soak_summary(hand_made(), warmup=6, window=5, methods=["3dmts", "deep_3dmts"])
     assert summary["rss_mb"]["after_warmup"] == 200.0  # episode 5, the warm-up's last
     assert summary["memory_growth_pct"] == pytest.approx(7.0)  # 214 MiB at the end
     assert summary["open_fds"] == {"after_first": 8, "after_warmup": 8, "max_after_warmup": 9, "last": 8}

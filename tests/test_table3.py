@@ -34,7 +34,7 @@ def smoke_cache(tmp_path_factory):
 
 
 def test_means_maxima_minima_and_deltas(hand_made):
-    table = build_table3(hand_made, examples=[1, 0])
+    table = build_table3(hand_made, "deep_3dmts", "3dmts", examples=[1, 0])
     assert list(table.index) == ["mean", "max", "min", "Ex 1", "Ex 2"]
     np.testing.assert_allclose(table.loc["mean"], [88 / 3, -14 / 3, 20.0, 2.0, 85 / 3, 4 / 3])
     np.testing.assert_allclose(table.loc["max"], [35, 3, 50.0, 3.0, 31.0, 3.0])
@@ -47,16 +47,16 @@ def test_means_maxima_minima_and_deltas(hand_made):
 
 def test_the_criteria_judge_deep_3dmts_against_the_baseline(hand_made):
     trials = hand_made.assign(final_occlusion=[0.0, 0.0, 0.0, 0.2, 0.05, 0.0])  # trial 1's Deep run stays hidden
-    criteria = table3_criteria(trials).set_index("criterion").value
+    criteria = table3_criteria(trials, "deep_3dmts", "3dmts").set_index("criterion").value
     np.testing.assert_allclose(criteria.values, [8.0, 20.0, 4 / 3, 85 / 3, (0.85 / 3) / (0.06 / 3)])
-    holds = table3_criteria(trials).holds.tolist()
+    holds = table3_criteria(trials, "deep_3dmts", "3dmts").holds.tolist()
     assert holds[0] is False and holds[2:] == [True, True, True]  # 8 of 12 clear fails; the rest hold
-    assert table3_criteria(trials.assign(final_occlusion=0.0)).holds.iloc[0]  # 12 of 12 clear
+    assert table3_criteria(trials.assign(final_occlusion=0.0), "deep_3dmts", "3dmts").holds.iloc[0]  # 12 of 12 clear
 
 
 def test_missing_baseline_rows_are_an_error(hand_made):
     with pytest.raises(ValueError, match="3dmts row"):
-        build_table3(hand_made[~((hand_made.trial == 1) & (hand_made.method == "3dmts"))])
+        build_table3(hand_made[~((hand_made.trial == 1) & (hand_made.method == "3dmts"))], "deep_3dmts", "3dmts")
 
 
 def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache):

@@ -14,7 +14,7 @@ import pandas as pd
 from mts.analysis.plotting import draw_fruit, draw_leaf, save_figure, set_equal_3d
 
 
-def draw_baseline_figure(run_dir: Path, method: str = "3dmts") -> list[Path]:
+def draw_baseline_figure(run_dir: Path, method: str) -> list[Path]:
     trials = pd.read_csv(run_dir / "trials.csv")
     trajectories = pd.read_csv(run_dir / "trajectories.csv")
     trials = trials[trials.method == method]

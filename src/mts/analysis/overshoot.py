@@ -23,27 +23,28 @@ import pandas as pd
 
 from mts.analysis.markdown import markdown_table
 from mts.analysis.plotting import save_figure
-from mts.analysis.table3 import BASELINE, DEEP, table3_criteria
+from mts.analysis.run_methods import read_run_methods
+from mts.analysis.table3 import GRADIENT_CONVERGED, SIZE_REACHED, table3_criteria
 from mts.core.files import write_csv, write_text
 
-# trials.csv's stop reasons (mts.control.stopping, which this layer does not import)
-SIZE_REACHED, GRADIENT_CONVERGED = "size_reached", "gradient_converged"
 SIZE_BINS = (0.0, 0.25, 0.28, 0.30, 0.33, 0.36, 1.0)  # fruit-size bands of the gradient table
 
 
-def overshooting_trials(trials: pd.DataFrame) -> list[int]:
-    """Deep-3DMTS trials that ended by the size stop, in trial order."""
-    deep = trials[trials.method == DEEP]
+def overshooting_trials(trials: pd.DataFrame, method: str) -> list[int]:
+    """The method's trials that ended by the size stop, in trial order."""
+    deep = trials[trials.method == method]
     return sorted(deep.trial[deep.stop_reason == SIZE_REACHED].tolist())
 
 
 def run_summary(run_dir: Path) -> dict:
-    """One run's overshoots, largest Deep-3DMTS final size and Table 3 criteria."""
+    """One run's overshoots, largest final size and Table 3 criteria of the studied method (the
+    first compared one: Deep-3DMTS by default)."""
     trials = pd.read_csv(run_dir / "trials.csv")
-    deep = trials[trials.method == DEEP]
-    criteria = table3_criteria(trials)
-    row = {"trials": int(len(deep)), "overshoots": len(overshooting_trials(trials)),
-           "baseline_overshoots": int((trials[trials.method == BASELINE].stop_reason == SIZE_REACHED).sum()),
+    names = read_run_methods(run_dir)
+    deep = trials[trials.method == names.studied]
+    criteria = table3_criteria(trials, names.studied, names.reference)
+    row = {"trials": int(len(deep)), "overshoots": len(overshooting_trials(trials, names.studied)),
+           "baseline_overshoots": int((trials[trials.method == names.reference].stop_reason == SIZE_REACHED).sum()),
            "max_final_size_pct": 100 * float(deep.final_size.max())}
     names = ("clear_per_12", "position_delta_mm", "size_delta_pp", "final_size_pct", "growth")
     row.update({name: float(value) for name, value in zip(names, criteria.value)})
@@ -59,8 +60,8 @@ def gradient_by_size(trajectories: pd.DataFrame) -> pd.DataFrame:
 
 
 def replay_stop_rule(trials: pd.DataFrame, trajectories: pd.DataFrame, window: int, grad_stop: float,
-                     size_stop: float = 0.40) -> pd.DataFrame:
-    """Where another gradient stop rule would have ended each Deep-3DMTS trajectory.
+                     method: str, reference: str, size_stop: float = 0.40) -> pd.DataFrame:
+    """Where another gradient stop rule would have ended each trajectory of `method`.
 
     A stop rule only cuts a trajectory short, so wherever the rule fires at or before the
     recorded end the cut trajectory is exactly what a run with that rule records (`exact`); a
@@ -69,8 +70,8 @@ def replay_stop_rule(trials: pd.DataFrame, trajectories: pd.DataFrame, window: i
     end point [mm].
     """
     rows = []
-    base_ends = trials[trials.method == BASELINE].set_index("trial")[["final_x", "final_y", "final_z"]]
-    for trial, path in trajectories[trajectories.method == DEEP].groupby("trial"):
+    base_ends = trials[trials.method == reference].set_index("trial")[["final_x", "final_y", "final_z"]]
+    for trial, path in trajectories[trajectories.method == method].groupby("trial"):
         path = path.sort_values("step")
         norms = path.grad_norm.to_numpy()
         means = pd.Series(norms).rolling(window).mean().to_numpy()
@@ -89,11 +90,14 @@ def replay_stop_rule(trials: pd.DataFrame, trajectories: pd.DataFrame, window: i
 def _panel(ax, run_dir: Path, title: str, grad_stop: float) -> None:
     trials = pd.read_csv(run_dir / "trials.csv")
     paths = pd.read_csv(run_dir / "trajectories.csv")
-    over = set(overshooting_trials(trials))
-    base = paths[paths.method == BASELINE]
-    ax.scatter(100 * base.fruit_size, base.grad_norm, s=4, color="tab:gray", alpha=0.5, label="3DMTS (array)")
-    deep = paths[paths.method == DEEP]
-    ax.scatter(100 * deep.fruit_size, deep.grad_norm, s=4, color="tab:blue", alpha=0.5, label="Deep-3DMTS (CNN)")
+    names = read_run_methods(run_dir)
+    over = set(overshooting_trials(trials, names.studied))
+    base = paths[paths.method == names.reference]
+    ax.scatter(100 * base.fruit_size, base.grad_norm, s=4, color="tab:gray", alpha=0.5,
+               label=names.labels[names.reference])
+    deep = paths[paths.method == names.studied]
+    ax.scatter(100 * deep.fruit_size, deep.grad_norm, s=4, color="tab:blue", alpha=0.5,
+               label=names.labels[names.studied])
     for n, trial in enumerate(sorted(over)):
         path = deep[deep.trial == trial].sort_values("step")
         ax.plot(100 * path.fruit_size, path.grad_norm, "-", color="tab:red", linewidth=1.2,

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from mts.analysis.run_methods import from_settings
 from mts.core.files import copy_file, write_text
 from mts.paper_numbers import FINAL_TRAIN_MSE, FINAL_VAL_MSE, SERIES2_GROWTH, UNOCCLUDED_FINAL
 
@@ -14,14 +15,16 @@ def write_report(out_dir: Path, series_dirs: list[str]) -> Path:
     """report.md: settings, Fig. 3 against the paper, and each series' Table 3 and figures."""
     lines = ["# Deep-3DMTS reproduction report", ""]
     first = json.loads((out_dir / series_dirs[0] / "settings.json").read_text())
-    model_dir = Path(first["checkpoint"]).parent.parent
+    studied = from_settings(first).studied
+    checkpoint = first["models"][studied]["checkpoint"]
+    model_dir = Path(checkpoint).parent.parent
     metrics = json.loads((model_dir / "metrics.json").read_text())
     for name in ("fig3_loss.png", "fig3_loss.pdf", "metrics.json"):
         copy_file(model_dir / name, out_dir / name)
     final = metrics["final"]
     lines += ["## Settings", "",
               f"- CNN: ResNet18, {'ImageNet-pretrained' if metrics['pretrained'] else 'random initialisation (no ImageNet weights on this machine)'}, "
-              f"precision {metrics['precision']}, checkpoint `{first['checkpoint']}`",
+              f"precision {metrics['precision']}, checkpoint `{checkpoint}`",
               f"- renderer: {first['renderer']}", ""]
     lines += ["## Fig. 3: fine-tuning", "", "![Fig. 3](fig3_loss.png)", "",
               "| | ours | paper |", "|---|---|---|",
@@ -33,7 +36,8 @@ def write_report(out_dir: Path, series_dirs: list[str]) -> Path:
         folder = out_dir / name
         settings = json.loads((folder / "settings.json").read_text())
         summary = json.loads((folder / "summary.json").read_text())
-        deep, base = summary["deep_3dmts"], summary["3dmts"]
+        names = from_settings(settings)
+        deep, base = summary[names.studied], summary[names.reference]
         lines += [f"## {settings['series']} ({name}, first scene seed {settings['first_seed']})", "",
                   (folder / "table3_vs_paper.md").read_text().split("\n", 2)[2].strip(), "",
                   f"- Deep-3DMTS final occlusion ≤ {100 * UNOCCLUDED_FINAL:g} %: {deep['final_occlusion_le_5pct']} of {deep['trials']} "

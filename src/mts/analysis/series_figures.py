@@ -1,7 +1,8 @@
 """Figures 4-6 of the paper, drawn from a series run's CSVs (and its saved start images).
 
-Deep-3DMTS paths are solid, baseline paths dashed, the fruit a red sphere; leaves are not drawn
-(as in the paper).
+The reference method's paths (the 3DMTS baseline) are dashed, the studied method's (Deep-3DMTS)
+solid, any further method's dotted or dash-dotted; the fruit is a red sphere; leaves are not
+drawn (as in the paper). The methods and their labels come from the run's settings.json.
 """
 
 from __future__ import annotations
@@ -13,8 +14,22 @@ import numpy as np
 import pandas as pd
 
 from mts.analysis.plotting import draw_fruit, save_figure, set_equal_3d
+from mts.analysis.run_methods import RunMethodNames
 
-DEEP, BASE = "deep_3dmts", "3dmts"
+FURTHER_STYLES = (":", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 3)))
+
+
+def _styles(names: RunMethodNames) -> dict[str, object]:
+    """Each method's line style: the reference dashed, the compared ones solid, dotted, ..."""
+    styles = {names.reference: "--"}
+    for n, method in enumerate(names.compared):
+        styles[method] = "-" if n == 0 else FURTHER_STYLES[(n - 1) % len(FURTHER_STYLES)]
+    return styles
+
+
+def _drawn(names: RunMethodNames) -> list[str]:
+    """The compared methods, then the reference (the order of the legends)."""
+    return [*names.compared, names.reference]
 
 
 def _path(trajectories: pd.DataFrame, trial: int, method: str) -> pd.DataFrame:
@@ -52,20 +67,22 @@ def _label_size_axes(ax, title: str | None, ncol: int, fontsize: int = 7) -> Non
     ax.legend(fontsize=fontsize, ncol=ncol)
 
 
-def _draw_paths(ax, trajectories: pd.DataFrame, trial_ids, methods=(DEEP, BASE), colours=None) -> list[np.ndarray]:
+def _draw_paths(ax, trajectories: pd.DataFrame, trial_ids, names: RunMethodNames, methods=None,
+                colours=None) -> list[np.ndarray]:
     points = []
     colours = colours or plt.cm.tab10(np.arange(len(trial_ids)) % 10)
+    styles = _styles(names)
     for colour, trial in zip(colours, trial_ids):
-        for method in methods:
+        for method in methods or _drawn(names):
             xyz = _path(trajectories, trial, method)[["x", "y", "z"]].to_numpy()
-            style = "-" if method == DEEP else "--"
-            label = f"trial {trial} {'Deep-3DMTS' if method == DEEP else 'baseline'}"
+            style = styles[method]
+            label = f"trial {trial} {names.labels[method]}"
             ax.plot(xyz[:, 0], xyz[:, 1], xyz[:, 2], style, color=colour, linewidth=1.4, label=label)
             points.append(xyz)
     return points
 
 
-def fig4_series1(run_dir: Path, examples: list[int]) -> list[Path]:
+def fig4_series1(run_dir: Path, examples: list[int], names: RunMethodNames) -> list[Path]:
     trials, trajectories = _load(run_dir)
     examples = [e for e in examples if e in set(trials.trial)]
     fig = plt.figure(figsize=(13, 9))
@@ -74,62 +91,72 @@ def fig4_series1(run_dir: Path, examples: list[int]) -> list[Path]:
     ax3d = fig.add_subplot(grid[0, :half], projection="3d")
     ax_size = fig.add_subplot(grid[0, half:])
     colours = plt.cm.tab10(np.arange(len(examples)) % 10)
-    points = _draw_paths(ax3d, trajectories, examples, colours=list(colours))
+    points = _draw_paths(ax3d, trajectories, examples, names, colours=list(colours))
     _finish_3d(ax3d, trials, points)
-    ax3d.set_title("Trajectories: Deep-3DMTS solid, baseline dashed; fruit red")
+    styles = _styles(names)
+    ax3d.set_title(f"Trajectories: {names.labels[names.studied]} solid, {names.labels[names.reference]} dashed; "
+                   "fruit red")
     for number, (colour, trial) in enumerate(zip(colours, examples), start=1):
-        for method, style in ((DEEP, "-"), (BASE, "--")):
+        for method in _drawn(names):
             path = _path(trajectories, trial, method)
-            ax_size.plot(path.step, 100 * path.fruit_size, style, color=colour,
-                         label=f"Ex {number} {'Deep-3DMTS' if method == DEEP else 'baseline'}")
+            ax_size.plot(path.step, 100 * path.fruit_size, linestyle=styles[method], color=colour,
+                         label=f"Ex {number} {names.labels[method]}")
     _label_size_axes(ax_size, "Fruit size over the trajectories", ncol=2)
     for column, (number, trial) in enumerate(zip(range(1, len(examples) + 1), examples)):
         ax = fig.add_subplot(grid[1, column])
         image_file = run_dir / "start_images" / f"trial_{trial:02d}.png"
         if image_file.exists():
             ax.imshow(plt.imread(image_file))
-        start = trials[(trials.trial == trial) & (trials.method == DEEP)].iloc[0]
+        start = trials[(trials.trial == trial) & (trials.method == names.studied)].iloc[0]
         ax.set_title(f"Ex {number} start: {100 * start.start_size:.2f} % visible", fontsize=9)
         ax.axis("off")
     fig.suptitle("Fig. 4: examples from Series 1")
     return save_figure(fig, run_dir, "fig4_series1")
 
 
-def fig5_series2(run_dir: Path) -> list[Path]:
+def fig5_series2(run_dir: Path, names: RunMethodNames) -> list[Path]:
     trials, trajectories = _load(run_dir)
     trial_ids = sorted(trials.trial.unique())
     fig, ax3d, ax_size = _paths_and_sizes((9, 11), vertical=True)
     colours = list(plt.cm.tab20(np.arange(len(trial_ids)) % 20))
-    points = _draw_paths(ax3d, trajectories, trial_ids, methods=(DEEP,), colours=colours)
-    base_ends = trials[trials.method == BASE].set_index("trial").loc[trial_ids, ["final_x", "final_y", "final_z"]]
+    points = _draw_paths(ax3d, trajectories, trial_ids, names, methods=names.compared, colours=colours)
+    reference = names.labels[names.reference]
+    base_ends = trials[trials.method == names.reference].set_index("trial").loc[trial_ids,
+                                                                               ["final_x", "final_y", "final_z"]]
     ax3d.scatter(base_ends.final_x, base_ends.final_y, base_ends.final_z, s=50, facecolors="none",
-                 edgecolors=colours, linewidths=1.5, label="baseline end points")
+                 edgecolors=colours, linewidths=1.5, label=f"{reference} end points")
     _finish_3d(ax3d, trials, points)
-    ax3d.set_title("Deep-3DMTS trajectories; baseline end points as circles; fruit red")
+    compared = ", ".join(names.labels[m] for m in names.compared)
+    ax3d.set_title(f"{compared} trajectories; {reference} end points as circles; fruit red")
+    styles = _styles(names)
     for colour, trial in zip(colours, trial_ids):
-        path = _path(trajectories, trial, DEEP)
-        ax_size.plot(path.step, 100 * path.fruit_size, color=colour, label=f"trial {trial}")
-    _label_size_axes(ax_size, "Fruit size over the Deep-3DMTS trajectories", ncol=4)
+        for method in names.compared:
+            path = _path(trajectories, trial, method)
+            label = f"trial {trial}" if len(names.compared) == 1 else f"trial {trial} {names.labels[method]}"
+            ax_size.plot(path.step, 100 * path.fruit_size, linestyle=styles[method], color=colour, label=label)
+    _label_size_axes(ax_size, f"Fruit size over the {compared} trajectories", ncol=4)
     fig.suptitle("Fig. 5: Series 2 (random start offsets)")
     return save_figure(fig, run_dir, "fig5_series2")
 
 
-def fig6_variation(run_dir: Path) -> list[Path]:
+def fig6_variation(run_dir: Path, names: RunMethodNames) -> list[Path]:
     trials, trajectories = _load(run_dir)
     steps = trials.pivot(index="trial", columns="method", values="steps")
-    saved = steps[BASE] - steps[DEEP]
+    saved = steps[names.reference] - steps[names.studied]
     trial = int(saved.idxmax())
     fig, ax3d, ax_size = _paths_and_sizes((12, 5.5), vertical=False)
-    points = _draw_paths(ax3d, trajectories, [trial], colours=["tab:blue"])
+    points = _draw_paths(ax3d, trajectories, [trial], names, colours=["tab:blue"])
     for xyz in points:
         ax3d.scatter(*xyz[-1], color="tab:blue", s=20)
     _finish_3d(ax3d, trials, points)
     ax3d.legend(fontsize=8)
-    for method, style in ((DEEP, "-"), (BASE, "--")):
+    styles = _styles(names)
+    for method in _drawn(names):
         path = _path(trajectories, trial, method)
-        ax_size.plot(path.step, 100 * path.fruit_size, style, color="tab:blue",
-                     label=f"{'Deep-3DMTS' if method == DEEP else 'baseline'} ({int(steps.loc[trial, method])} steps)")
+        ax_size.plot(path.step, 100 * path.fruit_size, linestyle=styles[method], color="tab:blue",
+                     label=f"{names.labels[method]} ({int(steps.loc[trial, method])} steps)")
     _label_size_axes(ax_size, None, ncol=1, fontsize=8)
-    fig.suptitle(f"Fig. 6: trial {trial}, where Deep-3DMTS saved the most steps ({int(saved.max())}); "
-                 "Deep-3DMTS solid, baseline dashed")
+    studied, reference = names.labels[names.studied], names.labels[names.reference]
+    fig.suptitle(f"Fig. 6: trial {trial}, where {studied} saved the most steps ({int(saved.max())}); "
+                 f"{studied} solid, {reference} dashed")
     return save_figure(fig, run_dir, "fig6_variation")

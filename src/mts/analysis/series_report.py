@@ -9,7 +9,9 @@ from pathlib import Path
 import pandas as pd
 
 from mts.analysis.series_figures import fig4_series1, fig5_series2, fig6_variation
-from mts.analysis.table3 import build_table3, per_trial, table3_markdown, vs_paper_markdown
+from mts.analysis.markdown import markdown_table
+from mts.analysis.run_methods import from_settings
+from mts.analysis.table3 import build_table3, methods_table, per_trial, table3_markdown, vs_paper_markdown
 from mts.core.files import write_csv, write_text
 from mts.paper_numbers import UNOCCLUDED_FINAL
 
@@ -29,26 +31,45 @@ def method_summary(trials: pd.DataFrame) -> dict:
     return out
 
 
+def _model_note(settings: dict, method: str) -> str:
+    model = settings["models"].get(method)
+    if model is None:
+        return ""
+    return f"CNN {'ImageNet-pretrained' if model['pretrained'] else 'random-init'}, {model['precision']}; "
+
+
 def write_series_outputs(run_dir: Path) -> dict:
+    """table3.csv is the paper's table: the studied method (the first compared one, Deep-3DMTS by
+    default) against the reference. table3.md holds one such table per compared method, after
+    table3_methods.csv/.md (one row of means per compared method)."""
     settings = json.loads((run_dir / "settings.json").read_text())
+    names = from_settings(settings)
     series = settings["series"]
     trials = pd.read_csv(run_dir / "trials.csv")
     examples = settings["examples"] if series == "series1" else []
-    table = build_table3(trials, examples)
-    write_csv(table.reset_index(), run_dir / "table3.csv")
-    init = "ImageNet-pretrained" if settings["pretrained"] else "random-init"
-    write_text(table3_markdown(table, f"Table 3, {series} ({len(per_trial(trials))} trials; CNN {init}, "
-                                      f"{settings['precision']}; renderer {settings['renderer']})"),
-               run_dir / "table3.md")
-    write_text(vs_paper_markdown(table, series), run_dir / "table3_vs_paper.md")
     summary = method_summary(trials)
-    metrics = per_trial(trials)
-    summary["deep_3dmts"]["final_position_delta_mm_mean"] = float(metrics.final_position_delta_mm.mean())
-    summary["deep_3dmts"]["final_size_delta_pp_mean"] = float(metrics.final_size_delta_pp.mean())
+    sections = []
+    for method in names.compared:
+        table = build_table3(trials, method, names.reference, examples)
+        metrics = per_trial(trials, method, names.reference)
+        sections.append(table3_markdown(table, f"Table 3, {series}: {names.labels[method]} against "
+                                               f"{names.labels[names.reference]} ({len(metrics)} trials; "
+                                               f"{_model_note(settings, method)}renderer {settings['renderer']})"))
+        summary[method]["final_position_delta_mm_mean"] = float(metrics.final_position_delta_mm.mean())
+        summary[method]["final_size_delta_pp_mean"] = float(metrics.final_size_delta_pp.mean())
+        if method == names.studied:
+            write_csv(table.reset_index(), run_dir / "table3.csv")
+            write_text(vs_paper_markdown(table, series), run_dir / "table3_vs_paper.md")
+    methods = methods_table(trials, [(m, names.labels[m]) for m in names.compared], names.reference)
+    write_csv(methods, run_dir / "table3_methods.csv")
+    overview = (f"# Methods against {names.labels[names.reference]}, {series} (means over the trials; clear: final "
+                f"occlusion ≤ {100 * UNOCCLUDED_FINAL:g} %; overshoots: trials ended by the size stop)\n\n"
+                + markdown_table(methods, float_format="{:.2f}"))
+    write_text("\n\n".join([overview, *sections]), run_dir / "table3.md")
     write_text(json.dumps(summary, indent=2) + "\n", run_dir / "summary.json")
     if series == "series1":
-        fig4_series1(run_dir, examples)
+        fig4_series1(run_dir, examples, names)
     else:
-        fig5_series2(run_dir)
-    fig6_variation(run_dir)
+        fig5_series2(run_dir, names)
+    fig6_variation(run_dir, names)
     return summary

@@ -1,9 +1,11 @@
-"""Table 3: Deep-3DMTS against the 3DMTS baseline, from a run's `trials.csv`.
+"""Table 3: a method against the run's reference method (Deep-3DMTS against the 3DMTS baseline
+in the paper), from a run's `trials.csv`.
 
-Per trial: guidance steps of Deep-3DMTS and their signed difference to the baseline (Deep -
-baseline), the distance between the two end points [mm], the start size, Deep-3DMTS's final
+Per trial: guidance steps of the method and their signed difference to the reference (method -
+reference), the distance between the two end points [mm], the start size, the method's final
 size [% image] and the absolute difference of the two final sizes [points]. Rows: mean, max,
-min over the trials of each column, then the example trials (Ex 1-4).
+min over the trials of each column, then the example trials (Ex 1-4). The column names keep the
+paper's "deep" for the compared method, so the paper's table3.csv keeps its bytes.
 """
 
 from __future__ import annotations
@@ -16,25 +18,24 @@ from mts.paper_numbers import TABLE3, TABLE3_CRITERIA, UNOCCLUDED_FINAL
 
 COLUMNS = ("steps_deep", "steps_delta", "final_position_delta_mm", "start_size_pct", "final_size_deep_pct",
            "final_size_delta_pp")
+# trials.csv's stop reasons (mts.control.stopping, which this layer does not import)
+SIZE_REACHED, GRADIENT_CONVERGED = "size_reached", "gradient_converged"
 HEADERS = ("Guidance steps: Deep 3DMTS", "Guidance steps: Δ_BL", "Final position Δ_BL [mm]",
            "Fruit size [% image]: Start", "Fruit size [% image]: Deep 3DMTS", "Fruit size [% image]: Δ_BL")
 
 
-BASELINE, DEEP = "3dmts", "deep_3dmts"
+def paired_rows(trials: pd.DataFrame, method: str, reference: str) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The method's rows and the reference's for the same trials, both indexed by trial in trial
+    order (NaN where a trial lacks its reference row)."""
+    deep = trials[trials.method == method].set_index("trial").sort_index()
+    return deep, trials[trials.method == reference].set_index("trial").reindex(deep.index)
 
 
-def paired_rows(trials: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Deep-3DMTS's rows and the baseline's for the same trials, both indexed by trial in trial
-    order (NaN where a trial lacks its baseline row)."""
-    deep = trials[trials.method == DEEP].set_index("trial").sort_index()
-    return deep, trials[trials.method == BASELINE].set_index("trial").reindex(deep.index)
-
-
-def per_trial(trials: pd.DataFrame) -> pd.DataFrame:
+def per_trial(trials: pd.DataFrame, method: str, reference: str) -> pd.DataFrame:
     """The six Table 3 quantities for every trial that has both methods."""
-    deep, base = paired_rows(trials)
+    deep, base = paired_rows(trials, method, reference)
     if base.steps.isna().any():
-        raise ValueError("trials.csv lacks a 3dmts row for trials " + str(list(deep.index[base.steps.isna()])))
+        raise ValueError(f"trials.csv lacks a {reference} row for trials " + str(list(deep.index[base.steps.isna()])))
     xyz = ["final_x", "final_y", "final_z"]
     return pd.DataFrame({
         "steps_deep": deep.steps,
@@ -46,8 +47,8 @@ def per_trial(trials: pd.DataFrame) -> pd.DataFrame:
     }, index=deep.index)
 
 
-def build_table3(trials: pd.DataFrame, examples: list[int] = ()) -> pd.DataFrame:
-    metrics = per_trial(trials)
+def build_table3(trials: pd.DataFrame, method: str, reference: str, examples: list[int] = ()) -> pd.DataFrame:
+    metrics = per_trial(trials, method, reference)
     rows = {"mean": metrics.mean(), "max": metrics.max(), "min": metrics.min()}
     for number, trial in enumerate(examples, start=1):
         if trial in metrics.index:
@@ -76,15 +77,29 @@ def vs_paper_markdown(table: pd.DataFrame, series: str) -> str:
             "numbers are to be compared in range, not copied.\n\n" + markdown_table(frame))
 
 
-def table3_criteria(trials: pd.DataFrame) -> pd.DataFrame:
-    """Deep-3DMTS's figures against our Table 3 criteria (`TABLE3_CRITERIA`): one row per
-    criterion with its value, threshold and whether it holds. Clear trials are scaled to 12."""
-    deep = trials[trials.method == "deep_3dmts"]
-    metrics = per_trial(trials)
+def table3_criteria(trials: pd.DataFrame, method: str, reference: str) -> pd.DataFrame:
+    """The method's figures against our Table 3 criteria (`TABLE3_CRITERIA`), paired with the
+    reference: one row per criterion with its value, threshold and whether it holds. Clear
+    trials are scaled to 12."""
+    deep = trials[trials.method == method]
+    metrics = per_trial(trials, method, reference)
     values = (12 * float((deep.final_occlusion <= UNOCCLUDED_FINAL).mean()),
               float(metrics.final_position_delta_mm.mean()), float(metrics.final_size_delta_pp.mean()),
               100 * float(deep.final_size.mean()), float(deep.final_size.mean() / deep.start_size.mean()))
     rows = [{"criterion": name, "value": value, "threshold": threshold,
              "holds": value >= threshold if direction == ">=" else value <= threshold}
             for (name, threshold, direction), value in zip(TABLE3_CRITERIA, values)]
+    return pd.DataFrame(rows)
+
+
+def methods_table(trials: pd.DataFrame, compared: list[tuple[str, str]], reference: str) -> pd.DataFrame:
+    """One row per compared (name, label): the means of the six Table 3 columns against the
+    reference, the trials whose view cleared, and the overshoots (trials ended by the size stop)."""
+    rows = []
+    for name, label in compared:
+        own = trials[trials.method == name]
+        rows.append({"method": name, "label": label, "trials": len(own),
+                     **per_trial(trials, name, reference).mean().to_dict(),
+                     "clear": int((own.final_occlusion <= UNOCCLUDED_FINAL).sum()),
+                     "overshoots": int((own.stop_reason == SIZE_REACHED).sum())})
     return pd.DataFrame(rows)

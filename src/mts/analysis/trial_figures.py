@@ -1,5 +1,5 @@
 """A job's trial figures with 95 % bootstrap intervals, from its trials.csv (and timings.csv):
-per method, and, where two methods ran on the same scenes, their paired differences."""
+per method, and, for a series job, each compared method's paired differences to the reference."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import numpy as np
 import pandas as pd
 
 from mts.analysis.bootstrap import mean_ci
-from mts.analysis.table3 import BASELINE, DEEP, paired_rows
+from mts.analysis.run_methods import read_run_methods
+from mts.analysis.table3 import paired_rows
 from mts.paper_numbers import UNOCCLUDED_FINAL
 
 
@@ -30,10 +31,10 @@ def per_trial_measures(rows: pd.DataFrame) -> dict[str, np.ndarray]:
     }
 
 
-def paired_measures(trials: pd.DataFrame) -> dict[str, np.ndarray]:
-    """Deep-3DMTS against the baseline on the same scenes: final-position distance (mm), final
+def paired_measures(trials: pd.DataFrame, method: str, reference: str) -> dict[str, np.ndarray]:
+    """A method against the reference on the same scenes: final-position distance (mm), final
     size difference (percentage points), step difference."""
-    deep, base = paired_rows(trials)
+    deep, base = paired_rows(trials, method, reference)
     return {
         "final_position_delta_mm": 1000 * np.linalg.norm(_final_positions(deep) - _final_positions(base), axis=1),
         "final_size_delta_pp": 100 * (deep.final_size - base.final_size).to_numpy(float),
@@ -58,8 +59,12 @@ def trial_figures(job_dir: Path) -> dict[str, float]:
     for method, rows in trials.groupby("method"):
         out[f"{method}.trials"] = float(len(rows))
         out.update(_with_ci(method, per_trial_measures(rows)))
-    if {BASELINE, DEEP} <= set(trials.method):
-        out.update(_with_ci("paired", paired_measures(trials)))
+    if (job_dir / "settings.json").exists():  # a series job: each compared method against the reference
+        names = read_run_methods(job_dir)
+        for method in names.compared:
+            measures = paired_measures(trials, method, names.reference)
+            # "paired" is the studied method's (Deep-3DMTS by default), the key the study files plot
+            out.update(_with_ci("paired" if method == names.studied else f"{method}.paired", measures))
     if (job_dir / "timings.csv").exists():
         timings = pd.read_csv(job_dir / "timings.csv")
         for method, rows in timings[timings.stage == "total"].groupby("method"):

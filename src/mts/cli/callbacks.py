@@ -10,13 +10,16 @@ from omegaconf import DictConfig, OmegaConf
 
 from mts.cli.app import exit_with
 from mts.config.checks import creatable_dir, require
+from mts.config.methods import load_methods, search_path
 from mts.config.schema import ConfigError, validate_config
 
 
 def exit_on_config_error(cfg: DictConfig, output_key: str) -> None:
     """Validate, or report the reason in one line and exit with status 2."""
     try:
-        validate_config(cfg)
+        root = validate_config(cfg)
+        sources = OmegaConf.select(cfg, "hydra.runtime.config_sources")
+        load_methods(root, search_path(OmegaConf.to_container(sources) if sources is not None else None))
         folder = OmegaConf.select(cfg, output_key)
         require(creatable_dir(Path(folder)), output_key, folder, "must be a writable folder (or creatable inside one)")
     except ConfigError as err:

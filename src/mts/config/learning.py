@@ -119,7 +119,8 @@ class EvaluationConfig:
     examples: list[int]  # trials shown as Ex 1-4 in Table 3 and Fig. 4 (Series 1)
     videos: list[int]  # trials drawn as side-by-side GIFs in videos/ (default: the examples)
     checkpoint: str | None  # evaluate this trained checkpoint instead of the cached pipeline model
-    grad_window: int  # N of the running-mean stop rule for Deep-3DMTS (reference doc: 3)
+    methods: list[str]  # method files (conf/method/) run on every scene, in this order
+    reference: str  # the method the paired Δ columns of Table 3 are taken against
     device: str  # where the CNN runs: auto (GPU if present), cpu or cuda
     workers: int  # trial worker processes, 0 = one per available CPU (1 with a GPU); results are the same for any number
 
@@ -133,7 +134,6 @@ class EvaluationConfig:
         if self.checkpoint is not None:
             require(Path(self.checkpoint).is_file(), f"{key}.checkpoint", self.checkpoint,
                      "must be an existing checkpoint file")
-        require(self.grad_window >= 1, f"{key}.grad_window", self.grad_window, "must be >= 1")
         require(self.device in ("auto", "cpu", "cuda"), f"{key}.device", self.device,
                  "must be auto, cpu or cuda")
         workers_in_range(self.workers, f"{key}.workers")

@@ -130,7 +130,7 @@ class ControllerConfig:
     w2: float  # weight of the arm mobility m(x)
     step_gain: float  # lambda: translation = lambda * grad f (grad in 1/m)
     grad_stop: float  # stop when the running mean of |grad f| falls below this
-    grad_window: int  # N of that running mean (5 for 3DMTS, 3 for Deep-3DMTS)
+    grad_window: int  # N of that running mean for 3DMTS (the data servo; conf/method/3dmts.yaml reads it)
     size_stop: float  # stop when the reference fruit size reaches this fraction
     max_steps: int
     orientation_gain: float  # fraction of the centroid angle corrected per step

@@ -70,10 +70,22 @@ def observe_at(render: Render, source: GradientSource, pose: Pose, step: int, co
     return record, {"render": t1 - t0, **obs.stage_seconds, "update": time.perf_counter() - t2}
 
 
-def run_episode(render: Render, source: GradientSource, start: Pose, controller: ControllerConfig,
-                camera: CameraConfig, grad_window: int, keep_images: bool = False) -> EpisodeResult:
-    """Servo from `start` until a stop rule fires; `grad_window` is N of the running mean."""
-    stop = StopRule(controller.grad_stop, grad_window, controller.size_stop, controller.max_steps)
+@dataclass(frozen=True)
+class Method:
+    """A servo method: its name and label in the run's files, where its gradient comes from and
+    the N of its stop rule's running mean. Built from a method file (mts.config.methods)."""
+
+    name: str
+    label: str
+    source: GradientSource
+    grad_window: int
+
+
+def run_episode(render: Render, method: Method, start: Pose, controller: ControllerConfig,
+                camera: CameraConfig, keep_images: bool = False) -> EpisodeResult:
+    """Servo with `method` from `start` until a stop rule fires."""
+    source = method.source
+    stop = StopRule(controller.grad_stop, method.grad_window, controller.size_stop, controller.max_steps)
     records: list[StepRecord] = []
     timings: list[dict[str, float]] = []
     pose = start
@@ -89,24 +101,12 @@ def run_episode(render: Render, source: GradientSource, start: Pose, controller:
         records.append(record)
         timings.append({**seconds, "update": seconds["update"] + t3 - t2, "total": t3 - t0})
         if reason is not None:
-            return EpisodeResult(source.method, records, reason, timings)
+            return EpisodeResult(method.name, records, reason, timings)
         pose = next_pose
         step += 1
-
-
-@dataclass(frozen=True)
-class Method:
-    """A gradient source and the N of its stop rule's running mean."""
-
-    source: GradientSource
-    grad_window: int
-
-    @property
-    def name(self) -> str:
-        return self.source.method
 
 
 def run_methods(render: Render, methods: list[Method], start: Pose, controller: ControllerConfig,
                 camera: CameraConfig) -> list[EpisodeResult]:
     """Each method's episode from the same start in the same world."""
-    return [run_episode(render, m.source, start, controller, camera, m.grad_window) for m in methods]
+    return [run_episode(render, m, start, controller, camera) for m in methods]

@@ -1,12 +1,36 @@
-"""The compared methods, built from the config: the 3DMTS array and Deep-3DMTS around a predictor."""
+"""Building servo methods from their method files (mts.config.methods).
+
+A method file's `_target_` is a factory: called with a `MethodContext` and the file's other keys
+(`name`, `label`, `grad_window` and its own), it returns an `mts.control.episode.Method`. The
+3DMTS array is built here; learned methods are built in `mts.pipeline.methods` (they need a
+network), and a user's factory may live anywhere on PYTHONPATH.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from pathlib import Path
+
+from hydra.errors import InstantiationException
+from hydra.utils import instantiate
+
+from mts.config.checks import ConfigError
+from mts.config.methods import MethodSpec
 from mts.config.schema import RootConfig
 from mts.control.episode import Method
-from mts.control.sources import ArraySource, CnnSource
+from mts.control.sources import ArraySource
 from mts.geometry import camera_array_offsets, reference_index
 from mts.vision.segmentation import FruitSegmenter
+
+
+@dataclass(frozen=True)
+class MethodContext:
+    """What a factory may use: the run's config, the checkpoint of a learned method (resolved or
+    trained by the pipeline before any trial) and the device its network runs on."""
+
+    cfg: RootConfig
+    checkpoint: Path | None = None
+    device: str = "cpu"
 
 
 def array_source(cfg: RootConfig) -> ArraySource:
@@ -16,11 +40,26 @@ def array_source(cfg: RootConfig) -> ArraySource:
                        reference=reference_index(camera.layout))
 
 
-def baseline_method(cfg: RootConfig) -> Method:
-    return Method(array_source(cfg), cfg.controller.grad_window)
+def array_method(context: MethodContext, name: str, label: str, grad_window: int) -> Method:
+    """3DMTS: the camera array's least-squares gradient."""
+    return Method(name, label, array_source(context.cfg), grad_window)
 
 
-def compared_methods(cfg: RootConfig, predict) -> list[Method]:
-    """The baseline and Deep-3DMTS (around a CNN predictor: rgb -> gradient, stage seconds)."""
-    deep = CnnSource(predict, FruitSegmenter(cfg.segmentation))
-    return [baseline_method(cfg), Method(deep, cfg.evaluation.grad_window)]
+def data_servo(cfg: RootConfig) -> Method:
+    """The 3DMTS servo whose trajectories are the training data (its window: controller.grad_window)."""
+    return Method("dataset_servo", "3DMTS", array_source(cfg), cfg.controller.grad_window)
+
+
+def build_method(spec: MethodSpec, context: MethodContext) -> Method:
+    """The method of a resolved file, through Hydra's instantiate of its `_target_`."""
+    target = spec.node["_target_"]
+    try:
+        factory = instantiate({"_target_": target, "_partial_": True, "_convert_": "all"}, **spec.own_keys())
+    except InstantiationException as err:
+        reason = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise ConfigError(f"method.{spec.name}._target_={target!r} is invalid: {reason}") from None
+    method = factory(context)
+    if not isinstance(method, Method):
+        raise ConfigError(f"method.{spec.name}._target_={target!r} is invalid: it returned "
+                          f"{type(method).__name__}, not an mts.control.episode.Method")
+    return method

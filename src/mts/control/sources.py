@@ -27,7 +27,6 @@ class Observation:
 
 
 class GradientSource(Protocol):
-    method: str
     offsets: np.ndarray  # camera centres to render, reference-camera frame (K x 3)
     reference_index: int  # which of those is the reference camera
 
@@ -42,8 +41,6 @@ def no_arm_mobility(n_cameras: int) -> np.ndarray:
 class ArraySource:
     """Standard 3DMTS: segment every view of the array (nine in the paper) and fit the
     gradient by least squares."""
-
-    method = "3dmts"
 
     def __init__(self, offsets: np.ndarray, segmenter: FruitSegmenter, w1: float, w2: float,
                  mobility: Callable[[int], np.ndarray] = no_arm_mobility, reference: int = REFERENCE_INDEX) -> None:
@@ -69,8 +66,6 @@ class ArraySource:
 class CnnSource:
     """Deep-3DMTS: one reference image, the CNN's gradient; segmentation only for the
     orientation step, the stop rules and the metrics."""
-
-    method = "deep_3dmts"
 
     def __init__(self, predict: Callable[[np.ndarray], tuple[np.ndarray, dict[str, float]]],
                  segmenter: FruitSegmenter) -> None:

@@ -1,10 +1,12 @@
-"""`+experiment=baseline_3dmts`: the 9-camera 3DMTS baseline on N eligible random scenes."""
+"""`+experiment=baseline_3dmts`: the reference method (the 9-camera 3DMTS baseline) alone on N
+eligible random scenes."""
 
 from __future__ import annotations
 
 import json
 import logging
 from collections import Counter
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -12,8 +14,8 @@ import pandas as pd
 from tqdm import tqdm
 
 from mts.config.schema import RootConfig
-from mts.control.methods import baseline_method
 from mts.core.files import write_csv, write_text
+from mts.pipeline.methods import run_methods
 from mts.pipeline.records import TrialRecord, run_trial
 from mts.sim.scenarios import eligible_trials
 
@@ -21,12 +23,13 @@ log = logging.getLogger(__name__)
 
 
 def run_baseline(cfg: RootConfig, out_dir: Path) -> float:
-    """Run 3DMTS on `trials.n_trials` eligible scenes; write CSVs, summary.json and the figure.
-    Returns mean steps."""
-    methods = [baseline_method(cfg)]
+    """Run the reference method (evaluation.reference, 3DMTS by default) on `trials.n_trials`
+    eligible scenes; write CSVs, summary.json and the figure. Returns mean steps."""
+    run = run_methods(replace(cfg, evaluation=replace(cfg.evaluation, methods=[cfg.evaluation.reference])), {})
+    methods = run.build(cfg, "cpu")
     skipped: Counter = Counter()
     record = TrialRecord()
-    bar = tqdm(total=cfg.trials.n_trials, desc="3DMTS trials", unit="trial", disable=not cfg.progress,
+    bar = tqdm(total=cfg.trials.n_trials, desc=f"{methods[0].label} trials", unit="trial", disable=not cfg.progress,
                dynamic_ncols=True)
     for trial in eligible_trials(cfg, cfg.trials.seed, skipped, cfg.trials.n_trials):
         with trial.scene:
@@ -42,7 +45,7 @@ def run_baseline(cfg: RootConfig, out_dir: Path) -> float:
     from mts.analysis.baseline_figure import draw_baseline_figure  # matplotlib only when needed
     from mts.analysis.series_report import method_summary
 
-    draw_baseline_figure(out_dir)
+    draw_baseline_figure(out_dir, methods[0].name)
     write_text(json.dumps(method_summary(trials_df), indent=2) + "\n", out_dir / "summary.json")
     log.info(summary(trials_df, pd.DataFrame(record.timings), skipped))
     log.info("outputs in %s", out_dir)

@@ -27,6 +27,7 @@ from mts.config.schema import RootConfig
 from mts.core.allocator import active_allocator
 from mts.core.cpus import available_cpus
 from mts.core.files import write_csv, write_text
+from mts.pipeline.methods import RunMethods, run_methods
 
 log = logging.getLogger(__name__)
 
@@ -62,17 +63,15 @@ def machine(results: Results, precision: str) -> None:
     results.add("machine", "allocator", active_allocator())
 
 
-def servo_rate(cfg: RootConfig, checkpoint: Path, results: Results, device: str, recipe: str) -> None:
-    """Per-step stage times of both methods on the same eligible scenes, from the evaluation's
-    starts (Series 2's offsets in +experiment=bench)."""
-    from mts.control.methods import compared_methods
-    from mts.models.predictor import CnnPredictor
+def servo_rate(cfg: RootConfig, run: RunMethods, results: Results, device: str, recipe: str) -> None:
+    """Per-step stage times of every method of the run, one after the other on the same eligible
+    scenes, from the evaluation's starts (Series 2's offsets in +experiment=bench)."""
     from mts.pipeline.evaluation import evaluation_config
     from mts.pipeline.records import TrialRecord, run_trial
     from mts.sim.scenarios import eligible_trials
 
     cfg = evaluation_config(cfg)
-    methods = compared_methods(cfg, CnnPredictor(checkpoint, device))
+    methods = run.build(cfg, device)
     record = TrialRecord()
     for trial in eligible_trials(cfg, cfg.trials.seed, Counter(), cfg.bench.trials):
         with trial.scene:
@@ -83,7 +82,7 @@ def servo_rate(cfg: RootConfig, checkpoint: Path, results: Results, device: str,
         results.add(section, f"{method} {stage} median", float(ms.median()), "ms", recipe)
         results.add(section, f"{method} {stage} p95", float(ms.quantile(0.95)), "ms", recipe)
     for method, ms in timings[timings.stage == "total"].groupby("method").ms:
-        results.add(section, f"{method} servo rate (median step)", 1000.0 / float(ms.median()), "Hz", recipe)
+        results.add(section, servo_metric(method), 1000.0 / float(ms.median()), "Hz", recipe)
 
 
 def precast_gain(checkpoint: Path, results: Results, recipe: str, repeats: int = 60) -> None:
@@ -119,16 +118,15 @@ def render_limit(cfg: RootConfig, results: Results) -> float:
     """Bare renders per second, one process: the camera views of a real 3DMTS trajectory rendered
     again with nothing else done, so that data generation is compared on the same views."""
     from mts.control.episode import run_episode
-    from mts.control.methods import array_source
+    from mts.control.methods import data_servo
     from mts.geometry import array_poses
     from mts.sim.scenarios import eligible_trials
 
-    source = array_source(cfg)
+    servo = data_servo(cfg)
     (trial,) = eligible_trials(cfg, cfg.trials.seed, Counter(), 1)
     with trial.scene as scene:
-        records = run_episode(scene.render, source, scene.layout.start, cfg.controller, cfg.camera,
-                              cfg.controller.grad_window).records
-        poses = [p for rec in records for p in array_poses(rec.pose, source.offsets)]
+        records = run_episode(scene.render, servo, scene.layout.start, cfg.controller, cfg.camera).records
+        poses = [p for rec in records for p in array_poses(rec.pose, servo.source.offsets)]
         repeats = max(1, cfg.bench.render_repeats // len(poses))
         t0 = time.perf_counter()
         for _ in range(repeats):
@@ -188,10 +186,8 @@ def pipeline_stages(cfg: RootConfig, work_dir: Path, results: Results, recipe: s
 
 
 # The README's performance table: (label, section, metric, format), the value read from the run;
-# the servo and pipeline rows come once per recipe.
+# the servo and pipeline rows come once per recipe, a servo row per method first.
 HEADLINES = (
-    ("Deep-3DMTS servo rate (median step)", "servo-cpu", "deep_3dmts servo rate (median step)", "{:.1f} Hz"),
-    ("3DMTS servo rate (median step)", "servo-cpu", "3dmts servo rate (median step)", "{:.1f} Hz"),
     ("table3_series2 from an empty cache: dataset", "pipeline", "dataset", "{:.0f} s"),
     ("table3_series2 from an empty cache: training", "pipeline", "train", "{:.0f} s"),
     ("table3_series2 from an empty cache: evaluation", "pipeline", "evaluate", "{:.0f} s"),
@@ -207,12 +203,19 @@ HEADLINES = (
 )
 
 
-def headline_table(frame: pd.DataFrame) -> str:
+def servo_metric(method: str) -> str:
+    return f"{method} servo rate (median step)"
+
+
+def headline_table(frame: pd.DataFrame, labels: dict[str, str]) -> str:
     """The few figures the README quotes, as a Markdown table with a column per recipe (figures
-    shared by the recipes in every column; rows absent from this run left out)."""
+    shared by the recipes in every column; rows absent from this run left out); `labels`: the
+    methods' names and labels, in the run's order."""
     recipes = [r for r in dict.fromkeys(frame.recipe) if r != ALL_RECIPES]
     rows = []
-    for label, section, metric, fmt in HEADLINES:
+    servo = [(f"{label} servo rate (median step)", "servo-cpu", servo_metric(name), "{:.1f} Hz")
+             for name, label in labels.items()]
+    for label, section, metric, fmt in [*servo, *HEADLINES]:
         hits = frame[(frame.section == section) & ((frame.metric == metric) if metric else True)]
         if not len(hits):
             continue
@@ -227,7 +230,7 @@ def headline_table(frame: pd.DataFrame) -> str:
 def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
     from mts.experiments.bench_training import training_speed
     from mts.pipeline.evaluation import resolve_device
-    from mts.pipeline.training import ensure_model, resolve_dataset
+    from mts.pipeline.training import resolve_dataset
     from mts.pipeline.training_run import resolve_precision
 
     results = Results()
@@ -239,12 +242,12 @@ def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
         built = {name: pipeline_stages(rcfg, Path(tmp) / name, results, name)
                  for name, rcfg in recipe_configs(cfg, overrides).items()}
         for name, rcfg in built.items():
-            checkpoint = ensure_model(rcfg)[0] / "checkpoints" / "best.ckpt"  # cached by its pipeline
-            servo_rate(rcfg, checkpoint, results, "cpu", name)
-            precast_gain(checkpoint, results, name)
+            run = run_methods(rcfg, {})  # learned methods' models cached by the pipeline above
+            servo_rate(rcfg, run, results, "cpu", name)
+            for checkpoint in run.checkpoints.values():
+                precast_gain(checkpoint, results, name)
             if resolve_device("auto") == "cuda":
-                servo_rate(replace(rcfg, renderer=replace(rcfg.renderer, backend="egl")), checkpoint, results,
-                           "cuda", name)
+                servo_rate(replace(rcfg, renderer=replace(rcfg.renderer, backend="egl")), run, results, "cuda", name)
         first = next(iter(built.values()))
         limit = render_limit(first, results)
         datagen_throughput(first, limit, results)
@@ -256,6 +259,7 @@ def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
     for section, rows in frame.groupby("section", sort=False):
         sections.append(f"## {section}\n\n" + markdown_table(rows[["recipe", "metric", "value", "unit"]]))
     write_text("# mts benchmark\n\n" + "\n".join(sections), out_dir / "bench.md")
-    write_text(headline_table(frame), out_dir / "bench_summary.md")
-    deep = frame[frame.metric == "deep_3dmts servo rate (median step)"]
-    return float(deep.value.iloc[0]) if len(deep) else float("nan")
+    labels = {spec.name: spec.label for spec in run.specs}
+    write_text(headline_table(frame, labels), out_dir / "bench_summary.md")
+    studied = frame[frame.metric == servo_metric(run.compared[0].name)] if run.compared else frame.iloc[:0]
+    return float(studied.value.iloc[0]) if len(studied) else float("nan")

@@ -1,5 +1,5 @@
-"""The soak (`+experiment=soak`): both methods on soak.episodes fresh scenes in one process, to
-show that nothing builds up over a long run.
+"""The soak (`+experiment=soak`): the run's methods on soak.episodes fresh scenes in one process,
+to show that nothing builds up over a long run.
 
 After every episode (its scene closed) it records the process's resident memory, open file
 descriptors and live pybullet clients, and each method's median step time. Outputs: soak.csv
@@ -19,10 +19,11 @@ from pathlib import Path
 from tqdm import tqdm
 
 from mts.config.schema import RootConfig
-from mts.control.methods import compared_methods
+from mts.config.methods import methods_record
 from mts.core.files import write_csv, write_text
 from mts.core.resources import open_fds, resident_mb
-from mts.pipeline.evaluation import evaluation_config, resolve_device, training_seeds
+from mts.pipeline.evaluation import evaluation_config, forbidden_seeds, resolve_device
+from mts.pipeline.methods import run_methods
 from mts.pipeline.records import run_trial
 from mts.sim.scenarios import eligible_trials
 from mts.sim.world import live_clients
@@ -47,17 +48,14 @@ def episode_row(episode: int, record) -> dict:
 
 
 def run_soak(cfg: RootConfig, out_dir: Path) -> float:
-    from mts.experiments.series import resolve_checkpoint
-    from mts.models.predictor import CnnPredictor
-
-    checkpoint = resolve_checkpoint(cfg, {})
-    predictor = CnnPredictor(checkpoint, resolve_device(cfg.evaluation.device))
-    forbidden = training_seeds(predictor.run_config, Path(cfg.paths.cache_dir))
+    run = run_methods(cfg, {})
+    forbidden = forbidden_seeds(run.checkpoints, Path(cfg.paths.cache_dir))
     cfg = evaluation_config(cfg)
-    methods = compared_methods(cfg, predictor)
+    methods = run.build(cfg, resolve_device(cfg.evaluation.device))
+    write_text(methods_record(run.specs, run.reference), out_dir / "methods.yaml")
     episodes = cfg.soak.episodes
-    log.info("stage soak: %d episodes of both methods in one process, scenes from seed %d",
-             episodes, cfg.trials.seed)
+    log.info("stage soak: %d episodes of %s in one process, scenes from seed %d",
+             episodes, ", ".join(m.name for m in methods), cfg.trials.seed)
     rows: list[dict] = []
     skipped: Counter = Counter()
     bar = tqdm(total=episodes, desc="soak", unit="episode", disable=not cfg.progress, dynamic_ncols=True)
@@ -78,7 +76,7 @@ def run_soak(cfg: RootConfig, out_dir: Path) -> float:
 
     from mts.analysis.soak_report import write_soak_outputs
 
-    summary = write_soak_outputs(out_dir, cfg.soak.warmup, cfg.soak.window)
+    summary = write_soak_outputs(out_dir, cfg.soak.warmup, cfg.soak.window, {m.name: m.label for m in methods})
     summary["skipped_seeds"] = dict(skipped)
     write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n", out_dir / "summary.json")
     log.info("soak: memory %+.1f %% after episode %d, fds %s, clients %s, step-time drift %s",

@@ -14,6 +14,7 @@ Gradients are in the camera frame (z forward): a positive z component drives the
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -21,7 +22,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from mts.analysis.table3 import BASELINE, DEEP
+from mts.analysis.run_methods import RunMethodNames, from_settings
 from mts.config.schema import RootConfig
 from mts.control.episode import StepRecord, observe_at
 from mts.control.methods import array_source
@@ -46,20 +47,22 @@ def _row(prefix: str, grad: np.ndarray) -> dict:
             f"{prefix}_norm": float(np.linalg.norm(grad))}
 
 
-def probe_run(cfg: RootConfig, run_dir: Path, predict) -> tuple[pd.DataFrame, pd.DataFrame]:
+def probe_run(cfg: RootConfig, run_dir: Path, predict, names: RunMethodNames) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The probes along the studied method's trajectories (Deep-3DMTS by default) and from the
+    reference's end poses."""
     trials = pd.read_csv(run_dir / "trials.csv")
     paths = pd.read_csv(run_dir / "trajectories.csv")
     source = array_source(cfg)
     at_deep, ray = [], []
     for trial in tqdm(sorted(trials.trial.unique()), desc="probed trials", unit="trial", disable=not cfg.progress):
         rows = trials[trials.trial == trial].set_index("method")
-        deep = paths[(paths.trial == trial) & (paths.method == DEEP)].sort_values("step")
-        base_end = paths[(paths.trial == trial) & (paths.method == BASELINE)].sort_values("step").iloc[-1]
+        deep = paths[(paths.trial == trial) & (paths.method == names.studied)].sort_values("step")
+        base_end = paths[(paths.trial == trial) & (paths.method == names.reference)].sort_values("step").iloc[-1]
         with scene_for_seed(cfg, int(rows.scene_seed.iloc[0])) as scene:
             for row in deep.itertuples():
                 _, grad = _observed(cfg, scene, source, pose_of(row))
                 at_deep.append({"trial": trial, "step": row.step, "fruit_size": row.fruit_size,
-                                "stop_reason": rows.loc[DEEP, "stop_reason"],
+                                "stop_reason": rows.loc[names.studied, "stop_reason"],
                                 **_row("cnn", np.array([row.grad_x, row.grad_y, row.grad_z])), **_row("array", grad)})
             best = pose_of(base_end)
             for d in RAY_CM:
@@ -86,8 +89,12 @@ def main(argv: list[str]) -> int:
         if not ((run_dir / ".hydra" / "config.yaml").exists() and (run_dir / "settings.json").exists()):
             raise UserError(f"{run_dir} is not a series run folder (needs .hydra/config.yaml and settings.json)")
         cfg = evaluation_config(validate_config(OmegaConf.load(run_dir / ".hydra" / "config.yaml")))
-        checkpoint = Path(pd.read_json(run_dir / "settings.json", typ="series")["checkpoint"])
-        at_deep, ray = probe_run(cfg, run_dir, CnnPredictor(checkpoint, "cpu"))
+        settings = json.loads((run_dir / "settings.json").read_text())
+        names = from_settings(settings)
+        if names.studied not in settings["models"]:
+            raise UserError(f"{run_dir}: its studied method {names.studied} has no network to probe")
+        checkpoint = Path(settings["models"][names.studied]["checkpoint"])
+        at_deep, ray = probe_run(cfg, run_dir, CnnPredictor(checkpoint, "cpu"), names)
     except UserError as err:
         print(f"mts: {err}", file=sys.stderr)
         return err.exit_code

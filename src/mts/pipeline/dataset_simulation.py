@@ -21,7 +21,7 @@ from tqdm import tqdm
 
 from mts.config.schema import RootConfig
 from mts.control.episode import StepRecord, observe_at, run_episode
-from mts.control.methods import array_source
+from mts.control.methods import array_source, data_servo
 from mts.control.stopping import FRUIT_LOST
 from mts.core.cpus import worker_count
 from mts.core.errors import UserError
@@ -70,8 +70,8 @@ def record_candidate(cfg: RootConfig, seed: int, work: Path) -> dict:
         reason, occlusion = eligibility(cfg, scene, FruitSegmenter(cfg.segmentation))
         summary = {"seed": seed, "reason": reason, "start_occlusion": occlusion, "steps": 0}
         if reason is None:
-            result = run_episode(scene.render, array_source(cfg), scene.layout.start, cfg.controller, cfg.camera,
-                                 cfg.controller.grad_window, keep_images=True)
+            result = run_episode(scene.render, data_servo(cfg), scene.layout.start, cfg.controller, cfg.camera,
+                                 keep_images=True)
             records = result.records
             summary.update(steps=result.steps, stop_reason=result.stop_reason)
             if result.stop_reason == FRUIT_LOST:

@@ -1,4 +1,4 @@
-"""The evaluation stage (paper section 4): both methods on each eligible evaluation scene.
+"""The evaluation stage (paper section 4): the run's methods on each eligible evaluation scene.
 
 Trials run in this process or in spawned worker processes; a trial's scene follows from its
 seed alone and its images from the scene and the poses alone, so any number of workers records
@@ -18,15 +18,23 @@ import cv2
 from tqdm import tqdm
 
 from mts.config.schema import RootConfig
-from mts.control.methods import compared_methods
+from mts.control.episode import Method
 from mts.core.cpus import available_cpus, worker_count
 from mts.core.errors import UserError
 from mts.core.files import write_bytes
 from mts.core.pools import spawn_pool
+from mts.pipeline.methods import RunMethods
 from mts.pipeline.records import TrialRecord, run_trial
 from mts.sim.scenarios import Trial, TrialSpec, eligible_specs, eligible_trials
 
 log = logging.getLogger(__name__)
+
+
+def forbidden_seeds(checkpoints: dict[str, Path], cache_dir: Path) -> set[int]:
+    """Scene seeds that any learned method of the run was trained on."""
+    from mts.models.checkpoint import load_regressor
+
+    return set().union(*(training_seeds(load_regressor(path)[1], cache_dir) for path in checkpoints.values()))
 
 
 def training_seeds(run_config: dict, cache_dir: Path) -> set[int]:
@@ -53,8 +61,8 @@ def evaluation_config(cfg: RootConfig) -> RootConfig:
     return replace(cfg, scene=replace(cfg.scene, start_offset=list(cfg.evaluation.start_offset)))
 
 
-def evaluate_trial(cfg: RootConfig, methods: list, trial: Trial, out_dir: Path) -> TrialRecord:
-    """Both methods from the trial's start; writes the start image and closes the trial's scene."""
+def evaluate_trial(cfg: RootConfig, methods: list[Method], trial: Trial, out_dir: Path) -> TrialRecord:
+    """Every method from the trial's start; writes the start image and closes the trial's scene."""
     with trial.scene as scene:
         ok, png = cv2.imencode(".png", cv2.cvtColor(scene.render(scene.layout.start), cv2.COLOR_RGB2BGR))
         (out_dir / "start_images").mkdir(exist_ok=True)
@@ -62,19 +70,17 @@ def evaluate_trial(cfg: RootConfig, methods: list, trial: Trial, out_dir: Path) 
         return run_trial(cfg, trial, methods)
 
 
-_worker: tuple[RootConfig, list] | None = None  # a trial worker's config and methods, set up once
+_worker: tuple[RootConfig, list[Method]] | None = None  # a trial worker's config and methods, set up once
 
 
-def _start_trial_worker(cfg: RootConfig, checkpoint: Path, device: str, threads: int) -> None:
+def _start_trial_worker(cfg: RootConfig, methods: RunMethods, device: str, threads: int) -> None:
     import torch
-
-    from mts.models.predictor import CnnPredictor
 
     global _worker
     # A share of the cores each for the worker's torch work; the CNN forward itself always runs
     # on mts.models.predictor.INFERENCE_THREADS, so any number of workers records the same bytes.
     torch.set_num_threads(threads)
-    _worker = cfg, compared_methods(cfg, CnnPredictor(checkpoint, device))
+    _worker = cfg, methods.build(cfg, device)
 
 
 def _trial_job(spec: TrialSpec, out_dir: Path) -> TrialRecord:
@@ -82,9 +88,10 @@ def _trial_job(spec: TrialSpec, out_dir: Path) -> TrialRecord:
     return evaluate_trial(cfg, methods, spec.build(cfg), out_dir)
 
 
-def evaluate_trials(cfg: RootConfig, predictor, checkpoint: Path, device: str, forbidden: set[int],
+def evaluate_trials(cfg: RootConfig, methods: RunMethods, built: list[Method], device: str, forbidden: set[int],
                     skipped: Counter, out_dir: Path) -> TrialRecord:
-    """Every eligible trial's rows, in trial order, run here or in worker processes."""
+    """Every eligible trial's rows, in trial order, run here (with `built`, the methods built in
+    this process) or in worker processes (each building its own)."""
     n_trials = cfg.trials.n_trials
     bar = tqdm(total=n_trials, desc=f"{cfg.evaluation.series} trials", unit="trial", disable=not cfg.progress,
                dynamic_ncols=True)
@@ -93,14 +100,13 @@ def evaluate_trials(cfg: RootConfig, predictor, checkpoint: Path, device: str, f
     record = TrialRecord()
     try:
         if workers == 1:
-            methods = compared_methods(cfg, predictor)
             for trial in eligible_trials(cfg, cfg.trials.seed, skipped, n_trials, forbidden):
-                record.extend(evaluate_trial(cfg, methods, trial, out_dir))
+                record.extend(evaluate_trial(cfg, built, trial, out_dir))
                 bar.update(1)
             return record
         specs = eligible_specs(cfg, cfg.trials.seed, skipped, n_trials, forbidden)
         threads = max(1, available_cpus() // workers)
-        with spawn_pool(workers, _start_trial_worker, (cfg, checkpoint, device, threads)) as pool:
+        with spawn_pool(workers, _start_trial_worker, (cfg, methods, device, threads)) as pool:
             futures = [pool.submit(_trial_job, spec, out_dir) for spec in specs]
             for _ in as_completed(futures):
                 bar.update(1)

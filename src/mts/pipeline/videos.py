@@ -1,4 +1,4 @@
-"""Episode videos: what the reference camera saw, both methods side by side.
+"""Episode videos: what the reference camera saw, a panel per method of the run, side by side.
 
 Frames are rendered after the episode from the poses in trajectories.csv and the scene seed in
 trials.csv, so an episode's trajectory and timings are the same with or without videos. Each
@@ -19,6 +19,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
+from mts.analysis.run_methods import RunMethodNames, read_run_methods
 from mts.config.schema import RootConfig
 from mts.core.errors import UserError
 from mts.core.files import atomic_path
@@ -26,7 +27,6 @@ from mts.geometry import Pose, quaternion_xyzw_to_matrix
 from mts.sim.scenarios import scene_for_seed
 from mts.vision.segmentation import FruitSegmenter
 
-LABELS = {"3dmts": "3DMTS", "deep_3dmts": "Deep-3DMTS"}
 FRAME_MS = 200
 BAND_PX = 62  # the text band above each view
 OUTLINE, TEXT, ARROW = (0, 255, 0), (255, 255, 255), (255, 220, 0)
@@ -58,12 +58,13 @@ def annotate(rgb: np.ndarray, segmenter: FruitSegmenter, row, label: str, stoppe
     return np.concatenate([band, frame], axis=0)
 
 
-def trial_frames(cfg: RootConfig, trials: pd.DataFrame, trajectories: pd.DataFrame, trial: int) -> list[np.ndarray]:
+def trial_frames(cfg: RootConfig, trials: pd.DataFrame, trajectories: pd.DataFrame, trial: int,
+                 names: RunMethodNames) -> list[np.ndarray]:
     rows = trials[trials.trial == trial]
     if rows.empty:
         raise UserError(f"evaluation.videos: trial {trial} is not in this run (trials {sorted(set(trials.trial))})")
     segmenter = FruitSegmenter(cfg.segmentation)
-    methods = [m for m in LABELS if m in set(rows.method)]
+    methods = [m for m in names.names if m in set(rows.method)]
     paths = {m: trajectories[(trajectories.trial == trial) & (trajectories.method == m)].sort_values("step")
              for m in methods}
     reasons = dict(zip(rows.method, rows.stop_reason))
@@ -75,7 +76,7 @@ def trial_frames(cfg: RootConfig, trials: pd.DataFrame, trajectories: pd.DataFra
                 path = paths[m]
                 row = path.iloc[min(k, len(path) - 1)]
                 stopped = f"stop: {reasons[m]}" if k >= len(path) - 1 else None
-                views.append(annotate(scene.render(pose_of(row)), segmenter, row, LABELS[m], stopped))
+                views.append(annotate(scene.render(pose_of(row)), segmenter, row, names.labels[m], stopped))
             frames.append(np.concatenate(views, axis=1))
     return frames
 
@@ -92,8 +93,9 @@ def write_gif(frames: list[np.ndarray], path: Path) -> Path:
 def write_videos(cfg: RootConfig, run_dir: Path, trial_ids: list[int]) -> list[Path]:
     trials = pd.read_csv(run_dir / "trials.csv")
     trajectories = pd.read_csv(run_dir / "trajectories.csv")
+    names = read_run_methods(run_dir)
     (run_dir / "videos").mkdir(exist_ok=True)
-    return [write_gif(trial_frames(cfg, trials, trajectories, t), run_dir / "videos" / f"trial_{t:02d}.gif")
+    return [write_gif(trial_frames(cfg, trials, trajectories, t, names), run_dir / "videos" / f"trial_{t:02d}.gif")
             for t in trial_ids]
 
 

@@ -3,7 +3,8 @@ series: series1
 start_offset: [0.0, 0.0]   # m, evaluation starts only; Series 2 uses [-0.05, 0.05]
 examples: [0, 1, 2, 3]   # trials reported as Ex 1-4 and drawn in Fig. 4
 videos: ${.examples}     # trials drawn as side-by-side GIFs in videos/ ([] = none)
-checkpoint: null         # path to a trained .ckpt to evaluate; null = dataset + training pipeline
-grad_window: 3           # running-mean window of the stop rule for Deep-3DMTS
+checkpoint: null         # a trained .ckpt for each learned method without one of its own; null = its recipe
+methods: [3dmts, deep_3dmts]   # method files (conf/method/), run on the same scenes and starts in this order
+reference: 3dmts         # the method the paired Δ columns (Table 3) are taken against
 device: auto             # the CNN's device: auto (GPU if present), cpu, cuda
 workers: 0               # trial worker processes: 0 = one per CPU core (1 on a GPU); same results for any number

@@ -1,0 +1,40 @@
+"""Which methods a series run compared, from its settings.json (written from its method files)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from mts.core.errors import UserError
+
+
+@dataclass(frozen=True)
+class RunMethodNames:
+    names: list[str]  # in the run's order
+    labels: dict[str, str]  # name -> label for tables and legends
+    reference: str
+
+    @property
+    def compared(self) -> list[str]:
+        """Every method but the reference, in order."""
+        return [n for n in self.names if n != self.reference]
+
+    @property
+    def studied(self) -> str:
+        """The first compared method: the paper's Deep-3DMTS in the default runs."""
+        if not self.compared:
+            raise UserError("the run compared no method with its reference")
+        return self.compared[0]
+
+
+def from_settings(settings: dict) -> RunMethodNames:
+    if "methods" not in settings:
+        raise UserError("settings.json names no methods: the run was written before method files; rerun it")
+    methods = settings["methods"]
+    return RunMethodNames([m["name"] for m in methods], {m["name"]: m["label"] for m in methods},
+                          settings["reference"])
+
+
+def read_run_methods(run_dir: Path) -> RunMethodNames:
+    return from_settings(json.loads((Path(run_dir) / "settings.json").read_text()))

@@ -1,0 +1,163 @@
+"""Method files: `conf/method/<name>.yaml`, one servo method each, named by `evaluation.methods`.
+
+A method file is a `_target_` node: the factory that builds the method (called with a
+`mts.control.methods.MethodContext` and the file's other keys), its `name` and `label` (the
+method's column value and its legend text), the running-mean window of its stop rule and any
+keys of its own. A learned method also has `checkpoint` (a trained .ckpt of its own, or null)
+and `recipe` (`run`: trained by this run's dataset, model and train settings, cached; or null).
+Interpolations such as `${controller.grad_window}` resolve against the run's config.
+
+The files are looked up on Hydra's config search path, so a user's `--config-dir` can add
+methods (and shadow shipped ones) without any edit inside `mts`. The nodes are resolved here,
+read-only: the run records them as they ran in `methods.yaml`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, is_dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Iterable
+
+import yaml
+from omegaconf import OmegaConf, open_dict
+from omegaconf.errors import OmegaConfBaseException
+
+from mts.config.checks import ConfigError, require
+from mts.config.files import CONF_DIR
+
+GROUP = "method"
+RECIPES = ("run",)  # what trains a learned method without a checkpoint of its own
+COMMON_KEYS = ("_target_", "name", "label", "grad_window")
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """One resolved method file."""
+
+    name: str
+    label: str
+    grad_window: int
+    node: dict[str, Any]  # the whole resolved node, `_target_` included
+    file: str  # where it was found
+
+    @property
+    def learned(self) -> bool:
+        return "checkpoint" in self.node or "recipe" in self.node
+
+    @property
+    def checkpoint(self) -> str | None:
+        return self.node.get("checkpoint")
+
+    @property
+    def recipe(self) -> str | None:
+        return self.node.get("recipe")
+
+    def own_keys(self) -> dict[str, Any]:
+        """The keys the factory receives besides the context."""
+        return {k: v for k, v in self.node.items() if k != "_target_"}
+
+
+def search_path(config_sources: Iterable[Any] | None = None) -> list[Path]:
+    """Folders that may hold `method/`, first match wins: Hydra's config sources of this run
+    (its `--config-dir` and `hydra.searchpath` included), else the shipped configs."""
+    folders = []
+    for source in config_sources or ():
+        scheme, path = source["schema"], source["path"]
+        if scheme == "file":
+            folders.append(Path(path))
+        elif scheme == "pkg" and path != "hydra.conf":
+            try:
+                folders.append(Path(str(resources.files(path))))
+            except (ModuleNotFoundError, TypeError):
+                continue
+    return folders or [CONF_DIR]
+
+
+def running_search_path() -> list[Path]:
+    """The search path of the Hydra run in progress, or the shipped configs outside one."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return [CONF_DIR]
+    return search_path(HydraConfig.get().runtime.config_sources)
+
+
+def available_methods(folders: list[Path]) -> list[str]:
+    return sorted({p.stem for folder in folders for p in (folder / GROUP).glob("*.yaml")})
+
+
+def _find(name: str, folders: list[Path]) -> Path:
+    for folder in folders:
+        candidate = folder / GROUP / f"{name}.yaml"
+        if candidate.is_file():
+            return candidate
+    raise ConfigError(f"evaluation.methods={name!r} is invalid: no such method file method/{name}.yaml; "
+                      f"available: {', '.join(available_methods(folders))}")
+
+
+def _resolve(node: Any, run_config: Any, where: str) -> dict[str, Any]:
+    """The node with its interpolations resolved against the run's config (not changed)."""
+    base = OmegaConf.structured(run_config) if is_dataclass(run_config) else OmegaConf.create(run_config)
+    base = OmegaConf.create(OmegaConf.to_container(base))  # a plain copy, so the key can be added
+    try:
+        with open_dict(base):
+            base["_method_"] = node
+        resolved = OmegaConf.to_container(base["_method_"], resolve=True)
+    except OmegaConfBaseException as err:
+        raise ConfigError(f"{where}: {str(getattr(err, 'msg', err)).splitlines()[0]}") from None
+    return resolved
+
+
+def read_method(name: str, folders: list[Path], run_config: Any) -> MethodSpec:
+    path = _find(name, folders)
+    try:
+        node = yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
+        raise ConfigError(f"method file {path}: not a readable YAML mapping ({type(err).__name__})") from None
+    require(isinstance(node, dict), f"method file {path}", type(node).__name__, "must be a mapping")
+    for key in COMMON_KEYS:
+        require(key in node, f"method file {path}", sorted(node), f"must have the key {key}")
+    spec_node = _resolve(node, run_config, f"method file {path}")
+    key = f"method.{name}"
+    require(spec_node["name"] == name, f"{key}.name", spec_node["name"], f"must be the file's name, {name}")
+    require(isinstance(spec_node["label"], str) and spec_node["label"] != "", f"{key}.label", spec_node["label"],
+            "must be a non-empty string")
+    window = spec_node["grad_window"]
+    require(isinstance(window, int) and not isinstance(window, bool) and window >= 1, f"{key}.grad_window", window,
+            "must be an integer >= 1")
+    spec = MethodSpec(spec_node["name"], spec_node["label"], window, spec_node, str(path))
+    if spec.learned:
+        for own in ("checkpoint", "recipe"):
+            require(own in spec_node, key, sorted(spec_node), "a learned method needs both keys checkpoint and recipe")
+        require(spec.recipe is None or spec.recipe in RECIPES, f"{key}.recipe", spec.recipe,
+                f"must be null or one of {', '.join(RECIPES)}")
+        if spec.checkpoint is not None:
+            require(Path(spec.checkpoint).is_file(), f"{key}.checkpoint", spec.checkpoint,
+                    "must be an existing checkpoint file")
+    return spec
+
+
+def load_methods(run_config: Any, folders: list[Path]) -> list[MethodSpec]:
+    """`evaluation.methods` as resolved method files, in the order given, with the checks that
+    span them: no method twice, the reference among them, every learned method with a model."""
+    evaluation = run_config.evaluation
+    names, reference = list(evaluation.methods), evaluation.reference
+    require(len(names) >= 1, "evaluation.methods", names, "must name at least one method")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    require(not twice, "evaluation.methods", names, f"must name each method once ({', '.join(twice)} twice)")
+    require(reference in names, "evaluation.reference", reference,
+            f"must be one of evaluation.methods ({', '.join(names)})")
+    specs = [read_method(name, folders, run_config) for name in names]
+    for spec in specs:
+        if spec.learned:
+            require(spec.checkpoint is not None or spec.recipe is not None or evaluation.checkpoint is not None,
+                    f"method.{spec.name}", "checkpoint: null, recipe: null",
+                    "a learned method needs a checkpoint or a recipe (or evaluation.checkpoint)")
+    return specs
+
+
+def methods_record(specs: list[MethodSpec], reference: str) -> str:
+    """`methods.yaml` of a run: the methods as they ran, in order, and the reference."""
+    return yaml.safe_dump({"reference": reference,
+                           "methods": [{"file": s.file, **s.node} for s in specs]}, sort_keys=False)
