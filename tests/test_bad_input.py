@@ -16,6 +16,8 @@ import torch
 
 from conftest import TINY_DATA, TINY_TRAIN, compose_config
 
+USER_METHODS = Path(__file__).parent / "user_method" / "conf"  # holds a learned method with no model
+
 CONFIG = [  # (overrides, key the message names); all exit with status 2
     (["camera.radius=wide"], "camera.radius"),  # wrong types
     (["trials.n_trials=abc"], "trials.n_trials"),
@@ -51,6 +53,10 @@ CONFIG = [  # (overrides, key the message names); all exit with status 2
     (["~logger.csv"], "logger"),
     (["+callbacks.extra=5"], "callbacks.extra"),
     (["train.dataset_dir=/nonexistent/dataset"], "train.dataset_dir"),
+    (["evaluation.methods=[3dmts,nope]"], "evaluation.methods='nope'"),  # method files
+    (["evaluation.methods=[3dmts,deep_3dmts,3dmts]"], "evaluation.methods"),
+    (["evaluation.reference=deep"], "evaluation.reference"),
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,untrained]"], "method.untrained"),
 ]
 
 COMPOSITION = [  # Hydra's own errors, in one line too: (overrides, fragment)

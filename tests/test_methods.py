@@ -1,0 +1,109 @@
+"""Methods are components: method files on the config search path, a user's own among them."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from conftest import TINY_DATA, TINY_TRAIN, compose_config
+from mts.config.checks import ConfigError
+from mts.config.files import CONF_DIR
+from mts.config.methods import load_methods
+
+USER = Path(__file__).parent / "user_method"
+FOLDERS = [CONF_DIR, USER / "conf"]
+
+
+def _methods(*overrides):
+    return load_methods(compose_config(list(overrides)), FOLDERS)
+
+
+def test_the_default_methods_are_the_papers_pair_from_their_files():
+    base, deep = _methods()
+    assert (base.name, base.label, base.grad_window, base.learned) == ("3dmts", "3DMTS", 5, False)
+    assert (deep.name, deep.grad_window, deep.learned, deep.recipe) == ("deep_3dmts", 3, True, "run")
+    assert _methods("controller.grad_window=4")[0].grad_window == 4  # 3DMTS's window is the data servo's
+
+
+@pytest.mark.parametrize("overrides, fragment", [
+    (["evaluation.methods=[3dmts,nope]"], "no such method file method/nope.yaml; available: 3dmts, "
+                                          "centroid_approach, deep_3dmts, untrained"),
+    (["evaluation.methods=[deep_3dmts,deep_3dmts]"], "deep_3dmts twice"),
+    (["evaluation.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid"),
+    (["evaluation.methods=[3dmts,untrained]"], "needs a checkpoint or a recipe"),
+    (["evaluation.methods=[]"], "at least one"),
+])
+def test_bad_method_lists_are_refused(overrides, fragment):
+    with pytest.raises(ConfigError, match=fragment.replace("[", r"\[").replace(".", r"\.")):
+        _methods(*overrides)
+
+
+def test_a_method_file_whose_name_is_not_its_own_is_refused(tmp_path):
+    (tmp_path / "method").mkdir()
+    (tmp_path / "method" / "mine.yaml").write_text((CONF_DIR / "method" / "3dmts.yaml").read_text())
+    with pytest.raises(ConfigError, match="method.mine.name='3dmts' is invalid: must be the file's name"):
+        load_methods(compose_config(["evaluation.methods=[3dmts,mine]"]), [CONF_DIR, tmp_path])
+
+
+def test_the_order_of_the_methods_changes_none_of_their_episodes():
+    """Each method's episode depends on the scene and the start alone, not on what ran before."""
+    sys.path.insert(0, str(USER))
+    try:
+        from mts.control.episode import run_methods
+        from mts.pipeline.methods import RunMethods
+        from mts.sim.scene import Scene, draw_layout
+
+        cfg = compose_config(["camera.image_size=128", "progress=false", "controller.max_steps=40",
+                              "evaluation.methods=[3dmts,centroid_approach]"])
+        specs = load_methods(cfg, FOLDERS)
+        forward = RunMethods(specs, "3dmts", {}).build(cfg, "cpu")
+        with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, 5)) as scene:
+            ahead = run_methods(scene.render, forward, scene.layout.start, cfg.controller, cfg.camera)
+            behind = run_methods(scene.render, forward[::-1], scene.layout.start, cfg.controller, cfg.camera)
+    finally:
+        sys.path.remove(str(USER))
+    assert [r.method for r in ahead] == ["3dmts", "centroid_approach"]
+    for first, second in zip(ahead, behind[::-1]):
+        assert first.method == second.method and first.stop_reason == second.stop_reason
+        assert [r.pose.position.tolist() for r in first.records] == [r.pose.position.tolist() for r in second.records]
+    approach = ahead[1]
+    assert approach.records[-1].fruit_size > 3 * approach.records[0].fruit_size  # the fruit grows in the image
+
+
+def test_a_users_method_from_its_config_dir_runs_beside_the_papers_pair(tmp_path, tiny_dataset):
+    cache = tmp_path / "cache"
+    (cache / "datasets").mkdir(parents=True)
+    os.symlink(tiny_dataset, cache / "datasets" / tiny_dataset.name)
+    out = tmp_path / "run"
+    args = ["+experiment=table3_series1", *TINY_DATA, *TINY_TRAIN, "trials.n_trials=2", "evaluation.examples=[0,1]",
+            f"paths.cache_dir={cache}", f"hydra.run.dir={out}",
+            "evaluation.methods=[3dmts,deep_3dmts,centroid_approach]", "--config-dir", str(USER / "conf")]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(USER), os.environ.get("PYTHONPATH", "")])}
+    result = subprocess.run([sys.executable, "-m", "mts.experiments", *args], cwd=tmp_path, capture_output=True,
+                            text=True, timeout=900, env=env)
+    assert result.returncode == 0, result.stderr[-3000:]
+    trials = pd.read_csv(out / "trials.csv")
+    assert trials.groupby("trial").method.apply(list).tolist() == [["3dmts", "deep_3dmts", "centroid_approach"]] * 2
+    approach = trials[trials.method == "centroid_approach"]
+    assert (approach.final_size > 3 * approach.start_size).all()
+    compared = pd.read_csv(out / "table3_methods.csv")
+    assert compared.method.tolist() == ["deep_3dmts", "centroid_approach"]
+    assert "Centroid approach against 3DMTS" in (out / "table3.md").read_text()
+    recorded = yaml.safe_load((out / "methods.yaml").read_text())
+    assert recorded["reference"] == "3dmts"
+    assert recorded["methods"][2]["file"] == str(USER / "conf" / "method" / "centroid_approach.yaml")
+    assert recorded["methods"][2]["gain"] == 12.0
+    settings = json.loads((out / "settings.json").read_text())
+    assert [m["label"] for m in settings["methods"]] == ["3DMTS", "Deep-3DMTS", "Centroid approach"]
+    from PIL import Image
+
+    for trial in (0, 1):  # a panel per method, side by side
+        gif = Image.open(out / "videos" / f"trial_{trial:02d}.gif")
+        assert gif.size[0] == 3 * 256
+    assert np.isfinite(pd.read_csv(out / "table3.csv").final_position_delta_mm).all()
