@@ -7,6 +7,7 @@ import ctypes
 import multiprocessing
 import signal
 import sys
+import time
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from typing import Callable, Iterator
@@ -50,11 +51,15 @@ def stop_workers(pool: ProcessPoolExecutor, older: set) -> None:
     starting a worker, after multiprocessing registered the process but before the pool did; a
     worker missed that way would keep this process waiting for it at exit. So every child
     process started since the pool was made is killed too (``older`` are those from before),
-    and each is reaped before the pool is shut down."""
+    and each is reaped before the pool is shut down. The pool's own thread may reap a killed
+    worker at the same moment, and then `join` can return before the exit code is known, leaving
+    the dead worker listed as a child; so each is waited for until its exit code is known."""
     newer = [p for p in multiprocessing.active_children() if p not in older]
     workers = {id(p): p for p in [*getattr(pool, "_processes", {}).values(), *newer]}
     for process in workers.values():
         process.kill()
+    deadline = time.monotonic() + 10
     for process in workers.values():
-        process.join(timeout=10)
+        while process.exitcode is None and time.monotonic() < deadline:
+            process.join(timeout=0.05)
     pool.shutdown(wait=False, cancel_futures=True)
