@@ -53,7 +53,9 @@ def stop_workers(pool: ProcessPoolExecutor, older: set) -> None:
     process started since the pool was made is killed too (``older`` are those from before),
     and each is reaped before the pool is shut down. The pool's own thread may reap a killed
     worker at the same moment, and then `join` can return before the exit code is known, leaving
-    the dead worker listed as a child; so each is waited for until its exit code is known."""
+    the dead worker listed as a child; so each is waited for until its exit code is known. With
+    every worker gone, the shutdown waits for the pool's thread, which settles the futures the
+    workers held (as broken) and cancels the queued ones."""
     newer = [p for p in multiprocessing.active_children() if p not in older]
     workers = {id(p): p for p in [*getattr(pool, "_processes", {}).values(), *newer]}
     for process in workers.values():
@@ -62,4 +64,5 @@ def stop_workers(pool: ProcessPoolExecutor, older: set) -> None:
     for process in workers.values():
         while process.exitcode is None and time.monotonic() < deadline:
             process.join(timeout=0.05)
-    pool.shutdown(wait=False, cancel_futures=True)
+    gone = all(process.exitcode is not None for process in workers.values())
+    pool.shutdown(wait=gone, cancel_futures=True)  # never waits on a worker that would not die
