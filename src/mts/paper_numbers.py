@@ -30,6 +30,9 @@ SERIES2_GROWTH = (17.8, 16.8)
 
 # A trial ends with the fruit unoccluded when at most this fraction of it is hidden.
 UNOCCLUDED_FINAL = 0.05
+# A view is clear once at most this share of the fruit is hidden: the steps until the view first
+# clears (trial_measures.csv) count to there. Ours, not the paper's.
+CLEAR_OCCLUSION = 0.10
 
 # Our acceptance criteria for a Table 3 series of 12 trials (Deep-3DMTS against the baseline on
 # the same scenes): (name, threshold, direction). Judged by mts.analysis.table3.table3_criteria.

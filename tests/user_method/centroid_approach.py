@@ -29,7 +29,7 @@ class CentroidApproach:
         self.centre = image_size / 2
         self.gain, self.target_size = gain, target_size
 
-    def observe(self, images: list[np.ndarray]) -> Observation:
+    def observe(self, images: list[np.ndarray], look=None) -> Observation:
         blob = self.segmenter(images[0])
         if not blob.found:
             return Observation(grad=None, reference=blob)

@@ -13,7 +13,7 @@ from mts.analysis.markdown import markdown_table
 from mts.analysis.run_methods import from_settings
 from mts.analysis.table3 import build_table3, methods_table, per_trial, table3_markdown, vs_paper_markdown
 from mts.core.files import write_csv, write_text
-from mts.paper_numbers import UNOCCLUDED_FINAL
+from mts.paper_numbers import CLEAR_OCCLUSION, UNOCCLUDED_FINAL
 
 
 def method_summary(trials: pd.DataFrame) -> dict:
@@ -60,10 +60,12 @@ def write_series_outputs(run_dir: Path) -> dict:
         if method == names.studied:
             write_csv(table.reset_index(), run_dir / "table3.csv")
             write_text(vs_paper_markdown(table, series), run_dir / "table3_vs_paper.md")
-    methods = methods_table(trials, [(m, names.labels[m]) for m in names.compared], names.reference)
+    measures = pd.read_csv(run_dir / "trial_measures.csv")
+    methods = methods_table(trials, measures, [(m, names.labels[m]) for m in names.names], names.reference)
     write_csv(methods, run_dir / "table3_methods.csv")
     overview = (f"# Methods against {names.labels[names.reference]}, {series} (means over the trials; clear: final "
-                f"occlusion ≤ {100 * UNOCCLUDED_FINAL:g} %; overshoots: trials ended by the size stop)\n\n"
+                f"occlusion ≤ {100 * UNOCCLUDED_FINAL:g} %; overshoot rate: trials ended by the size stop; steps "
+                f"to clear: until occlusion ≤ {100 * CLEAR_OCCLUSION:g} %)\n\n"
                 + markdown_table(methods, float_format="{:.2f}"))
     write_text("\n\n".join([overview, *sections]), run_dir / "table3.md")
     write_text(json.dumps(summary, indent=2) + "\n", run_dir / "summary.json")

@@ -92,14 +92,22 @@ def table3_criteria(trials: pd.DataFrame, method: str, reference: str) -> pd.Dat
     return pd.DataFrame(rows)
 
 
-def methods_table(trials: pd.DataFrame, compared: list[tuple[str, str]], reference: str) -> pd.DataFrame:
-    """One row per compared (name, label): the means of the six Table 3 columns against the
-    reference, the trials whose view cleared, and the overshoots (trials ended by the size stop)."""
+def methods_table(trials: pd.DataFrame, measures: pd.DataFrame, methods: list[tuple[str, str]],
+                  reference: str) -> pd.DataFrame:
+    """One row per method (name, label), in the run's order: the means of the six Table 3
+    columns against the reference (0 for the reference itself), the trials whose final view
+    cleared, the overshoot rate (trials ended by the size stop), the mean steps until the view
+    first cleared (trial_measures.csv; over the trials where it did), the renders per step and the
+    share of the steps that fell back to the array (a method reporting `fell_back`)."""
     rows = []
-    for name, label in compared:
+    for name, label in methods:
         own = trials[trials.method == name]
+        extra = measures[measures.method == name]
         rows.append({"method": name, "label": label, "trials": len(own),
                      **per_trial(trials, name, reference).mean().to_dict(),
                      "clear": int((own.final_occlusion <= UNOCCLUDED_FINAL).sum()),
-                     "overshoots": int((own.stop_reason == SIZE_REACHED).sum())})
+                     "overshoot_rate": float((own.stop_reason == SIZE_REACHED).mean()),
+                     "steps_to_clear": float(extra.steps_to_clear.mean()),
+                     "renders_per_step": float(extra.renders_per_step.mean()),
+                     "fallback_share": float(extra.fallback_steps.sum() / extra.observed_steps.sum())})
     return pd.DataFrame(rows)

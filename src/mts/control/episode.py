@@ -1,11 +1,13 @@
 """One servoing episode: render, observe, stop or move, and record every step.
 
 The episode sees the simulator only through `render`, a function from a camera pose to an RGB
-image, so the servo logic never touches pybullet.
+image, so the servo logic never touches pybullet. Every step renders the method's cameras; the
+method may look through more of them at the same pose, and the renders are counted per step.
 """
 
 from __future__ import annotations
 
+import hashlib
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -30,6 +32,10 @@ class StepRecord:
     grad: np.ndarray | None  # measured at this same pose; None when the fruit was lost
     rotation: np.ndarray  # orientation delta applied after this step (camera frame rot. vector)
     image: np.ndarray | None = None  # the reference image, kept only on request
+    # What the method itself took the fruit size to be, where that was a prediction and
+    # fruit_size was segmented after the episode for the metrics (Method.segments False).
+    predicted_size: float | None = None
+    extras: dict[str, float] = field(default_factory=dict)  # what the method reported (Observation.extras)
 
     @property
     def grad_norm(self) -> float | None:
@@ -42,6 +48,7 @@ class EpisodeResult:
     records: list[StepRecord]
     stop_reason: str
     stage_seconds: list[dict[str, float]] = field(default_factory=list)  # one dict per step
+    renders: list[int] = field(default_factory=list)  # images rendered at each step
 
     @property
     def steps(self) -> int:
@@ -53,55 +60,103 @@ class EpisodeResult:
         return self.records[-1].pose
 
 
+class Views:
+    """The renders of one step at one pose: the source's own cameras, then any it asks for."""
+
+    def __init__(self, render: Render, pose: Pose) -> None:
+        self.render, self.pose = render, pose
+        self.count, self.seconds = 0, 0.0
+
+    def __call__(self, offsets: np.ndarray) -> list[np.ndarray]:
+        t0 = time.perf_counter()
+        images = [self.render(p) for p in array_poses(self.pose, offsets)]
+        self.count += len(images)
+        self.seconds += time.perf_counter() - t0
+        return images
+
+
+@dataclass
+class Observed:
+    """One step's record, its stop decision if the method made one, and its cost."""
+
+    record: StepRecord
+    stop: str | None
+    seconds: dict[str, float]
+    renders: int
+
+
 def observe_at(render: Render, source: GradientSource, pose: Pose, step: int, controller: ControllerConfig,
-               camera: CameraConfig, keep_image: bool = False) -> tuple[StepRecord, dict[str, float]]:
-    """What the source measures at `pose`: the step's record (gradient, fruit blob, centring
-    rotation) and the seconds spent rendering, observing and updating."""
-    t0 = time.perf_counter()
-    images = [render(p) for p in array_poses(pose, source.offsets)]
+               camera: CameraConfig, keep_image: bool = False) -> Observed:
+    """What the source measures at `pose`: the step's record (gradient, fruit blob, rotation: the
+    method's own or the centring rule's), its own stop reason if any, the seconds spent
+    rendering, observing and updating, and the number of renders."""
+    views = Views(render, pose)
+    images = views(source.offsets)
     t1 = time.perf_counter()
-    obs = source.observe(images)
+    obs = source.observe(images, views)
     t2 = time.perf_counter()
-    rotation = centring_rotation(obs.reference.centroid, camera.image_size, np.deg2rad(camera.fov_deg),
-                                 controller.orientation_gain, controller.min_rotation)
+    rotation = obs.rotation if obs.rotation is not None else centring_rotation(
+        obs.reference.centroid, camera.image_size, np.deg2rad(camera.fov_deg), controller.orientation_gain,
+        controller.min_rotation)
     record = StepRecord(step=step, pose=pose, fruit_size=obs.reference.size, centroid=obs.reference.centroid,
                         grad=obs.grad, rotation=rotation,
-                        image=images[source.reference_index] if keep_image else None)
-    return record, {"render": t1 - t0, **obs.stage_seconds, "update": time.perf_counter() - t2}
+                        image=images[source.reference_index] if keep_image else None, extras=dict(obs.extras))
+    seconds = {"render": views.seconds, **obs.stage_seconds, "update": time.perf_counter() - t2}
+    return Observed(record, obs.stop, seconds, views.count)
 
 
 @dataclass(frozen=True)
 class Method:
     """A servo method: its name and label in the run's files, where its gradient comes from and
-    the N of its stop rule's running mean. Built from a method file (mts.config.methods)."""
+    the N of its stop rule's running mean. Built from a method file (mts.config.methods).
+    `start_shift` [m] moves its start a seeded random direction away from the trial's (the
+    baseline against itself: the noise floor); 0 for a servo method. `segments` False: its fruit
+    sizes are its own estimates, and the metrics segment the recorded views after the episode."""
 
     name: str
     label: str
     source: GradientSource
     grad_window: int
+    start_shift: float = 0.0
+    segments: bool = True
+
+
+def shifted_start(start: Pose, distance: float) -> Pose:
+    """`start` moved `distance` along a direction drawn from the start's own position bytes, so
+    the same trial always gets the same shift, whatever ran before it."""
+    if distance == 0.0:
+        return start
+    seed = int.from_bytes(hashlib.sha256(np.asarray(start.position, float).tobytes()).digest()[:8], "little")
+    direction = np.random.default_rng(seed).normal(size=3)
+    return Pose(rotation=start.rotation, position=start.position + distance * direction / np.linalg.norm(direction))
 
 
 def run_episode(render: Render, method: Method, start: Pose, controller: ControllerConfig,
                 camera: CameraConfig, keep_images: bool = False) -> EpisodeResult:
-    """Servo with `method` from `start` until a stop rule fires."""
+    """Servo with `method` from `start` until a stop rule fires: the method's own, else the
+    default rules (fruit lost, size reached, running mean of the gradient norm, step cap)."""
     source = method.source
     stop = StopRule(controller.grad_stop, method.grad_window, controller.size_stop, controller.max_steps)
     records: list[StepRecord] = []
     timings: list[dict[str, float]] = []
-    pose = start
+    renders: list[int] = []
+    pose = shifted_start(start, method.start_shift)
     step = 0
     while True:
         t0 = time.perf_counter()
-        record, seconds = observe_at(render, source, pose, step, controller, camera, keep_images)
+        observed = observe_at(render, source, pose, step, controller, camera, keep_images)
+        record = observed.record
         t2 = time.perf_counter()
-        reason = stop.update(step, record.fruit_size, record.grad_norm)
+        default = stop.update(step, record.fruit_size, record.grad_norm)
+        reason = observed.stop if observed.stop is not None else default
         if reason is None:
             next_pose = pose.moved(controller.step_gain * record.grad, record.rotation)
         t3 = time.perf_counter()
         records.append(record)
-        timings.append({**seconds, "update": seconds["update"] + t3 - t2, "total": t3 - t0})
+        timings.append({**observed.seconds, "update": observed.seconds["update"] + t3 - t2, "total": t3 - t0})
+        renders.append(observed.renders)
         if reason is not None:
-            return EpisodeResult(method.name, records, reason, timings)
+            return EpisodeResult(method.name, records, reason, timings, renders)
         pose = next_pose
         step += 1
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from hydra.errors import InstantiationException
 from hydra.utils import instantiate
@@ -31,6 +32,7 @@ class MethodContext:
     cfg: RootConfig
     checkpoint: Path | None = None
     device: str = "cpu"
+    prepared: Any = None  # what the file's `prepare` callable returned (the hybrid: its calibration)
 
 
 def array_source(cfg: RootConfig) -> ArraySource:
@@ -40,9 +42,12 @@ def array_source(cfg: RootConfig) -> ArraySource:
                        reference=reference_index(camera.layout))
 
 
-def array_method(context: MethodContext, name: str, label: str, grad_window: int) -> Method:
-    """3DMTS: the camera array's least-squares gradient."""
-    return Method(name, label, array_source(context.cfg), grad_window)
+def array_method(context: MethodContext, name: str, label: str, grad_window: int, start_shift: float = 0.0) -> Method:
+    """3DMTS: the camera array's least-squares gradient; with `start_shift` [m] it starts that far
+    from the trial's start in a seeded direction (3DMTS against itself: its noise floor)."""
+    if not 0.0 <= start_shift <= 0.05:
+        raise ConfigError(f"method.{name}.start_shift={start_shift!r} is invalid: must lie in [0, 0.05] m")
+    return Method(name, label, array_source(context.cfg), grad_window, start_shift)
 
 
 def data_servo(cfg: RootConfig) -> Method:

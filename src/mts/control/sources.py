@@ -1,9 +1,11 @@
-"""Where the direction gradient comes from: the nine-camera array (3DMTS) or, later, a CNN.
+"""Where the direction gradient comes from: the nine-camera array (3DMTS) or a CNN (Deep-3DMTS).
 
-A gradient source names the camera offsets it needs rendered at each step and turns those
+A gradient source names the camera offsets it needs rendered at every step and turns those
 images into an observation: the gradient (None when the fruit is lost), the reference view's
 fruit blob (for the orientation step, the stop rules and the metrics) and the time per stage.
-Sources see images only, never the simulator.
+A source may ask for more views at the same pose through `look` (counted as renders), and may
+return its own orientation correction and stop decision; otherwise the episode's defaults (the
+centring rule, the running-mean stop rules) decide. Sources see images only, never the simulator.
 """
 
 from __future__ import annotations
@@ -19,18 +21,26 @@ from mts.geometry import REFERENCE_INDEX
 from mts.vision.segmentation import FruitBlob, FruitSegmenter
 
 
+Look = Callable[[np.ndarray], list[np.ndarray]]  # camera offsets (K x 3, reference frame) -> their images
+
+
 @dataclass
 class Observation:
     grad: np.ndarray | None
     reference: FruitBlob
     stage_seconds: dict[str, float] = field(default_factory=dict)
+    rotation: np.ndarray | None = None  # the method's own orientation correction; None = the centring rule
+    stop: str | None = None  # the method's own stop reason; None = the default stop rules decide
+    # Per-step values the method reports (written to trajectories.csv as columns of their own):
+    # `fell_back` (1 where the step was the array's) is counted into the fallback share.
+    extras: dict[str, float] = field(default_factory=dict)
 
 
 class GradientSource(Protocol):
-    offsets: np.ndarray  # camera centres to render, reference-camera frame (K x 3)
+    offsets: np.ndarray  # camera centres rendered at every step, reference-camera frame (K x 3)
     reference_index: int  # which of those is the reference camera
 
-    def observe(self, images: list[np.ndarray]) -> Observation: ...
+    def observe(self, images: list[np.ndarray], look: Look) -> Observation: ...
 
 
 def no_arm_mobility(n_cameras: int) -> np.ndarray:
@@ -50,7 +60,7 @@ class ArraySource:
         self.estimator = ArrayGradient(self.offsets, w1, w2, self.reference_index)
         self.mobility = mobility
 
-    def observe(self, images: list[np.ndarray]) -> Observation:
+    def observe(self, images: list[np.ndarray], look: Look | None = None) -> Observation:
         t0 = time.perf_counter()
         blobs = [self.segmenter(image) for image in images]
         t1 = time.perf_counter()
@@ -74,9 +84,56 @@ class CnnSource:
         self.predict = predict  # rgb -> (gradient, seconds per stage); torch lives behind it
         self.segmenter = segmenter
 
-    def observe(self, images: list[np.ndarray]) -> Observation:
+    def observe(self, images: list[np.ndarray], look: Look | None = None) -> Observation:
         grad, stages = self.predict(images[0])
         t0 = time.perf_counter()
         reference = self.segmenter(images[0])
         stages = {**stages, "segment": time.perf_counter() - t0}
         return Observation(grad=grad if reference.found else None, reference=reference, stage_seconds=stages)
+
+
+class CnnFullSource:
+    """deep_3dmts_full: the gradient, the orientation correction and the fruit size all from the
+    network's one look at the reference image; nothing is segmented in the loop (the stop rules
+    read the predicted size, the fruit is never reported lost)."""
+
+    def __init__(self, predict: Callable[[np.ndarray], tuple[np.ndarray, dict[str, float]]]) -> None:
+        self.offsets = np.zeros((1, 3))
+        self.reference_index = 0
+        self.predict = predict  # rgb -> (grad_x, grad_y, grad_z, drot_x, drot_y, fruit_size), seconds
+
+    def observe(self, images: list[np.ndarray], look: Look | None = None) -> Observation:
+        out, stages = self.predict(images[0])
+        size = float(min(max(out[5], 0.0), 1.0))
+        return Observation(grad=out[:3], reference=FruitBlob(size=size, centroid=None), stage_seconds=stages,
+                           rotation=np.array([out[3], out[4], 0.0]))
+
+
+class HybridSource:
+    """The CNN's gradient from the reference image, unless its uncertainty passes `threshold`:
+    then the array's, from the other cameras rendered on that step only. The reference image is
+    segmented for the orientation step and the stop rules, as in Deep-3DMTS."""
+
+    def __init__(self, predict: Callable[[np.ndarray], tuple[np.ndarray, float, dict[str, float]]],
+                 threshold: float, array: ArraySource, segmenter: FruitSegmenter) -> None:
+        self.offsets = np.zeros((1, 3))
+        self.reference_index = 0
+        self.predict = predict  # rgb -> (outputs, uncertainty, seconds per stage)
+        self.threshold = threshold
+        self.array = array
+        self.outer = np.delete(array.offsets, array.reference_index, axis=0)
+        self.segmenter = segmenter
+
+    def observe(self, images: list[np.ndarray], look: Look) -> Observation:
+        out, uncertainty, stages = self.predict(images[0])
+        if uncertainty > self.threshold:
+            others = look(self.outer)
+            k = self.array.reference_index
+            obs = self.array.observe([*others[:k], images[0], *others[k:]])
+            return Observation(grad=obs.grad, reference=obs.reference, stage_seconds={**stages, **obs.stage_seconds},
+                               extras={"uncertainty": uncertainty, "fell_back": 1.0})
+        t0 = time.perf_counter()
+        reference = self.segmenter(images[0])
+        return Observation(grad=out[:3] if reference.found else None, reference=reference,
+                           stage_seconds={**stages, "segment": time.perf_counter() - t0},
+                           extras={"uncertainty": uncertainty, "fell_back": 0.0})

@@ -42,6 +42,7 @@ def run_baseline(cfg: RootConfig, out_dir: Path) -> float:
     write_csv(trials_df, out_dir / "trials.csv")
     write_csv(record.trajectories, out_dir / "trajectories.csv")
     write_csv(record.timings, out_dir / "timings.csv")
+    write_csv(record.measures, out_dir / "trial_measures.csv")
     from mts.analysis.baseline_figure import draw_baseline_figure  # matplotlib only when needed
     from mts.analysis.series_report import method_summary
 

@@ -49,6 +49,7 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     write_csv(pd.DataFrame(record.trials), out_dir / "trials.csv")
     write_csv(record.trajectories, out_dir / "trajectories.csv")
     write_csv(record.timings, out_dir / "timings.csv")
+    write_csv(record.measures, out_dir / "trial_measures.csv")
     write_text(methods_record(methods.specs, methods.reference), out_dir / "methods.yaml")
     models = {}
     for name, checkpoint in methods.checkpoints.items():

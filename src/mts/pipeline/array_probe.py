@@ -38,7 +38,7 @@ RAY_CM = np.arange(-3.0, 6.5, 0.5)  # camera displacement along its optical axis
 def _observed(cfg: RootConfig, scene, source, pose: Pose) -> tuple[StepRecord, np.ndarray]:
     """The array's record at `pose` (its reference image kept) and its gradient, NaN where the
     fruit was lost."""
-    record, _ = observe_at(scene.render, source, pose, 0, cfg.controller, cfg.camera, keep_image=True)
+    record = observe_at(scene.render, source, pose, 0, cfg.controller, cfg.camera, keep_image=True).record
     return record, record.grad if record.grad is not None else np.full(3, np.nan)
 
 

@@ -111,7 +111,7 @@ def views_beyond_best(cfg: RootConfig, scene, best: Pose) -> list[StepRecord]:
     records = []
     for offset in cfg.dataset.beyond_best_view:
         pose = best.moved(np.array([0.0, 0.0, offset]), np.zeros(3))
-        record, _ = observe_at(scene.render, source, pose, len(records), cfg.controller, cfg.camera, keep_image=True)
+        record = observe_at(scene.render, source, pose, len(records), cfg.controller, cfg.camera, keep_image=True).record
         if record.grad is not None:
             records.append(record)
     return records

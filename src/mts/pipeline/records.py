@@ -1,12 +1,15 @@
-"""The rows a trial writes to trials.csv, trajectories.csv and timings.csv."""
+"""The rows a trial writes to trials.csv, trajectories.csv, timings.csv and trial_measures.csv."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from mts.config.schema import RootConfig
 from mts.control.episode import EpisodeResult, Method, run_methods
+from mts.paper_numbers import CLEAR_OCCLUSION
 from mts.sim.scenarios import Trial
+from mts.vision.segmentation import FruitSegmenter
+
 
 
 @dataclass
@@ -14,22 +17,56 @@ class TrialRecord:
     trials: list[dict] = field(default_factory=list)
     trajectories: list[dict] = field(default_factory=list)
     timings: list[dict] = field(default_factory=list)
+    measures: list[dict] = field(default_factory=list)
 
     def extend(self, other: "TrialRecord") -> None:
         self.trials += other.trials
         self.trajectories += other.trajectories
         self.timings += other.timings
+        self.measures += other.measures
 
 
 def run_trial(cfg: RootConfig, trial: Trial, methods: list[Method]) -> TrialRecord:
     """Every method from the trial's start in its scene, and the rows they make."""
     scene = trial.scene
     record = TrialRecord()
-    for result in run_methods(scene.render, methods, scene.layout.start, cfg.controller, cfg.camera):
+    segmenter = FruitSegmenter(cfg.segmentation)
+    results = run_methods(scene.render, methods, scene.layout.start, cfg.controller, cfg.camera)
+    for method, result in zip(methods, results):
+        if not method.segments:
+            result = segmented_after(result, scene.render, segmenter)
         record.trials.append(trial_row(trial, result, scene.occlusion(result.final_pose)))
         record.trajectories += trajectory_rows(trial.index, result)
         record.timings += timing_rows(trial.index, result)
+        record.measures.append(measure_row(trial.index, result, scene.occlusion))
     return record
+
+
+def segmented_after(result: EpisodeResult, render, segmenter: FruitSegmenter) -> EpisodeResult:
+    """The episode with every recorded view rendered again and segmented for the metrics (renders
+    are a function of the pose alone); the method's own size estimates kept as predicted_size."""
+    records = []
+    for rec in result.records:
+        blob = segmenter(render(rec.pose))
+        records.append(replace(rec, fruit_size=blob.size, centroid=blob.centroid, predicted_size=rec.fruit_size))
+    return replace(result, records=records)
+
+
+def steps_to_clear(result: EpisodeResult, occlusion) -> int | None:
+    """The first step whose view hides at most CLEAR_OCCLUSION of the fruit (ground truth from the
+    simulator, measured after the episode), None if no view did."""
+    for rec in result.records:
+        if occlusion(rec.pose) <= CLEAR_OCCLUSION:
+            return rec.step
+    return None
+
+
+def measure_row(trial_index: int, result: EpisodeResult, occlusion) -> dict:
+    """One row of trial_measures.csv: what Table 3's methods table adds per trial and method."""
+    cleared = steps_to_clear(result, occlusion)
+    return {"trial": trial_index, "method": result.method, "steps_to_clear": float("nan") if cleared is None else cleared,
+            "renders_per_step": sum(result.renders) / len(result.renders), "observed_steps": len(result.records),
+            "fallback_steps": int(sum(rec.extras.get("fell_back", 0.0) for rec in result.records))}
 
 
 def trial_row(trial: Trial, result: EpisodeResult, final_occlusion: float) -> dict:
@@ -70,13 +107,18 @@ def trajectory_rows(trial_index: int, result: EpisodeResult) -> list[dict]:
             "grad_x": grad[0], "grad_y": grad[1], "grad_z": grad[2],
             "grad_norm": nan if rec.grad is None else rec.grad_norm,
             "drot_x": rec.rotation[0], "drot_y": rec.rotation[1],
+            **({} if rec.predicted_size is None else {"fruit_size_predicted": rec.predicted_size}),
+            **rec.extras,
         })
     return rows
 
 
 def timing_rows(trial_index: int, result: EpisodeResult) -> list[dict]:
-    """Rows of timings.csv, long format: one per step and stage, in milliseconds."""
+    """Rows of timings.csv, long format: one per step and stage, in milliseconds, with the step's
+    renders."""
     return [
-        {"trial": trial_index, "method": result.method, "step": step, "stage": stage, "ms": seconds * 1e3}
-        for step, stages in enumerate(result.stage_seconds) for stage, seconds in stages.items()
+        {"trial": trial_index, "method": result.method, "step": step, "stage": stage, "ms": seconds * 1e3,
+         "renders": renders}
+        for step, (stages, renders) in enumerate(zip(result.stage_seconds, result.renders))
+        for stage, seconds in stages.items()
     ]
