@@ -20,6 +20,14 @@ USER = Path(__file__).parent / "user_method"
 FOLDERS = [CONF_DIR, USER / "conf"]
 
 
+def _tiny_cache(tmp_path, tiny_dataset):
+    """A cache of its own around the session's tiny dataset (models trained here stay here)."""
+    cache = tmp_path / "cache"
+    (cache / "datasets").mkdir(parents=True)
+    os.symlink(tiny_dataset, cache / "datasets" / tiny_dataset.name)
+    return cache
+
+
 def _methods(*overrides):
     return load_methods(compose_config(list(overrides)), FOLDERS)
 
@@ -32,8 +40,8 @@ def test_the_default_methods_are_the_papers_pair_from_their_files():
 
 
 @pytest.mark.parametrize("overrides, fragment", [
-    (["evaluation.methods=[3dmts,nope]"], "no such method file method/nope.yaml; available: 3dmts, "
-                                          "centroid_approach, deep_3dmts, untrained"),
+    (["evaluation.methods=[3dmts,nope]"], "no such method file method/nope.yaml; available: 3dmts, 3dmts_noise_floor, "
+                                          "centroid_approach, deep_3dmts, deep_3dmts_full, untrained"),
     (["evaluation.methods=[deep_3dmts,deep_3dmts]"], "deep_3dmts twice"),
     (["evaluation.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid"),
     (["evaluation.methods=[3dmts,untrained]"], "needs a checkpoint or a recipe"),
@@ -77,9 +85,7 @@ def test_the_order_of_the_methods_changes_none_of_their_episodes():
 
 
 def test_a_users_method_from_its_config_dir_runs_beside_the_papers_pair(tmp_path, tiny_dataset):
-    cache = tmp_path / "cache"
-    (cache / "datasets").mkdir(parents=True)
-    os.symlink(tiny_dataset, cache / "datasets" / tiny_dataset.name)
+    cache = _tiny_cache(tmp_path, tiny_dataset)
     out = tmp_path / "run"
     args = ["+experiment=table3_series1", *TINY_DATA, *TINY_TRAIN, "trials.n_trials=2", "evaluation.examples=[0,1]",
             f"paths.cache_dir={cache}", f"hydra.run.dir={out}",
@@ -107,3 +113,87 @@ def test_a_users_method_from_its_config_dir_runs_beside_the_papers_pair(tmp_path
         gif = Image.open(out / "videos" / f"trial_{trial:02d}.gif")
         assert gif.size[0] == 3 * 256
     assert np.isfinite(pd.read_csv(out / "table3.csv").final_position_delta_mm).all()
+    measures = pd.read_csv(out / "trial_measures.csv").groupby("method").renders_per_step.mean()
+    assert measures.to_dict() == {"3dmts": 9.0, "centroid_approach": 1.0, "deep_3dmts": 1.0}
+    assert pd.read_csv(out / "timings.csv").groupby("method").renders.max().to_dict()["3dmts"] == 9
+
+
+class _LooksTwiceOnEvenSteps:
+    """A source that asks for the four corner cameras of the array on even steps only."""
+
+    def __init__(self, inner):
+        self.inner, self.offsets, self.reference_index = inner, inner.offsets[4:5], 0
+        self.steps = 0
+
+    def observe(self, images, look):
+        from mts.control.sources import Observation
+
+        extra = look(self.inner.offsets[[0, 2, 6, 8]]) if self.steps % 2 == 0 else []
+        self.steps += 1
+        obs = self.inner.observe([images[0]] * 9 if not extra else [extra[0], images[0], extra[1], images[0],
+                                                                      images[0], images[0], extra[2], images[0],
+                                                                      extra[3]], look)
+        return Observation(grad=obs.grad, reference=obs.reference, stage_seconds=obs.stage_seconds)
+
+
+def test_renders_are_counted_per_step_with_the_views_a_method_asks_for():
+    from mts.control.episode import Method, run_episode
+    from mts.control.methods import array_source
+    from mts.sim.scene import Scene, draw_layout
+
+    cfg = compose_config(["camera.image_size=128", "progress=false", "controller.max_steps=6"])
+    method = Method("asks", "Asks", _LooksTwiceOnEvenSteps(array_source(cfg)), grad_window=5)
+    with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, 5)) as scene:
+        result = run_episode(scene.render, method, scene.layout.start, cfg.controller, cfg.camera)
+    assert result.renders == [5 if step % 2 == 0 else 1 for step in range(len(result.records))]
+
+
+def test_the_noise_floor_starts_1_mm_away_in_the_same_direction_every_time():
+    from mts.control.episode import shifted_start
+    from mts.geometry import Pose
+
+    start = Pose(rotation=np.eye(3), position=np.array([0.1, 0.2, 0.3]))
+    moved = shifted_start(start, 0.001)
+    np.testing.assert_allclose(np.linalg.norm(moved.position - start.position), 0.001, rtol=1e-12)
+    assert np.array_equal(shifted_start(start, 0.001).position, moved.position)
+    other = shifted_start(Pose(rotation=np.eye(3), position=np.array([0.1, 0.2, 0.31])), 0.001)
+    assert not np.allclose(other.position - [0.1, 0.2, 0.31], moved.position - start.position)
+    (floor,) = _methods("evaluation.methods=[3dmts_noise_floor]", "evaluation.reference=3dmts_noise_floor")
+    assert floor.node["start_shift"] == 0.001 and floor.grad_window == 5
+
+
+def test_deep_3dmts_full_segments_nothing_inside_its_loop(tmp_path, tiny_dataset, monkeypatch):
+    """Its translation, orientation and stops come from a 6-output network; segmentation runs
+    only afterwards, once per recorded view, for the metrics."""
+    import json as json_module
+
+    from mts.control.episode import run_episode
+    from mts.pipeline.methods import run_methods
+    from mts.pipeline.records import run_trial
+    from mts.sim.scenarios import eligible_trials
+    from mts.vision import segmentation
+
+    cache = _tiny_cache(tmp_path, tiny_dataset)
+    cfg = compose_config([*TINY_DATA, *TINY_TRAIN, f"paths.cache_dir={cache}", "controller.max_steps=30",
+                          "evaluation.methods=[3dmts,deep_3dmts_full]"])
+    run = run_methods(cfg, {})
+    metrics = json_module.loads((run.checkpoints["deep_3dmts_full"].parent.parent / "metrics.json").read_text())
+    assert {"val/r2_x", "val/r2_y", "val/r2_z", "val/r2_drot_x", "val/r2_drot_y", "val/r2_fruit_size"} <= \
+        set(metrics["final"])
+    base, full = run.build(cfg, "cpu")
+    calls = []
+    original = segmentation.FruitSegmenter.__call__
+    monkeypatch.setattr(segmentation.FruitSegmenter, "__call__", lambda self, rgb: calls.append(1) or original(self, rgb))
+    (trial,) = eligible_trials(cfg, 1000, __import__("collections").Counter(), 1)
+    calls.clear()  # the eligibility check segments the start image, before any episode
+    with trial.scene as scene:
+        result = run_episode(scene.render, full, scene.layout.start, cfg.controller, cfg.camera)
+        assert calls == []  # nothing segmented in the loop
+        assert all(r.centroid is None for r in result.records)
+        rec = result.records[0]
+        predicted, _ = full.source.predict(scene.render(rec.pose))
+        np.testing.assert_array_equal(rec.rotation, [predicted[3], predicted[4], 0.0])  # its own orientation
+        record = run_trial(cfg, trial, [full])
+    assert len(calls) == len(result.records)  # the metrics segment each recorded view once, afterwards
+    rows = pd.DataFrame(record.trajectories)
+    assert rows.fruit_size_predicted.notna().all() and (rows.fruit_size > 0).any()

@@ -63,8 +63,9 @@ def trial_figures(job_dir: Path) -> dict[str, float]:
         names = read_run_methods(job_dir)
         for method in names.compared:
             measures = paired_measures(trials, method, names.reference)
-            # "paired" is the studied method's (Deep-3DMTS by default), the key the study files plot
-            out.update(_with_ci("paired" if method == names.studied else f"{method}.paired", measures))
+            out.update(_with_ci(f"{method}.paired", measures))
+            if method == names.studied:  # also as "paired", the key the older study files plot
+                out.update(_with_ci("paired", measures))
     if (job_dir / "timings.csv").exists():
         timings = pd.read_csv(job_dir / "timings.csv")
         for method, rows in timings[timings.stage == "total"].groupby("method"):

@@ -54,7 +54,7 @@ class DatasetConfig:
 
 @dataclass
 class ModelConfig:
-    n_outputs: int  # regressed values: 3 = (grad_x, grad_y, grad_z)
+    n_outputs: int  # regressed values: 3 = (grad_x, grad_y, grad_z); 6 adds (drot_x, drot_y, fruit_size)
     pretrained: str  # auto: ImageNet weights if found locally, else random init; true: required; false: never
     weights_path: str | None  # an explicit ResNet18 ImageNet weight file; null = the torch hub cache
     input_size: int  # the CNN input, px (images are resized to it)
@@ -64,7 +64,7 @@ class ModelConfig:
         self.pretrained = str(self.pretrained).lower()
 
     def check(self, key: str) -> None:
-        require(1 <= self.n_outputs <= 3, f"{key}.n_outputs", self.n_outputs, "must lie in [1, 3]")
+        require(1 <= self.n_outputs <= 6, f"{key}.n_outputs", self.n_outputs, "must lie in [1, 6]")
         require(self.pretrained in ("auto", "true", "false"), f"{key}.pretrained", self.pretrained,
                  "must be auto, true or false")
         require(32 <= self.input_size <= 1024, f"{key}.input_size", self.input_size, "must lie in [32, 1024]")
@@ -146,6 +146,7 @@ class BenchConfig:
     datagen_trajectories: int  # trajectories of the timed data generation runs (serial, 2 workers)
     train_batches: int  # training batches timed in the Lightning and bare loops
     recipes: list[str]  # fine-tuning recipes (conf/recipe/) whose pipelines and servo rates are compared
+    methods: list[str]  # method files whose servo steps are timed side by side (the reference must be one)
 
     def check(self, key: str) -> None:
         for name in ("trials", "render_repeats", "datagen_trajectories", "train_batches"):
@@ -156,6 +157,7 @@ class BenchConfig:
             require(name in known, f"{key}.recipes", name, f"must name recipes among {', '.join(known)}")
         require(len(set(self.recipes)) == len(self.recipes), f"{key}.recipes", self.recipes,
                 "must name each recipe once")
+        require(len(self.methods) >= 1, f"{key}.methods", self.methods, "must name at least one method")
 
 
 @dataclass

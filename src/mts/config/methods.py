@@ -1,7 +1,8 @@
 """Method files: `conf/method/<name>.yaml`, one servo method each, named by `evaluation.methods`.
 
 A method file is a `_target_` node: the factory that builds the method (called with a
-`mts.control.methods.MethodContext` and the file's other keys), its `name` and `label` (the
+`mts.control.methods.MethodContext` and the file's other keys), optionally a `prepare` callable
+(dotted path) run once in the main process before any trial, whose result the context carries, its `name` and `label` (the
 method's column value and its legend text), the running-mean window of its stop rule and any
 keys of its own. A learned method also has `checkpoint` (a trained .ckpt of its own, or null)
 and `recipe` (`run`: trained by this run's dataset, model and train settings, cached; or null).
@@ -14,7 +15,7 @@ read-only: the run records them as they ran in `methods.yaml`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, is_dataclass
+from dataclasses import dataclass, fields, is_dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any, Iterable
@@ -53,9 +54,14 @@ class MethodSpec:
     def recipe(self) -> str | None:
         return self.node.get("recipe")
 
+    @property
+    def prepare(self) -> str | None:
+        """A callable (dotted path) run once before any trial, its result handed to the factory."""
+        return self.node.get("prepare")
+
     def own_keys(self) -> dict[str, Any]:
         """The keys the factory receives besides the context."""
-        return {k: v for k, v in self.node.items() if k != "_target_"}
+        return {k: v for k, v in self.node.items() if k not in ("_target_", "prepare")}
 
 
 def search_path(config_sources: Iterable[Any] | None = None) -> list[Path]:
@@ -135,7 +141,19 @@ def read_method(name: str, folders: list[Path], run_config: Any) -> MethodSpec:
         if spec.checkpoint is not None:
             require(Path(spec.checkpoint).is_file(), f"{key}.checkpoint", spec.checkpoint,
                     "must be an existing checkpoint file")
+        _check_model_keys(spec_node.get("model"), run_config, f"{key}.model")
     return spec
+
+
+def _check_model_keys(changes: Any, run_config: Any, key: str) -> None:
+    """A learned method's `model` keys: model-group keys its recipe trains with, in their ranges."""
+    if changes is None:
+        return
+    require(isinstance(changes, dict), key, changes, "must be a mapping of model keys")
+    known = [f.name for f in fields(run_config.model)]
+    unknown = sorted(set(changes) - set(known))
+    require(not unknown, key, sorted(changes), f"unknown model key(s) {', '.join(unknown)}; known: {', '.join(known)}")
+    replace(run_config.model, **changes).check(key)
 
 
 def load_methods(run_config: Any, folders: list[Path]) -> list[MethodSpec]:

@@ -93,10 +93,10 @@ def precast_gain(checkpoint: Path, results: Results, recipe: str, repeats: int =
     from mts.models.checkpoint import load_regressor
     from mts.models.predictor import CnnPredictor
 
-    predictor = CnnPredictor(checkpoint)
+    plain, run_config = load_regressor(checkpoint)
+    predictor = CnnPredictor(checkpoint, n_outputs=run_config["model"]["n_outputs"])
     if not predictor.autocast:
         return
-    plain, run_config = load_regressor(checkpoint)
     nets = {"autocast": plain.to(memory_format=torch.channels_last), "precast": predictor.net}
     size = run_config["model"]["input_size"]
     image = torch.zeros(1, 3, size, size).contiguous(memory_format=torch.channels_last)
@@ -242,9 +242,10 @@ def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
         built = {name: pipeline_stages(rcfg, Path(tmp) / name, results, name)
                  for name, rcfg in recipe_configs(cfg, overrides).items()}
         for name, rcfg in built.items():
-            run = run_methods(rcfg, {})  # learned methods' models cached by the pipeline above
+            # bench.methods, trained (if not the pipeline's) and timed one after the other
+            run = run_methods(replace(rcfg, evaluation=replace(rcfg.evaluation, methods=list(rcfg.bench.methods))), {})
             servo_rate(rcfg, run, results, "cpu", name)
-            for checkpoint in run.checkpoints.values():
+            for checkpoint in dict.fromkeys(run.checkpoints.values()):
                 precast_gain(checkpoint, results, name)
             if resolve_device("auto") == "cuda":
                 servo_rate(replace(rcfg, renderer=replace(rcfg.renderer, backend="egl")), run, results, "cuda", name)

@@ -9,15 +9,21 @@ from torch import nn
 from mts.models.data import TARGETS
 
 
+def r2_name(target: str) -> str:
+    """r2_x, r2_y, r2_z for the gradient (the keys Fig. 3 and the sweeps read), r2_<target> after."""
+    return f"r2_{target[-1]}" if target.startswith("grad_") else f"r2_{target}"
+
+
 def regression_metrics(pred: torch.Tensor, target: torch.Tensor) -> dict[str, float]:
-    """Per-element MSE, R² per axis, and the median cosine between predicted and true directions."""
+    """Per-element MSE, R² per output, and the median cosine between the predicted and true
+    gradient directions."""
     pred, target = pred.float(), target.float()
     out = {"mse": float(((pred - target) ** 2).mean())}
     residual = ((pred - target) ** 2).sum(0)
     total = ((target - target.mean(0)) ** 2).sum(0).clamp_min(1e-12)
-    for axis, r2 in zip(TARGETS, (1 - residual / total).tolist()):
-        out[f"r2_{axis[-1]}"] = r2
-    cosine = nn.functional.cosine_similarity(pred, target, dim=1, eps=1e-12)
+    for name, r2 in zip(TARGETS, (1 - residual / total).tolist()):
+        out[r2_name(name)] = r2
+    cosine = nn.functional.cosine_similarity(pred[:, :3], target[:, :3], dim=1, eps=1e-12)
     out["median_cos"] = float(cosine.median())
     return out
 

@@ -28,6 +28,14 @@ class GradientRegressor(nn.Module):
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         return self.backbone(images)
 
+    def features(self, images: torch.Tensor) -> torch.Tensor:
+        """The 512 values the head reads (torchvision's forward up to the flattened pool), so that
+        `self.backbone.fc(self.features(x))` is the forward, operation for operation."""
+        b = self.backbone
+        x = b.maxpool(b.relu(b.bn1(b.conv1(images))))
+        x = b.layer4(b.layer3(b.layer2(b.layer1(x))))
+        return torch.flatten(b.avgpool(x), 1)
+
 
 def normalise(images_uint8: torch.Tensor) -> torch.Tensor:
     """uint8 (N, 3, H, W) -> float, ImageNet mean/std normalised (the training preprocessing)."""

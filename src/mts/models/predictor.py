@@ -1,4 +1,5 @@
-"""Deep-3DMTS inference: an RGB image in, the predicted 3DMTS gradient out."""
+"""Deep-3DMTS inference: an RGB image in, the network's outputs out (the predicted 3DMTS gradient,
+and for a 6-output model the orientation correction and the fruit size too)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import torch
 
 from mts.core.errors import UserError
 from mts.models.checkpoint import load_regressor
+from mts.models.data import TARGET_SCALES, TARGETS
 from mts.models.network import normalise
 
 
@@ -53,12 +55,13 @@ def intra_op_threads(n: int):
 class CnnPredictor:
     """Wraps a trained checkpoint; preprocessing is the training one (area resize, ImageNet norm)."""
 
-    def __init__(self, checkpoint: Path, device: str = "cpu") -> None:
+    def __init__(self, checkpoint: Path, device: str = "cpu", n_outputs: int = 3) -> None:
         self.net, self.run_config = load_regressor(checkpoint)
-        n_outputs = self.run_config["model"]["n_outputs"]
-        if n_outputs != 3:
-            raise UserError(f"{checkpoint} regresses {n_outputs} value(s); Deep-3DMTS servoing needs the "
-                            "3 of the gradient (grad_x, grad_y, grad_z)")
+        found = self.run_config["model"]["n_outputs"]
+        if found != n_outputs:
+            raise UserError(f"{checkpoint} regresses {found} value(s); this method needs the {n_outputs} of "
+                            f"({', '.join(TARGETS[:n_outputs])})")
+        self.scales = np.array(TARGET_SCALES[:n_outputs])
         self.device = torch.device(device)
         self.net = self.net.to(self.device, memory_format=torch.channels_last)
         self.input_size = self.run_config["model"]["input_size"]
@@ -66,14 +69,38 @@ class CnnPredictor:
         if self.autocast:
             precast_for_autocast(self.net, torch.bfloat16)
 
-    def __call__(self, rgb: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
-        t0 = time.perf_counter()
+    def _batch(self, rgb: np.ndarray) -> torch.Tensor:
         resized = cv2.resize(rgb, (self.input_size, self.input_size), interpolation=cv2.INTER_AREA)
         batch = torch.from_numpy(resized).permute(2, 0, 1).unsqueeze(0).to(self.device)
-        batch = normalise(batch).contiguous(memory_format=torch.channels_last)
-        t1 = time.perf_counter()
+        return normalise(batch).contiguous(memory_format=torch.channels_last)
+
+    def _forward(self, compute):
         with torch.inference_mode(), intra_op_threads(INFERENCE_THREADS), \
                 torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.autocast):
-            grad = self.net(batch).float()[0].cpu().numpy().astype(np.float64)
+            return compute()
+
+    def _outputs(self, raw: torch.Tensor) -> np.ndarray:
+        return raw.float()[0].cpu().numpy().astype(np.float64) / self.scales
+
+    def __call__(self, rgb: np.ndarray) -> tuple[np.ndarray, dict[str, float]]:
+        t0 = time.perf_counter()
+        batch = self._batch(rgb)
+        t1 = time.perf_counter()
+        out = self._outputs(self._forward(lambda: self.net(batch)))
         t2 = time.perf_counter()
-        return grad, {"preprocess": t1 - t0, "forward": t2 - t1}
+        return out, {"preprocess": t1 - t0, "forward": t2 - t1}
+
+    def with_features(self, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
+        """The outputs and the 512 features the head read (the same forward, split before the head)."""
+        t0 = time.perf_counter()
+        batch = self._batch(rgb)
+        t1 = time.perf_counter()
+
+        def split():
+            features = self.net.features(batch)
+            return self.net.backbone.fc(features), features
+
+        raw, features = self._forward(split)
+        out = self._outputs(raw)
+        t2 = time.perf_counter()
+        return out, features.float()[0].cpu().numpy().astype(np.float64), {"preprocess": t1 - t0, "forward": t2 - t1}

@@ -4,27 +4,42 @@ any trial), the Deep-3DMTS factory, and the methods built for one process."""
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
+
+from hydra.utils import get_method
 
 from mts.config.methods import MethodSpec, load_methods, running_search_path
 from mts.config.schema import RootConfig
 from mts.control.episode import Method
 from mts.control.methods import MethodContext, build_method
-from mts.control.sources import CnnSource
+from mts.control.methods import array_source
+from mts.control.sources import CnnFullSource, CnnSource, HybridSource
 from mts.vision.segmentation import FruitSegmenter
 
 log = logging.getLogger(__name__)
 
 
 def cnn_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
-               recipe: str | None) -> Method:
+               recipe: str | None, model: dict | None = None) -> Method:
     """Deep-3DMTS: the network's gradient from the reference image (checkpoint and recipe were
     resolved into `context.checkpoint` before any trial)."""
     from mts.models.predictor import CnnPredictor
 
     predictor = CnnPredictor(context.checkpoint, context.device)
     return Method(name, label, CnnSource(predictor, FruitSegmenter(context.cfg.segmentation)), grad_window)
+
+
+def full_cnn_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
+                    recipe: str | None, model: dict | None = None) -> Method:
+    """deep_3dmts_full: gradient, orientation correction and fruit size from a 6-output network,
+    no segmentation in the loop (the metrics segment the recorded views after the episode)."""
+    from mts.models.predictor import CnnPredictor
+
+    predictor = CnnPredictor(context.checkpoint, context.device, n_outputs=6)
+    return Method(name, label, CnnFullSource(predictor), grad_window, segments=False)
 
 
 @dataclass(frozen=True)
@@ -34,19 +49,28 @@ class RunMethods:
     specs: list[MethodSpec]
     reference: str
     checkpoints: dict[str, Path]
+    prepared: dict[str, Any] = field(default_factory=dict)  # name -> its `prepare` callable's result
 
     def build(self, cfg: RootConfig, device: str) -> list[Method]:
         """The methods for this process (each worker builds its own)."""
-        return [build_method(s, MethodContext(cfg, self.checkpoints.get(s.name), device)) for s in self.specs]
+        return [build_method(s, MethodContext(cfg, self.checkpoints.get(s.name), device, self.prepared.get(s.name)))
+                for s in self.specs]
 
     @property
     def compared(self) -> list[MethodSpec]:
         return [s for s in self.specs if s.name != self.reference]
 
 
+def recipe_config(cfg: RootConfig, spec: MethodSpec) -> RootConfig:
+    """The config a learned method's recipe trains with: the run's, with the model keys its file
+    sets (deep_3dmts_full: n_outputs 6), which give the model its own cache key."""
+    changes = spec.node.get("model") or {}
+    return replace(cfg, model=replace(cfg.model, **changes)) if changes else cfg
+
+
 def resolve_checkpoint(cfg: RootConfig, spec: MethodSpec, stages: dict) -> Path:
     """A learned method's checkpoint: its own, else evaluation.checkpoint, else trained by the run's
-    recipe (the dataset and training stages, both cached)."""
+    recipe with its file's model keys (the dataset and training stages, both cached)."""
     if spec.checkpoint is not None:
         log.info("method %s: evaluating its checkpoint %s", spec.name, spec.checkpoint)
         return Path(spec.checkpoint)
@@ -55,7 +79,7 @@ def resolve_checkpoint(cfg: RootConfig, spec: MethodSpec, stages: dict) -> Path:
         return Path(cfg.evaluation.checkpoint)
     from mts.pipeline.training import ensure_model
 
-    model_dir, _ = ensure_model(cfg, stages)
+    model_dir, _ = ensure_model(recipe_config(cfg, spec), stages)
     return model_dir / "checkpoints" / "best.ckpt"
 
 
@@ -63,4 +87,31 @@ def run_methods(cfg: RootConfig, stages: dict, folders: list[Path] | None = None
     """`evaluation.methods` resolved and every learned method's checkpoint ready."""
     specs = load_methods(cfg, folders or running_search_path())
     checkpoints = {s.name: resolve_checkpoint(cfg, s, stages) for s in specs if s.learned}
-    return RunMethods(specs, cfg.evaluation.reference, checkpoints)
+    prepared = {}
+    for spec in specs:
+        if spec.prepare is not None:
+            t0 = time.perf_counter()
+            prepared[spec.name] = get_method(spec.prepare)(cfg, spec, checkpoints.get(spec.name))
+            log.info("method %s: prepared by %s in %.0f s", spec.name, spec.prepare, time.perf_counter() - t0)
+    return RunMethods(specs, cfg.evaluation.reference, checkpoints, prepared)
+
+
+def hybrid_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
+                  recipe: str | None, error_tolerance: float, model: dict | None = None) -> Method:
+    """Deep-3DMTS that knows when it does not know: where the network's last-layer Laplace
+    uncertainty passes the threshold calibrated on validation data (context.prepared), the step
+    is the 3DMTS array's instead."""
+    from mts.models.predictor import CnnPredictor
+
+    calibration = context.prepared
+    predictor = CnnPredictor(context.checkpoint, context.device)
+
+    def predict(rgb):
+        out, features, stages = predictor.with_features(rgb)
+        t0 = time.perf_counter()
+        uncertainty = calibration.laplace.uncertainty(features)
+        return out, uncertainty, {**stages, "uncertainty": time.perf_counter() - t0}
+
+    source = HybridSource(predict, calibration.threshold, array_source(context.cfg),
+                          FruitSegmenter(context.cfg.segmentation))
+    return Method(name, label, source, grad_window)

@@ -1,0 +1,12 @@
+# Deep-3DMTS with no segmentation in the loop: the network also predicts what Deep-3DMTS takes
+# from segmentation, the orientation correction (drot_x, drot_y) and the fruit size, so the
+# translation, the orientation step and both stop rules come from one image and the CNN.
+# Segmentation runs after the episode, for the metrics only.
+_target_: mts.pipeline.methods.full_cnn_method
+name: deep_3dmts_full
+label: Deep-3DMTS, no segmentation
+grad_window: 3
+checkpoint: null   # a trained 6-output .ckpt; null = the recipe
+recipe: run        # trained by this run's dataset and train settings, with the model keys below
+model:
+  n_outputs: 6     # (grad_x, grad_y, grad_z, drot_x, drot_y, fruit_size): its own model key

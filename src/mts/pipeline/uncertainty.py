@@ -1,0 +1,191 @@
+"""The hybrid controller's uncertainty: fitted on its network's training split, its fallback
+threshold set on the validation split, before any trial; and the study that measures it against
+a deep ensemble.
+
+Estimator: a last-layer Laplace approximation (mts.models.laplace) on the network's 512 head
+features: no retraining, one extra matrix product a step. Its error measure is the cosine error
+of the predicted gradient, e = 1 - cos(predicted, array's), on validation views.
+
+Threshold rule: sort the validation views by uncertainty; for q = 0.75, 0.80, ..., 0.95 take the
+views above the q-quantile; the threshold is the quantile of the first q whose views have a mean
+cosine error of at least `error_tolerance`. So the hybrid falls back on the views where the
+network is, on average, wrong by more than the tolerance, and on at most a quarter of the
+validation views; if no q qualifies it never falls back.
+
+    python -m mts.pipeline.uncertainty OUT_DIR CHECKPOINT [ENSEMBLE_CHECKPOINT ...]
+
+writes uncertainty.csv (per validation view: the errors and both uncertainties), uncertainty.md
+(rank correlations, the threshold) and risk_coverage.png/.pdf.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from mts.core.errors import UserError
+
+QUANTILES = (0.75, 0.80, 0.85, 0.90, 0.95)
+
+
+@dataclass(frozen=True)
+class Calibration:
+    laplace: object  # mts.models.laplace.LastLayerLaplace
+    threshold: float  # fall back where the uncertainty exceeds this (inf: never)
+    quantile: float | None  # the validation quantile it sits at
+    spearman: float  # rank correlation of uncertainty and cosine error on validation
+
+
+def split_outputs(checkpoint: Path, dataset_dir: Path, split: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The network's gradients and head features on one split, and the split's true gradients."""
+    import torch
+
+    from mts.models.checkpoint import load_regressor
+    from mts.models.data import TARGETS, load_images, read_samples
+    from mts.models.network import normalise
+
+    from mts.models.predictor import INFERENCE_THREADS, intra_op_threads
+
+    net, run_config = load_regressor(checkpoint)
+    samples = read_samples(dataset_dir / "samples.csv", ("split", "image", *TARGETS[:3]))
+    rows = samples[samples.split == split]
+    images = load_images(dataset_dir, rows.image.tolist(), run_config["model"]["input_size"])
+    grads, features = [], []
+    # One thread, as the servo's forward: the threshold must not depend on the cores.
+    with torch.inference_mode(), intra_op_threads(INFERENCE_THREADS):
+        for start in range(0, len(images), 64):
+            batch = normalise(images[start:start + 64]).contiguous(memory_format=torch.channels_last)
+            phi = net.features(batch)
+            grads.append(net.backbone.fc(phi)[:, :3].double().numpy())
+            features.append(phi.double().numpy())
+    return np.vstack(grads), np.vstack(features), rows[list(TARGETS[:3])].to_numpy(float)
+
+
+def cosine_error(pred: np.ndarray, true: np.ndarray) -> np.ndarray:
+    norms = np.linalg.norm(pred, axis=1) * np.linalg.norm(true, axis=1)
+    return 1.0 - np.einsum("ij,ij->i", pred, true) / np.maximum(norms, 1e-12)
+
+
+def threshold_by_rule(uncertainty: np.ndarray, error: np.ndarray, tolerance: float) -> tuple[float, float | None]:
+    for q in QUANTILES:
+        level = float(np.quantile(uncertainty, q))
+        above = uncertainty > level
+        if above.any() and float(error[above].mean()) >= tolerance:
+            return level, q
+    return float("inf"), None
+
+
+def spearman(a: np.ndarray, b: np.ndarray) -> float:
+    return float(pd.Series(a).corr(pd.Series(b), method="spearman"))
+
+
+def calibrate(checkpoint: Path, dataset_dir: Path, tolerance: float, prior: float = 1.0) -> Calibration:
+    from mts.models.laplace import fit_last_layer_laplace
+
+    _, train_features, _ = split_outputs(checkpoint, dataset_dir, "train")
+    laplace = fit_last_layer_laplace(train_features, prior)
+    grads, features, true = split_outputs(checkpoint, dataset_dir, "val")
+    uncertainty, error = laplace.uncertainty(features), cosine_error(grads, true)
+    threshold, quantile = threshold_by_rule(uncertainty, error, tolerance)
+    return Calibration(laplace, threshold, quantile, spearman(uncertainty, error))
+
+
+def calibrate_for(cfg, spec, checkpoint: Path) -> Calibration:
+    """A method file's `prepare` hook: the calibration of the hybrid's network, on the dataset it
+    was trained on (from the cache)."""
+    from mts.models.checkpoint import load_regressor
+
+    fingerprint = load_regressor(checkpoint)[1]["dataset_fingerprint"]
+    dataset_dir = Path(cfg.paths.cache_dir) / "datasets" / fingerprint
+    if not (dataset_dir / "samples.csv").is_file():
+        raise UserError(f"method {spec.name}: the dataset {dataset_dir} its network was trained on is not in the "
+                        "cache, so its uncertainty cannot be calibrated")
+    return calibrate(checkpoint, dataset_dir, float(spec.node["error_tolerance"]))
+
+
+def ensemble_spread(gradients: list[np.ndarray]) -> np.ndarray:
+    """1 - |mean of the members' unit gradients|: 0 when they agree in direction, up to 1."""
+    units = [g / np.maximum(np.linalg.norm(g, axis=1, keepdims=True), 1e-12) for g in gradients]
+    return 1.0 - np.linalg.norm(np.mean(units, axis=0), axis=1)
+
+
+def risk_coverage(uncertainty: np.ndarray, error: np.ndarray) -> pd.DataFrame:
+    """Mean error of the views kept when only the fraction `coverage` least uncertain are kept."""
+    order = np.argsort(uncertainty, kind="stable")
+    kept = np.arange(1, len(order) + 1)
+    return pd.DataFrame({"coverage": kept / len(order), "risk": np.cumsum(error[order]) / kept})
+
+
+def run_study(out_dir: Path, checkpoint: Path, members: list[Path], tolerance: float) -> dict:
+    """Laplace on `checkpoint` against the ensemble of `checkpoint` and `members` (the same
+    recipe and data, other training seeds), on the validation split of its dataset."""
+    import matplotlib.pyplot as plt
+
+    from mts.analysis.plotting import save_figure
+    from mts.core.files import write_csv, write_text
+    from mts.models.checkpoint import load_regressor
+    from mts.models.laplace import fit_last_layer_laplace
+
+    run_config = load_regressor(checkpoint)[1]
+    dataset_dir = checkpoint.parents[3] / "datasets" / run_config["dataset_fingerprint"]
+    if not (dataset_dir / "samples.csv").is_file():
+        raise UserError(f"{checkpoint}: its dataset {dataset_dir} is not in the cache beside it")
+    calibration = calibrate(checkpoint, dataset_dir, tolerance)
+    grads, features, true = split_outputs(checkpoint, dataset_dir, "val")
+    error = cosine_error(grads, true)
+    table = pd.DataFrame({"cosine_error": error, "laplace": calibration.laplace.uncertainty(features)})
+    if members:
+        table["ensemble"] = ensemble_spread([grads, *(split_outputs(m, dataset_dir, "val")[0] for m in members)])
+    summary = {"views": int(len(table)), "tolerance": tolerance, "threshold": calibration.threshold,
+               "threshold_quantile": calibration.quantile,
+               "validation_fallback": float((table.laplace > calibration.threshold).mean()),
+               "spearman": {name: spearman(table[name].to_numpy(), error) for name in table.columns[1:]},
+               "median_cosine_error": float(np.median(error)), "mean_cosine_error": float(error.mean())}
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_csv(table, out_dir / "uncertainty.csv")
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for name in table.columns[1:]:
+        curve = risk_coverage(table[name].to_numpy(), error)
+        ax.plot(curve.coverage, curve.risk, label=f"{name} (Spearman {summary['spearman'][name]:.2f})")
+    oracle = risk_coverage(error, error)
+    ax.plot(oracle.coverage, oracle.risk, ":", color="grey", label="oracle (sorted by the error)")
+    ax.axhline(error.mean(), color="black", linewidth=0.8, linestyle="--", label="no fallback")
+    if np.isfinite(calibration.threshold):
+        ax.axvline(1 - summary["validation_fallback"], color="tab:red", linewidth=0.8,
+                   label=f"hybrid's threshold ({100 * summary['validation_fallback']:.0f} % fall back)")
+    ax.set_xlabel("coverage: share of the validation views kept (least uncertain first)")
+    ax.set_ylabel("mean cosine error of the kept views")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("Risk against coverage of the gradient's cosine error")
+    fig.tight_layout()
+    save_figure(fig, out_dir, "risk_coverage")
+    write_text(json.dumps(summary, indent=2) + "\n", out_dir / "uncertainty.json")
+    return summary
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) < 2 or not all(Path(p).is_file() for p in argv[1:]):
+        print(__doc__.strip().splitlines()[-5].strip(), file=sys.stderr)
+        return 2
+    from mts.config.files import CONF_DIR
+
+    import yaml
+
+    tolerance = float(yaml.safe_load((CONF_DIR / "method" / "hybrid.yaml").read_text())["error_tolerance"])
+    try:
+        summary = run_study(Path(argv[0]), Path(argv[1]), [Path(p) for p in argv[2:]], tolerance)
+    except UserError as err:
+        print(f"mts: {err}", file=sys.stderr)
+        return err.exit_code
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

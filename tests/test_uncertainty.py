@@ -1,0 +1,75 @@
+"""The hybrid controller's parts: the last-layer Laplace uncertainty, the threshold rule, and the
+fallback to the array on exactly the uncertain steps."""
+
+import numpy as np
+
+from conftest import compose_config
+from mts.models.laplace import fit_last_layer_laplace
+from mts.pipeline.uncertainty import (QUANTILES, cosine_error, ensemble_spread, risk_coverage,
+                                      threshold_by_rule)
+
+
+def test_laplace_uncertainty_grows_away_from_the_training_features():
+    rng = np.random.default_rng(0)
+    train = rng.normal(size=(400, 5))
+    laplace = fit_last_layer_laplace(train, prior=1.0)
+    near, far = np.zeros(5), np.full(5, 4.0)
+    assert laplace.uncertainty(far) > 5 * laplace.uncertainty(near)
+    radii = [laplace.uncertainty(np.full(5, r)) for r in (0.0, 1.0, 2.0, 4.0)]
+    assert radii == sorted(radii)
+    phi = np.array([[1.0, 0.5, 0, 0, 0, 1.0]])  # the formula itself, with the bias column
+    precision = np.hstack([train, np.ones((400, 1))]).T @ np.hstack([train, np.ones((400, 1))]) + np.eye(6)
+    expected = np.sqrt(phi @ np.linalg.inv(precision) @ phi.T)[0, 0]
+    np.testing.assert_allclose(laplace.uncertainty(phi[0, :5]), expected, rtol=1e-10)
+
+
+def test_the_threshold_sits_where_the_errors_above_it_pass_the_tolerance():
+    uncertainty = np.arange(100.0)
+    error = np.where(uncertainty >= 85, 0.2, 0.01)  # the 15 most uncertain views are wrong
+    level, q = threshold_by_rule(uncertainty, error, tolerance=0.05)
+    # q = 0.75: above it 24 views, 15 of them wrong: mean 0.13 >= 0.05 -> the first q qualifies
+    assert q == QUANTILES[0] and level == np.quantile(uncertainty, 0.75)
+    # q = 0.80: 20 views above, 15 wrong: 0.1525 < 0.17; q = 0.85: the 15 wrong ones, 0.2
+    level, q = threshold_by_rule(uncertainty, error, tolerance=0.17)
+    assert q == 0.85 and level == np.quantile(uncertainty, 0.85)
+    assert threshold_by_rule(uncertainty, error, tolerance=0.5) == (float("inf"), None)  # never falls back
+
+
+def test_risk_coverage_and_the_error_measures():
+    error = np.array([0.0, 0.1, 0.2, 0.3])
+    curve = risk_coverage(np.array([3.0, 2.0, 1.0, 0.0]), error)  # the most uncertain is the best one
+    np.testing.assert_allclose(curve.risk, [0.3, 0.25, 0.2, 0.15])
+    np.testing.assert_allclose(cosine_error(np.array([[1.0, 0, 0], [0, 1.0, 0]]), np.array([[2.0, 0, 0], [1.0, 0, 0]])),
+                               [0.0, 1.0])
+    same = np.array([[1.0, 0, 0]])
+    assert ensemble_spread([same, 3 * same]) == 0.0
+    assert ensemble_spread([same, -same]) == 1.0
+
+
+def test_the_hybrid_takes_the_arrays_step_exactly_where_it_is_unsure():
+    from mts.control.episode import Method, observe_at
+    from mts.control.methods import array_source
+    from mts.control.sources import HybridSource
+    from mts.sim.scene import Scene, draw_layout
+    from mts.vision.segmentation import FruitSegmenter
+
+    cfg = compose_config(["camera.image_size=128", "progress=false"])
+    array = array_source(cfg)
+    unsure = {"value": 0.0}
+
+    def predict(rgb):  # a network that always says "forward", as sure as the test says
+        return np.array([0.0, 0.0, 5.0]), unsure["value"], {"forward": 0.0}
+
+    hybrid = HybridSource(predict, threshold=1.0, array=array, segmenter=FruitSegmenter(cfg.segmentation))
+    with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, 5)) as scene:
+        pose = scene.layout.start
+        sure = observe_at(scene.render, hybrid, pose, 0, cfg.controller, cfg.camera)
+        unsure["value"] = 2.0
+        fell_back = observe_at(scene.render, hybrid, pose, 0, cfg.controller, cfg.camera)
+        base = observe_at(scene.render, array, pose, 0, cfg.controller, cfg.camera)
+    assert (sure.renders, sure.record.extras["fell_back"]) == (1, 0.0)
+    np.testing.assert_array_equal(sure.record.grad, [0.0, 0.0, 5.0])
+    assert (fell_back.renders, fell_back.record.extras["fell_back"]) == (9, 1.0)
+    np.testing.assert_array_equal(fell_back.record.grad, base.record.grad)  # the 3DMTS step, bit for bit
+    assert fell_back.record.fruit_size == base.record.fruit_size == sure.record.fruit_size
+    assert isinstance(Method("h", "H", hybrid, 3).source, HybridSource)
