@@ -16,7 +16,7 @@ import torch
 
 from conftest import TINY_DATA, TINY_TRAIN, compose_config
 
-USER_METHODS = Path(__file__).parent / "user_method" / "conf"  # holds a learned method with no model
+USER_METHODS = Path(__file__).parent / "user_method" / "conf"  # a learned method with no model, a misspelt one
 
 CONFIG = [  # (overrides, key the message names); all exit with status 2
     (["camera.radius=wide"], "camera.radius"),  # wrong types
@@ -57,6 +57,8 @@ CONFIG = [  # (overrides, key the message names); all exit with status 2
     (["evaluation.methods=[3dmts,deep_3dmts,3dmts]"], "evaluation.methods"),
     (["evaluation.reference=deep"], "evaluation.reference"),
     ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,untrained]"], "method.untrained"),
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,misspelt]"],
+     "method.misspelt._target_"),
 ]
 
 COMPOSITION = [  # Hydra's own errors, in one line too: (overrides, fragment)

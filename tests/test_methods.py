@@ -41,7 +41,7 @@ def test_the_default_methods_are_the_papers_pair_from_their_files():
 
 @pytest.mark.parametrize("overrides, fragment", [
     (["evaluation.methods=[3dmts,nope]"], "no such method file method/nope.yaml; available: 3dmts, 3dmts_noise_floor, "
-                                          "centroid_approach, deep_3dmts, deep_3dmts_full, untrained"),
+                                          "centroid_approach, deep_3dmts, deep_3dmts_full, hybrid, misspelt, untrained"),
     (["evaluation.methods=[deep_3dmts,deep_3dmts]"], "deep_3dmts twice"),
     (["evaluation.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid"),
     (["evaluation.methods=[3dmts,untrained]"], "needs a checkpoint or a recipe"),
@@ -197,3 +197,24 @@ def test_deep_3dmts_full_segments_nothing_inside_its_loop(tmp_path, tiny_dataset
     assert len(calls) == len(result.records)  # the metrics segment each recorded view once, afterwards
     rows = pd.DataFrame(record.trajectories)
     assert rows.fruit_size_predicted.notna().all() and (rows.fruit_size > 0).any()
+
+
+def test_the_series_figures_draw_a_trace_per_method(tmp_path):
+    """Five methods (four compared): every line style the figures give them is drawable."""
+    from mts.analysis.run_methods import RunMethodNames
+    from mts.analysis.series_figures import fig5_series2, fig6_variation
+
+    names = RunMethodNames(["3dmts", "a", "b", "c", "d"], {m: m.upper() for m in ["3dmts", "a", "b", "c", "d"]},
+                           "3dmts")
+    trials, paths = [], []
+    for trial in (0, 1):
+        for n, method in enumerate(names.names):
+            steps = 10 + n
+            trials.append({"trial": trial, "method": method, "steps": steps, "final_x": 0.1 * n, "final_y": 0.5,
+                           "final_z": 0.6, "fruit_x": 0.0, "fruit_y": 0.6, "fruit_z": 0.7})
+            paths += [{"trial": trial, "method": method, "step": s, "x": 0.01 * s, "y": 0.5 + 0.001 * n, "z": 0.6,
+                       "fruit_size": 0.01 * s} for s in range(steps + 1)]
+    pd.DataFrame(trials).to_csv(tmp_path / "trials.csv", index=False)
+    pd.DataFrame(paths).to_csv(tmp_path / "trajectories.csv", index=False)
+    for drawn in (fig5_series2(tmp_path, names), fig6_variation(tmp_path, names)):
+        assert all(p.stat().st_size > 0 for p in drawn)

@@ -77,7 +77,7 @@ def _draw_paths(ax, trajectories: pd.DataFrame, trial_ids, names: RunMethodNames
             xyz = _path(trajectories, trial, method)[["x", "y", "z"]].to_numpy()
             style = styles[method]
             label = f"trial {trial} {names.labels[method]}"
-            ax.plot(xyz[:, 0], xyz[:, 1], xyz[:, 2], style, color=colour, linewidth=1.4, label=label)
+            ax.plot(xyz[:, 0], xyz[:, 1], xyz[:, 2], linestyle=style, color=colour, linewidth=1.4, label=label)
             points.append(xyz)
     return points
 

@@ -23,7 +23,7 @@ from mts.config.schema import RootConfig
 from mts.core.files import write_csv, write_text
 from mts.config.methods import methods_record
 from mts.pipeline.evaluation import evaluate_trials, evaluation_config, forbidden_seeds, resolve_device
-from mts.pipeline.methods import RunMethods, run_methods
+from mts.pipeline.methods import RunMethods, prepared_record, run_methods
 
 log = logging.getLogger(__name__)
 
@@ -58,6 +58,7 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
                         "precision": run_config["precision"]}
     settings = {"series": cfg.evaluation.series, "methods": [{"name": s.name, "label": s.label} for s in methods.specs],
                 "reference": methods.reference, "models": models,
+                "prepared": {name: prepared_record(value) for name, value in methods.prepared.items()},
                 "renderer": cfg.renderer.backend, "first_seed": cfg.trials.seed, "skipped": dict(skipped),
                 "start_offset": list(cfg.evaluation.start_offset), "examples": list(cfg.evaluation.examples)}
     write_text(json.dumps(settings, indent=2) + "\n", out_dir / "settings.json")

@@ -4,13 +4,14 @@ any trial), the Deep-3DMTS factory, and the methods built for one process."""
 from __future__ import annotations
 
 import logging
+import importlib
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from hydra.utils import get_method
 
+from mts.config.checks import ConfigError
 from mts.config.methods import MethodSpec, load_methods, running_search_path
 from mts.config.schema import RootConfig
 from mts.control.episode import Method
@@ -83,16 +84,41 @@ def resolve_checkpoint(cfg: RootConfig, spec: MethodSpec, stages: dict) -> Path:
     return model_dir / "checkpoints" / "best.ckpt"
 
 
+def locate(path: str):
+    """The object a dotted path names (module.attribute), imported."""
+    module, _, attribute = path.rpartition(".")
+    return getattr(importlib.import_module(module), attribute)
+
+
+def _importable(spec: MethodSpec, key: str) -> None:
+    try:
+        locate(spec.node[key])
+    except Exception as err:  # noqa: BLE001 - whatever importing a user's module raises
+        reason = " ".join(str(err).split()) or type(err).__name__
+        raise ConfigError(f"method.{spec.name}.{key}={spec.node[key]!r} is invalid: cannot import it "
+                          f"({type(err).__name__}: {reason[:200]})") from None
+
+
+def prepared_record(value: Any) -> Any:
+    """What a run's files keep of a `prepare` result: its own `record()` if it has one, else its text."""
+    return value.record() if hasattr(value, "record") else str(value)
+
+
 def run_methods(cfg: RootConfig, stages: dict, folders: list[Path] | None = None) -> RunMethods:
     """`evaluation.methods` resolved and every learned method's checkpoint ready."""
     specs = load_methods(cfg, folders or running_search_path())
+    for spec in specs:  # a misspelt factory fails now, not after a training
+        for key in ("_target_", "prepare"):
+            if spec.node.get(key) is not None:
+                _importable(spec, key)
     checkpoints = {s.name: resolve_checkpoint(cfg, s, stages) for s in specs if s.learned}
     prepared = {}
     for spec in specs:
         if spec.prepare is not None:
             t0 = time.perf_counter()
-            prepared[spec.name] = get_method(spec.prepare)(cfg, spec, checkpoints.get(spec.name))
-            log.info("method %s: prepared by %s in %.0f s", spec.name, spec.prepare, time.perf_counter() - t0)
+            prepared[spec.name] = locate(spec.prepare)(cfg, spec, checkpoints.get(spec.name))
+            log.info("method %s: prepared by %s in %.0f s: %s", spec.name, spec.prepare, time.perf_counter() - t0,
+                     prepared_record(prepared[spec.name]))
     return RunMethods(specs, cfg.evaluation.reference, checkpoints, prepared)
 
 

@@ -39,6 +39,12 @@ class Calibration:
     threshold: float  # fall back where the uncertainty exceeds this (inf: never)
     quantile: float | None  # the validation quantile it sits at
     spearman: float  # rank correlation of uncertainty and cosine error on validation
+    validation_fallback: float  # share of the validation views above the threshold
+
+    def record(self) -> dict:
+        """What settings.json keeps of it (the covariance stays out)."""
+        return {"threshold": self.threshold, "quantile": self.quantile, "spearman": self.spearman,
+                "validation_fallback": self.validation_fallback}
 
 
 def split_outputs(checkpoint: Path, dataset_dir: Path, split: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -92,7 +98,8 @@ def calibrate(checkpoint: Path, dataset_dir: Path, tolerance: float, prior: floa
     grads, features, true = split_outputs(checkpoint, dataset_dir, "val")
     uncertainty, error = laplace.uncertainty(features), cosine_error(grads, true)
     threshold, quantile = threshold_by_rule(uncertainty, error, tolerance)
-    return Calibration(laplace, threshold, quantile, spearman(uncertainty, error))
+    return Calibration(laplace, threshold, quantile, spearman(uncertainty, error),
+                       float((uncertainty > threshold).mean()))
 
 
 def calibrate_for(cfg, spec, checkpoint: Path) -> Calibration:
