@@ -123,21 +123,15 @@ def run_methods(cfg: RootConfig, stages: dict, folders: list[Path] | None = None
 
 
 def hybrid_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
-                  recipe: str | None, error_tolerance: float, model: dict | None = None) -> Method:
-    """Deep-3DMTS that knows when it does not know: where the network's last-layer Laplace
-    uncertainty passes the threshold calibrated on validation data (context.prepared), the step
-    is the 3DMTS array's instead."""
+                  recipe: str | None, error_tolerance: float, model: dict | None = None,
+                  ensemble_seeds: list[int] | None = None) -> Method:
+    """Deep-3DMTS that knows when it does not know: where the network's uncertainty (the estimator
+    its `prepare` hook fitted, context.prepared) passes the threshold calibrated on validation
+    data, the step is the 3DMTS array's instead."""
     from mts.models.predictor import CnnPredictor
 
     calibration = context.prepared
-    predictor = CnnPredictor(context.checkpoint, context.device)
-
-    def predict(rgb):
-        out, features, stages = predictor.with_features(rgb)
-        t0 = time.perf_counter()
-        uncertainty = calibration.laplace.uncertainty(features)
-        return out, uncertainty, {**stages, "uncertainty": time.perf_counter() - t0}
-
+    predict = calibration.estimator(CnnPredictor(context.checkpoint, context.device), context.device)
     source = HybridSource(predict, calibration.threshold, array_source(context.cfg),
                           FruitSegmenter(context.cfg.segmentation))
     return Method(name, label, source, grad_window)

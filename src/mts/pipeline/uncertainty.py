@@ -2,9 +2,12 @@
 threshold set on the validation split, before any trial; and the study that measures it against
 a deep ensemble.
 
-Estimator: a last-layer Laplace approximation (mts.models.laplace) on the network's 512 head
-features: no retraining, one extra matrix product a step. Its error measure is the cosine error
-of the predicted gradient, e = 1 - cos(predicted, array's), on validation views.
+Estimators, each a method file's `prepare` hook: a last-layer Laplace approximation
+(mts.models.laplace) on the network's 512 head features (`laplace_for`: no retraining, one matrix
+product a step), or a deep ensemble of the network and the same recipe trained with other seeds
+(`ensemble_for`: 1 - |mean of the members' unit gradients|, a forward per member a step). The
+error they are judged by is the cosine error of the predicted gradient, e = 1 - cos(predicted,
+array's), on the validation views.
 
 Threshold rule: sort the validation views by uncertainty; for q = 0.75, 0.80, ..., 0.95 take the
 views above the q-quantile; the threshold is the quantile of the first q whose views have a mean
@@ -14,14 +17,15 @@ validation views; if no q qualifies it never falls back.
 
     python -m mts.pipeline.uncertainty OUT_DIR CHECKPOINT [ENSEMBLE_CHECKPOINT ...]
 
-writes uncertainty.csv (per validation view: the errors and both uncertainties), uncertainty.md
-(rank correlations, the threshold) and risk_coverage.png/.pdf.
+writes uncertainty.csv (per validation view: the error and each uncertainty), uncertainty.json
+(per estimator: rank correlation, threshold, validation fallback share) and risk_coverage.png/.pdf.
 """
 
 from __future__ import annotations
 
 import json
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,16 +39,47 @@ QUANTILES = (0.75, 0.80, 0.85, 0.90, 0.95)
 
 @dataclass(frozen=True)
 class Calibration:
-    laplace: object  # mts.models.laplace.LastLayerLaplace
+    """A fitted estimator and its threshold. `estimator(predictor, device)` gives the servo's
+    step function: rgb -> (outputs, uncertainty, seconds per stage)."""
+
     threshold: float  # fall back where the uncertainty exceeds this (inf: never)
     quantile: float | None  # the validation quantile it sits at
     spearman: float  # rank correlation of uncertainty and cosine error on validation
     validation_fallback: float  # share of the validation views above the threshold
 
     def record(self) -> dict:
-        """What settings.json keeps of it (the covariance stays out)."""
-        return {"threshold": self.threshold, "quantile": self.quantile, "spearman": self.spearman,
-                "validation_fallback": self.validation_fallback}
+        """What settings.json keeps of it."""
+        return {"estimator": type(self).__name__, "threshold": self.threshold, "quantile": self.quantile,
+                "spearman": self.spearman, "validation_fallback": self.validation_fallback}
+
+
+@dataclass(frozen=True)
+class LaplaceCalibration(Calibration):
+    laplace: object = None  # mts.models.laplace.LastLayerLaplace
+
+    def estimator(self, predictor, device: str):
+        def predict(rgb):
+            out, features, stages = predictor.with_features(rgb)
+            t0 = time.perf_counter()
+            return out, self.laplace.uncertainty(features), {**stages, "uncertainty": time.perf_counter() - t0}
+        return predict
+
+
+@dataclass(frozen=True)
+class EnsembleCalibration(Calibration):
+    members: tuple[str, ...] = ()  # the other members' checkpoints (same recipe, other training seeds)
+
+    def estimator(self, predictor, device: str):
+        from mts.models.predictor import CnnPredictor
+
+        others = [CnnPredictor(Path(m), device) for m in self.members]
+
+        def predict(rgb):
+            out, stages = predictor(rgb)
+            t0 = time.perf_counter()
+            spread = ensemble_spread([out[None, :3], *(member(rgb)[0][None, :3] for member in others)])
+            return out, float(spread[0]), {**stages, "uncertainty": time.perf_counter() - t0}
+        return predict
 
 
 def split_outputs(checkpoint: Path, dataset_dir: Path, split: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -98,13 +133,20 @@ def calibrate(checkpoint: Path, dataset_dir: Path, tolerance: float, prior: floa
     grads, features, true = split_outputs(checkpoint, dataset_dir, "val")
     uncertainty, error = laplace.uncertainty(features), cosine_error(grads, true)
     threshold, quantile = threshold_by_rule(uncertainty, error, tolerance)
-    return Calibration(laplace, threshold, quantile, spearman(uncertainty, error),
-                       float((uncertainty > threshold).mean()))
+    return LaplaceCalibration(threshold, quantile, spearman(uncertainty, error), float((uncertainty > threshold).mean()),
+                              laplace)
 
 
-def calibrate_for(cfg, spec, checkpoint: Path) -> Calibration:
-    """A method file's `prepare` hook: the calibration of the hybrid's network, on the dataset it
-    was trained on (from the cache)."""
+def calibrate_ensemble(checkpoint: Path, members: list[Path], dataset_dir: Path, tolerance: float) -> Calibration:
+    grads, _, true = split_outputs(checkpoint, dataset_dir, "val")
+    spread = ensemble_spread([grads, *(split_outputs(m, dataset_dir, "val")[0] for m in members)])
+    error = cosine_error(grads, true)
+    threshold, quantile = threshold_by_rule(spread, error, tolerance)
+    return EnsembleCalibration(threshold, quantile, spearman(spread, error), float((spread > threshold).mean()),
+                               tuple(str(m) for m in members))
+
+
+def _trained_on(cfg, spec, checkpoint: Path) -> Path:
     from mts.models.checkpoint import load_regressor
 
     fingerprint = load_regressor(checkpoint)[1]["dataset_fingerprint"]
@@ -112,7 +154,27 @@ def calibrate_for(cfg, spec, checkpoint: Path) -> Calibration:
     if not (dataset_dir / "samples.csv").is_file():
         raise UserError(f"method {spec.name}: the dataset {dataset_dir} its network was trained on is not in the "
                         "cache, so its uncertainty cannot be calibrated")
-    return calibrate(checkpoint, dataset_dir, float(spec.node["error_tolerance"]))
+    return dataset_dir
+
+
+def laplace_for(cfg, spec, checkpoint: Path) -> Calibration:
+    """A method file's `prepare` hook: a last-layer Laplace fit of the hybrid's network and its
+    threshold, on the dataset it was trained on (from the cache)."""
+    return calibrate(checkpoint, _trained_on(cfg, spec, checkpoint), float(spec.node["error_tolerance"]))
+
+
+def ensemble_for(cfg, spec, checkpoint: Path) -> Calibration:
+    """A method file's `prepare` hook: a deep ensemble of the hybrid's network and the same recipe
+    trained with the training seeds `ensemble_seeds` (cached like any model), and its threshold."""
+    from dataclasses import replace
+
+    from mts.pipeline.methods import recipe_config
+    from mts.pipeline.training import ensure_model
+
+    base = recipe_config(cfg, spec)
+    members = [ensure_model(replace(base, train=replace(base.train, seed=int(seed))))[0] / "checkpoints" / "best.ckpt"
+               for seed in spec.node["ensemble_seeds"]]
+    return calibrate_ensemble(checkpoint, members, _trained_on(cfg, spec, checkpoint), float(spec.node["error_tolerance"]))
 
 
 def ensemble_spread(gradients: list[np.ndarray]) -> np.ndarray:
@@ -129,42 +191,42 @@ def risk_coverage(uncertainty: np.ndarray, error: np.ndarray) -> pd.DataFrame:
 
 
 def run_study(out_dir: Path, checkpoint: Path, members: list[Path], tolerance: float) -> dict:
-    """Laplace on `checkpoint` against the ensemble of `checkpoint` and `members` (the same
-    recipe and data, other training seeds), on the validation split of its dataset."""
+    """Last-layer Laplace on `checkpoint` against the deep ensemble of `checkpoint` and `members`
+    (the same recipe and data, other training seeds), on the validation split of its dataset:
+    rank correlation with the cosine error, the threshold each would get, risk against coverage."""
     import matplotlib.pyplot as plt
 
     from mts.analysis.plotting import save_figure
     from mts.core.files import write_csv, write_text
     from mts.models.checkpoint import load_regressor
-    from mts.models.laplace import fit_last_layer_laplace
 
     run_config = load_regressor(checkpoint)[1]
     dataset_dir = checkpoint.parents[3] / "datasets" / run_config["dataset_fingerprint"]
     if not (dataset_dir / "samples.csv").is_file():
         raise UserError(f"{checkpoint}: its dataset {dataset_dir} is not in the cache beside it")
-    calibration = calibrate(checkpoint, dataset_dir, tolerance)
     grads, features, true = split_outputs(checkpoint, dataset_dir, "val")
     error = cosine_error(grads, true)
-    table = pd.DataFrame({"cosine_error": error, "laplace": calibration.laplace.uncertainty(features)})
+    laplace = calibrate(checkpoint, dataset_dir, tolerance)
+    table = pd.DataFrame({"cosine_error": error, "laplace": laplace.laplace.uncertainty(features)})
+    calibrations = {"laplace": laplace}
     if members:
+        calibrations["ensemble"] = calibrate_ensemble(checkpoint, members, dataset_dir, tolerance)
         table["ensemble"] = ensemble_spread([grads, *(split_outputs(m, dataset_dir, "val")[0] for m in members)])
-    summary = {"views": int(len(table)), "tolerance": tolerance, "threshold": calibration.threshold,
-               "threshold_quantile": calibration.quantile,
-               "validation_fallback": float((table.laplace > calibration.threshold).mean()),
-               "spearman": {name: spearman(table[name].to_numpy(), error) for name in table.columns[1:]},
-               "median_cosine_error": float(np.median(error)), "mean_cosine_error": float(error.mean())}
+    summary = {"views": int(len(table)), "tolerance": tolerance, "ensemble_members": 1 + len(members),
+               "median_cosine_error": float(np.median(error)), "mean_cosine_error": float(error.mean()),
+               **{name: c.record() for name, c in calibrations.items()}}
     out_dir.mkdir(parents=True, exist_ok=True)
     write_csv(table, out_dir / "uncertainty.csv")
     fig, ax = plt.subplots(figsize=(6, 4.2))
-    for name in table.columns[1:]:
+    for name, calibration in calibrations.items():
         curve = risk_coverage(table[name].to_numpy(), error)
-        ax.plot(curve.coverage, curve.risk, label=f"{name} (Spearman {summary['spearman'][name]:.2f})")
+        line, = ax.plot(curve.coverage, curve.risk, label=f"{name} (Spearman {calibration.spearman:.2f})")
+        if np.isfinite(calibration.threshold):
+            ax.axvline(1 - calibration.validation_fallback, color=line.get_color(), linewidth=0.8, linestyle=":",
+                       label=f"{name}'s threshold ({100 * calibration.validation_fallback:.0f} % fall back)")
     oracle = risk_coverage(error, error)
     ax.plot(oracle.coverage, oracle.risk, ":", color="grey", label="oracle (sorted by the error)")
     ax.axhline(error.mean(), color="black", linewidth=0.8, linestyle="--", label="no fallback")
-    if np.isfinite(calibration.threshold):
-        ax.axvline(1 - summary["validation_fallback"], color="tab:red", linewidth=0.8,
-                   label=f"hybrid's threshold ({100 * summary['validation_fallback']:.0f} % fall back)")
     ax.set_xlabel("coverage: share of the validation views kept (least uncertain first)")
     ax.set_ylabel("mean cosine error of the kept views")
     ax.grid(alpha=0.3)

@@ -3,9 +3,9 @@
 # validation quantile q = 0.75, 0.80, ..., 0.95 above which the mean cosine error of the gradient
 # reaches error_tolerance; mts.pipeline.uncertainty), the step is the 3DMTS array's instead.
 _target_: mts.pipeline.methods.hybrid_method
-prepare: mts.pipeline.uncertainty.calibrate_for   # fits and calibrates once, before any trial
+prepare: mts.pipeline.uncertainty.laplace_for   # fits and calibrates once, before any trial
 name: hybrid
-label: Hybrid (CNN, array when unsure)
+label: Hybrid (Laplace)
 grad_window: 3
 checkpoint: null          # the Deep-3DMTS network: null = evaluation.checkpoint, else the recipe
 recipe: run
