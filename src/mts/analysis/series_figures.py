@@ -129,12 +129,16 @@ def fig5_series2(run_dir: Path, names: RunMethodNames) -> list[Path]:
     compared = ", ".join(names.labels[m] for m in names.compared)
     ax3d.set_title(f"{compared} trajectories; {reference} end points as circles; fruit red")
     styles = _styles(names)
+    single = len(names.compared) == 1  # the paper's figure: a legend entry per trial
     for colour, trial in zip(colours, trial_ids):
         for method in names.compared:
             path = _path(trajectories, trial, method)
-            label = f"trial {trial}" if len(names.compared) == 1 else f"trial {trial} {names.labels[method]}"
-            ax_size.plot(path.step, 100 * path.fruit_size, linestyle=styles[method], color=colour, label=label)
-    _label_size_axes(ax_size, f"Fruit size over the {compared} trajectories", ncol=4)
+            ax_size.plot(path.step, 100 * path.fruit_size, linestyle=styles[method], color=colour,
+                         label=f"trial {trial}" if single else None)
+    if not single:  # several methods: a legend entry per method (its line style); colours are trials
+        for method in names.compared:
+            ax_size.plot([], [], linestyle=styles[method], color="black", label=names.labels[method])
+    _label_size_axes(ax_size, f"Fruit size over the {compared} trajectories", ncol=4 if single else 1)
     fig.suptitle("Fig. 5: Series 2 (random start offsets)")
     return save_figure(fig, run_dir, "fig5_series2")
 
