@@ -41,7 +41,7 @@ def test_the_default_methods_are_the_papers_pair_from_their_files():
 
 @pytest.mark.parametrize("overrides, fragment", [
     (["evaluation.methods=[3dmts,nope]"], "no such method file method/nope.yaml; available: 3dmts, 3dmts_noise_floor, "
-                                          "centroid_approach, deep_3dmts, deep_3dmts_full, hybrid, hybrid_ensemble, misspelt, untrained"),
+                                          "centroid_approach, deep_3dmts, deep_3dmts_full, hybrid, hybrid_laplace, misspelt, untrained"),
     (["evaluation.methods=[deep_3dmts,deep_3dmts]"], "deep_3dmts twice"),
     (["evaluation.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid"),
     (["evaluation.methods=[3dmts,untrained]"], "needs a checkpoint or a recipe"),
@@ -218,3 +218,28 @@ def test_the_series_figures_draw_a_trace_per_method(tmp_path):
     pd.DataFrame(paths).to_csv(tmp_path / "trajectories.csv", index=False)
     for drawn in (fig5_series2(tmp_path, names), fig6_variation(tmp_path, names)):
         assert all(p.stat().st_size > 0 for p in drawn)
+
+
+def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_dataset):
+    """laplace_for fits on the network's training split; ensemble_for trains the recipe at its
+    ensemble seeds (cached models) first; each records its threshold and rank correlation, and
+    each built hybrid reports per step whether it fell back."""
+    from mts.control.episode import run_episode
+    from mts.pipeline.methods import prepared_record, run_methods
+    from mts.sim.scene import Scene, draw_layout
+
+    cache = _tiny_cache(tmp_path, tiny_dataset)
+    cfg = compose_config([*TINY_DATA, *TINY_TRAIN, f"paths.cache_dir={cache}", "controller.max_steps=8",
+                          "evaluation.methods=[3dmts,hybrid_laplace,hybrid]"])
+    run = run_methods(cfg, {})
+    assert len(list((cache / "models").glob("[!.]*"))) == 3  # the network, and the recipe at seeds 1 and 2
+    for name in ("hybrid_laplace", "hybrid"):
+        record = prepared_record(run.prepared[name])
+        assert -1 <= record["spearman"] <= 1 and 0 <= record["validation_fallback"] <= 0.25
+        assert record["quantile"] in (None, 0.75, 0.8, 0.85, 0.9, 0.95)
+    _, laplace, ensemble = run.build(cfg, "cpu")
+    with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, 5)) as scene:
+        for method in (laplace, ensemble):
+            result = run_episode(scene.render, method, scene.layout.start, cfg.controller, cfg.camera)
+            assert all(r.extras["fell_back"] in (0.0, 1.0) for r in result.records)
+            assert result.renders == [9 if r.extras["fell_back"] else 1 for r in result.records]

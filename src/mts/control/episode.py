@@ -92,7 +92,6 @@ def observe_at(render: Render, source: GradientSource, pose: Pose, step: int, co
     rendering, observing and updating, and the number of renders."""
     views = Views(render, pose)
     images = views(source.offsets)
-    t1 = time.perf_counter()
     obs = source.observe(images, views)
     t2 = time.perf_counter()
     rotation = obs.rotation if obs.rotation is not None else centring_rotation(
