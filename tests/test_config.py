@@ -48,8 +48,12 @@ def test_in_process_validation_names_the_key():
 
 
 def test_every_experiment_file_composes_and_validates():
+    from mts.config.files import CONF_DIR
+    from mts.config.methods import load_methods
+
     for path in sorted((REPO / "conf" / "experiment").glob("*.yaml")):
-        compose_config([f"+experiment={path.stem}"])
+        cfg = compose_config([f"+experiment={path.stem}"])
+        load_methods(cfg, [CONF_DIR])  # and its method files exist and are well formed
 
 
 def test_ci_runs_the_readme_test_command():
