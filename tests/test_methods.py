@@ -99,7 +99,7 @@ def test_a_users_method_from_its_config_dir_runs_beside_the_papers_pair(tmp_path
     approach = trials[trials.method == "centroid_approach"]
     assert (approach.final_size > 3 * approach.start_size).all()
     compared = pd.read_csv(out / "table3_methods.csv")
-    assert compared.method.tolist() == ["deep_3dmts", "centroid_approach"]
+    assert compared.method.tolist() == ["3dmts", "deep_3dmts", "centroid_approach"]  # the reference first here
     assert "Centroid approach against 3DMTS" in (out / "table3.md").read_text()
     recorded = yaml.safe_load((out / "methods.yaml").read_text())
     assert recorded["reference"] == "3dmts"
