@@ -235,7 +235,8 @@ def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_da
     assert len(list((cache / "models").glob("[!.]*"))) == 3  # the network, and the recipe at seeds 1 and 2
     for name in ("hybrid_laplace", "hybrid"):
         record = prepared_record(run.prepared[name])
-        assert -1 <= record["spearman"] <= 1 and 0 <= record["validation_fallback"] <= 0.25
+        # at most the views above the 0.75-quantile: a quarter, give or take one view
+        assert -1 <= record["spearman"] <= 1 and 0 <= record["validation_fallback"] <= 0.26
         assert record["quantile"] in (None, 0.75, 0.8, 0.85, 0.9, 0.95)
     _, laplace, ensemble = run.build(cfg, "cpu")
     with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, 5)) as scene:
