@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from omegaconf import OmegaConf
 
 from conftest import TINY_DATA, TINY_TRAIN, compose_config
 from mts.config.checks import ConfigError
@@ -229,7 +230,7 @@ def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_da
     from mts.sim.scene import Scene, draw_layout
 
     cache = _tiny_cache(tmp_path, tiny_dataset)
-    cfg = compose_config([*TINY_DATA, *TINY_TRAIN, f"paths.cache_dir={cache}", "controller.max_steps=8",
+    cfg = compose_config([*TINY_DATA, *TINY_TRAIN, f"paths.cache_dir={cache}",
                           "evaluation.methods=[3dmts,hybrid_laplace,hybrid]"])
     run = run_methods(cfg, {})
     assert len(list((cache / "models").glob("[!.]*"))) == 3  # the network, and the recipe at seeds 1 and 2
@@ -239,8 +240,10 @@ def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_da
         assert -1 <= record["spearman"] <= 1 and 0 <= record["validation_fallback"] <= 0.26
         assert record["quantile"] in (None, 0.75, 0.8, 0.85, 0.9, 0.95)
     _, laplace, ensemble = run.build(cfg, "cpu")
+    # short episodes: the step limit is the episode's alone (the data servo's enters the dataset key)
+    controller = OmegaConf.merge(cfg.controller, {"max_steps": 8})
     with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, 5)) as scene:
         for method in (laplace, ensemble):
-            result = run_episode(scene.render, method, scene.layout.start, cfg.controller, cfg.camera)
+            result = run_episode(scene.render, method, scene.layout.start, controller, cfg.camera)
             assert all(r.extras["fell_back"] in (0.0, 1.0) for r in result.records)
             assert result.renders == [9 if r.extras["fell_back"] else 1 for r in result.records]

@@ -22,20 +22,20 @@ import pandas as pd
 from mts.config.schema import RootConfig
 from mts.core.files import write_csv, write_text
 from mts.config.methods import methods_record
-from mts.pipeline.evaluation import evaluate_trials, evaluation_config, forbidden_seeds, resolve_device
+from mts.pipeline.evaluation import (checkpoint_run_configs, evaluate_trials, evaluation_config, forbidden_seeds,
+                                    resolve_device)
 from mts.pipeline.methods import RunMethods, prepared_record, run_methods
 
 log = logging.getLogger(__name__)
 
 
 def run_series(cfg: RootConfig, out_dir: Path) -> float:
-    from mts.models.checkpoint import load_regressor
-
     stages: dict = {}
     methods = run_methods(cfg, stages)
     device = resolve_device(cfg.evaluation.device)
     built = methods.build(cfg, device)  # a factory that fails, fails here, before any trial
-    forbidden = forbidden_seeds(methods.checkpoints, Path(cfg.paths.cache_dir))
+    run_configs = checkpoint_run_configs(methods.checkpoints)
+    forbidden = forbidden_seeds(run_configs, Path(cfg.paths.cache_dir))
 
     log.info("stage evaluate: %s, %d trials from seed %d, start offset %s m, methods %s", cfg.evaluation.series,
              cfg.trials.n_trials, cfg.trials.seed, list(cfg.evaluation.start_offset),
@@ -53,7 +53,7 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     write_text(methods_record(methods.specs, methods.reference), out_dir / "methods.yaml")
     models = {}
     for name, checkpoint in methods.checkpoints.items():
-        run_config = load_regressor(checkpoint)[1]
+        run_config = run_configs[name]
         models[name] = {"checkpoint": str(checkpoint.resolve()), "pretrained": run_config["pretrained"],
                         "precision": run_config["precision"]}
     settings = {"series": cfg.evaluation.series, "methods": [{"name": s.name, "label": s.label} for s in methods.specs],

@@ -22,7 +22,7 @@ from mts.config.schema import RootConfig
 from mts.config.methods import methods_record
 from mts.core.files import write_csv, write_text
 from mts.core.resources import open_fds, resident_mb
-from mts.pipeline.evaluation import evaluation_config, forbidden_seeds, resolve_device
+from mts.pipeline.evaluation import checkpoint_run_configs, evaluation_config, forbidden_seeds, resolve_device
 from mts.pipeline.methods import run_methods
 from mts.pipeline.records import run_trial
 from mts.sim.scenarios import eligible_trials
@@ -49,7 +49,7 @@ def episode_row(episode: int, record) -> dict:
 
 def run_soak(cfg: RootConfig, out_dir: Path) -> float:
     run = run_methods(cfg, {})
-    forbidden = forbidden_seeds(run.checkpoints, Path(cfg.paths.cache_dir))
+    forbidden = forbidden_seeds(checkpoint_run_configs(run.checkpoints), Path(cfg.paths.cache_dir))
     cfg = evaluation_config(cfg)
     methods = run.build(cfg, resolve_device(cfg.evaluation.device))
     write_text(methods_record(run.specs, run.reference), out_dir / "methods.yaml")

@@ -30,11 +30,17 @@ from mts.sim.scenarios import Trial, TrialSpec, eligible_specs, eligible_trials
 log = logging.getLogger(__name__)
 
 
-def forbidden_seeds(checkpoints: dict[str, Path], cache_dir: Path) -> set[int]:
-    """Scene seeds that any learned method of the run was trained on."""
+def checkpoint_run_configs(checkpoints: dict[str, Path]) -> dict[str, dict]:
+    """Each learned method's training-time run config, every distinct checkpoint read once."""
     from mts.models.checkpoint import load_regressor
 
-    return set().union(*(training_seeds(load_regressor(path)[1], cache_dir) for path in checkpoints.values()))
+    by_path = {path: load_regressor(path)[1] for path in dict.fromkeys(checkpoints.values())}
+    return {name: by_path[path] for name, path in checkpoints.items()}
+
+
+def forbidden_seeds(run_configs: dict[str, dict], cache_dir: Path) -> set[int]:
+    """Scene seeds that any learned method of the run was trained on (from their run configs)."""
+    return set().union(*(training_seeds(run_config, cache_dir) for run_config in run_configs.values()))
 
 
 def training_seeds(run_config: dict, cache_dir: Path) -> set[int]:

@@ -125,25 +125,34 @@ def spearman(a: np.ndarray, b: np.ndarray) -> float:
     return float(pd.Series(a).corr(pd.Series(b), method="spearman"))
 
 
-def calibrate(checkpoint: Path, dataset_dir: Path, tolerance: float, prior: float = 1.0) -> Calibration:
+def laplace_calibration(train_features: np.ndarray, val_features: np.ndarray, error: np.ndarray, tolerance: float,
+                        prior: float = 1.0) -> LaplaceCalibration:
     from mts.models.laplace import fit_last_layer_laplace
 
-    _, train_features, _ = split_outputs(checkpoint, dataset_dir, "train")
     laplace = fit_last_layer_laplace(train_features, prior)
-    grads, features, true = split_outputs(checkpoint, dataset_dir, "val")
-    uncertainty, error = laplace.uncertainty(features), cosine_error(grads, true)
+    uncertainty = laplace.uncertainty(val_features)
     threshold, quantile = threshold_by_rule(uncertainty, error, tolerance)
     return LaplaceCalibration(threshold, quantile, spearman(uncertainty, error), float((uncertainty > threshold).mean()),
                               laplace)
 
 
-def calibrate_ensemble(checkpoint: Path, members: list[Path], dataset_dir: Path, tolerance: float) -> Calibration:
-    grads, _, true = split_outputs(checkpoint, dataset_dir, "val")
-    spread = ensemble_spread([grads, *(split_outputs(m, dataset_dir, "val")[0] for m in members)])
-    error = cosine_error(grads, true)
+def ensemble_calibration(spread: np.ndarray, error: np.ndarray, tolerance: float,
+                         members: list[Path]) -> EnsembleCalibration:
     threshold, quantile = threshold_by_rule(spread, error, tolerance)
     return EnsembleCalibration(threshold, quantile, spearman(spread, error), float((spread > threshold).mean()),
                                tuple(str(m) for m in members))
+
+
+def calibrate(checkpoint: Path, dataset_dir: Path, tolerance: float, prior: float = 1.0) -> Calibration:
+    _, train_features, _ = split_outputs(checkpoint, dataset_dir, "train")
+    grads, features, true = split_outputs(checkpoint, dataset_dir, "val")
+    return laplace_calibration(train_features, features, cosine_error(grads, true), tolerance, prior)
+
+
+def calibrate_ensemble(checkpoint: Path, members: list[Path], dataset_dir: Path, tolerance: float) -> Calibration:
+    grads, _, true = split_outputs(checkpoint, dataset_dir, "val")
+    spread = ensemble_spread([grads, *(split_outputs(m, dataset_dir, "val")[0] for m in members)])
+    return ensemble_calibration(spread, cosine_error(grads, true), tolerance, members)
 
 
 def _trained_on(cfg, spec, checkpoint: Path) -> Path:
@@ -204,14 +213,14 @@ def run_study(out_dir: Path, checkpoint: Path, members: list[Path], tolerance: f
     dataset_dir = checkpoint.parents[3] / "datasets" / run_config["dataset_fingerprint"]
     if not (dataset_dir / "samples.csv").is_file():
         raise UserError(f"{checkpoint}: its dataset {dataset_dir} is not in the cache beside it")
-    grads, features, true = split_outputs(checkpoint, dataset_dir, "val")
+    grads, features, true = split_outputs(checkpoint, dataset_dir, "val")  # every split's forward once
     error = cosine_error(grads, true)
-    laplace = calibrate(checkpoint, dataset_dir, tolerance)
+    laplace = laplace_calibration(split_outputs(checkpoint, dataset_dir, "train")[1], features, error, tolerance)
     table = pd.DataFrame({"cosine_error": error, "laplace": laplace.laplace.uncertainty(features)})
     calibrations = {"laplace": laplace}
     if members:
-        calibrations["ensemble"] = calibrate_ensemble(checkpoint, members, dataset_dir, tolerance)
         table["ensemble"] = ensemble_spread([grads, *(split_outputs(m, dataset_dir, "val")[0] for m in members)])
+        calibrations["ensemble"] = ensemble_calibration(table.ensemble.to_numpy(), error, tolerance, members)
     summary = {"views": int(len(table)), "tolerance": tolerance, "ensemble_members": 1 + len(members),
                "median_cosine_error": float(np.median(error)), "mean_cosine_error": float(error.mean()),
                **{name: c.record() for name, c in calibrations.items()}}
