@@ -26,6 +26,11 @@ CONFIG = [  # (overrides, key the message names); all exit with status 2
     (["+train.optimiser=adam"], "train.optimiser"),
     (["scene.fruit.width=0"], "scene.fruit.width"),  # out of range, group by group
     (["scene.leaf.vertical_offset=[0.06,-0.06]"], "scene.leaf.vertical_offset"),
+    (["scene._target_=mts.sim.nope.Scene"], "scene._target_"),  # scene classes
+    (["scene=greenhouse", "scene.leaves=[]"], "scene.leaves"),  # the greenhouse's lists and ranges
+    (["scene=greenhouse", "scene.neighbours.distance=[0.02,0.18]"], "scene.neighbours.distance"),  # inside the target
+    (["scene=greenhouse", "scene.light.diffuse=[0.2,1.5]"], "scene.light.diffuse"),
+    (["scene=greenhouse", "scene.leaf_count=[12,6]"], "scene.leaf_count"),
     (["camera.image_size=16"], "camera.image_size"),
     (["camera.far=0.001"], "camera.far"),  # contradicts camera.near
     (["camera.layout=ring"], "camera.layout"),

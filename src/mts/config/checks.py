@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import math
 import os
 from pathlib import Path
@@ -52,3 +53,18 @@ def creatable_dir(path: Path) -> bool:
     while not path.exists():
         path = path.parent
     return path.is_dir() and os.access(path, os.W_OK | os.X_OK)
+
+
+def locate(path: str) -> Any:
+    """The object a dotted path names (module.attribute), imported."""
+    module, _, attribute = path.rpartition(".")
+    return getattr(importlib.import_module(module), attribute)
+
+
+def importable(path: Any, key: str) -> Any:
+    """`locate(path)`, or a one-line ConfigError naming the key (a user's module may raise anything)."""
+    try:
+        return locate(path)
+    except Exception as err:  # noqa: BLE001 - whatever importing a user's module raises
+        reason = " ".join(str(err).split()) or type(err).__name__
+        raise ConfigError(f"{key}={path!r} is invalid: cannot import it ({type(err).__name__}: {reason[:200]})") from None

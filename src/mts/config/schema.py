@@ -21,14 +21,14 @@ from omegaconf.errors import OmegaConfBaseException
 from mts.config.checks import ConfigError, require
 from mts.config.learning import (BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig, PathsConfig,
                                  SoakConfig, TrainConfig)
-from mts.config.world import (CameraConfig, ControllerConfig, RendererConfig, SceneConfig, SegmentationConfig,
-                              TrialsConfig)
+from mts.config.world import (CameraConfig, ControllerConfig, RendererConfig, SceneBase, SceneConfig,
+                              SegmentationConfig, TrialsConfig, typed_scene)
 
 __all__ = ["ConfigError", "RootConfig", "validate_config", "CameraConfig", "ControllerConfig", "RendererConfig",
-           "SceneConfig", "SegmentationConfig", "TrialsConfig", "BenchConfig", "DatasetConfig",
+           "SceneBase", "SceneConfig", "SegmentationConfig", "TrialsConfig", "BenchConfig", "DatasetConfig",
            "EvaluationConfig", "ModelConfig", "PathsConfig", "SoakConfig", "TrainConfig"]
 
-TASKS = ("baseline", "datagen", "finetune", "series", "paper", "bench", "soak")
+TASKS = ("baseline", "datagen", "finetune", "series", "paper", "bench", "soak", "preview")
 
 
 def _targets(nodes: dict[str, Any], key: str) -> None:
@@ -41,7 +41,7 @@ def _targets(nodes: dict[str, Any], key: str) -> None:
 @dataclass
 class RootConfig:
     task: str
-    scene: SceneConfig
+    scene: Any  # a `_target_` node, built as its scene class by validate_config (typed_scene)
     camera: CameraConfig
     renderer: RendererConfig
     segmentation: SegmentationConfig
@@ -89,6 +89,7 @@ def validate_config(cfg: DictConfig | dict) -> RootConfig:
     try:
         merged = OmegaConf.merge(OmegaConf.structured(RootConfig), raw)
         root: RootConfig = OmegaConf.to_object(merged)  # type: ignore[assignment]
+        root.scene = typed_scene(root.scene)
     except OmegaConfBaseException as err:
         key = getattr(err, "full_key", None) or "config"
         message = str(getattr(err, "msg", err)).splitlines()[0]

@@ -5,8 +5,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
-from mts.config.checks import interval, positive, require, unit_interval, vector
+from omegaconf import OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from mts.config.checks import ConfigError, importable, interval, positive, require, unit_interval, vector
 
 
 @dataclass
@@ -53,18 +57,46 @@ class LeafConfig:
 
 
 @dataclass
-class SceneConfig:
-    fruit: FruitConfig
-    leaf: LeafConfig
+class SceneBase:
+    """What every scene file holds. `_target_` names the scene's class: a dataclass of these
+    fields and its own, with `check(key)` and `draw(seed)` (mts.sim.scene, "the scene protocol")."""
+
+    _target_: str
     start_position: list[float]
     # Uniform offset added to each start coordinate (paper Series 2 uses [-0.05, 0.05]).
     start_offset: list[float]
 
     def check(self, key: str) -> None:
-        self.fruit.check(f"{key}.fruit")
-        self.leaf.check(f"{key}.leaf")
         vector(self.start_position, f"{key}.start_position")
         interval(self.start_offset, f"{key}.start_offset")
+
+
+@dataclass
+class SceneConfig(SceneBase):
+    """The scene of paper Table 1: one fruit and one leaf in a white world."""
+
+    fruit: FruitConfig
+    leaf: LeafConfig
+
+    def check(self, key: str) -> None:
+        self.fruit.check(f"{key}.fruit")
+        self.leaf.check(f"{key}.leaf")
+        super().check(key)
+
+
+def typed_scene(node: Any) -> SceneBase:
+    """The scene node built as the dataclass its `_target_` names, every key type-checked."""
+    require(isinstance(node, dict) and isinstance(node.get("_target_"), str), "scene", node,
+            "must name its class in _target_")
+    cls = importable(node["_target_"], "scene._target_")
+    require(isinstance(cls, type) and issubclass(cls, SceneBase) and hasattr(cls, "draw"), "scene._target_",
+            node["_target_"], "must name a scene class (a SceneBase dataclass with draw(seed))")
+    try:
+        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(cls), node))  # type: ignore[return-value]
+    except OmegaConfBaseException as err:
+        key = getattr(err, "full_key", None) or ""
+        raise ConfigError(f"scene.{key}: {str(getattr(err, 'msg', err)).splitlines()[0]}".replace("scene.:", "scene:")) \
+            from None
 
 
 # The 3DMTS array layouts (their cameras: mts.geometry.ARRAY_LAYOUT_CAMERAS).

@@ -19,6 +19,7 @@ RUNNERS = {  # task -> (module, function(RootConfig, out_dir) -> float)
     "finetune": ("mts.experiments.finetune", "run_finetune"),
     "series": ("mts.experiments.series", "run_series"),
     "soak": ("mts.experiments.soak", "run_soak"),
+    "preview": ("mts.pipeline.scene_preview", "run_preview"),
 }
 
 

@@ -4,14 +4,13 @@ any trial), the Deep-3DMTS factory, and the methods built for one process."""
 from __future__ import annotations
 
 import logging
-import importlib
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 
-from mts.config.checks import ConfigError
+from mts.config.checks import importable, locate
 from mts.config.methods import MethodSpec, load_methods, running_search_path
 from mts.config.schema import RootConfig
 from mts.control.episode import Method
@@ -84,19 +83,8 @@ def resolve_checkpoint(cfg: RootConfig, spec: MethodSpec, stages: dict) -> Path:
     return model_dir / "checkpoints" / "best.ckpt"
 
 
-def locate(path: str):
-    """The object a dotted path names (module.attribute), imported."""
-    module, _, attribute = path.rpartition(".")
-    return getattr(importlib.import_module(module), attribute)
-
-
 def _importable(spec: MethodSpec, key: str) -> None:
-    try:
-        locate(spec.node[key])
-    except Exception as err:  # noqa: BLE001 - whatever importing a user's module raises
-        reason = " ".join(str(err).split()) or type(err).__name__
-        raise ConfigError(f"method.{spec.name}.{key}={spec.node[key]!r} is invalid: cannot import it "
-                          f"({type(err).__name__}: {reason[:200]})") from None
+    importable(spec.node[key], f"method.{spec.name}.{key}")
 
 
 def prepared_record(value: Any) -> Any:

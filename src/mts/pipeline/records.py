@@ -73,7 +73,6 @@ def trial_row(trial: Trial, result: EpisodeResult, final_occlusion: float) -> di
     """One row of trials.csv (sizes as fractions of the image)."""
     scene = trial.scene
     first, last = result.records[0], result.records[-1]
-    fruit = scene.cfg.fruit.position
     return {
         "trial": trial.index,
         "scene_seed": scene.layout.seed,
@@ -86,9 +85,7 @@ def trial_row(trial: Trial, result: EpisodeResult, final_occlusion: float) -> di
         "final_occlusion": final_occlusion,
         "start_x": first.pose.position[0], "start_y": first.pose.position[1], "start_z": first.pose.position[2],
         "final_x": last.pose.position[0], "final_y": last.pose.position[1], "final_z": last.pose.position[2],
-        "leaf_x": scene.layout.leaf_position[0], "leaf_y": scene.layout.leaf_position[1],
-        "leaf_z": scene.layout.leaf_position[2], "leaf_angle": scene.layout.leaf_angle,
-        "fruit_x": fruit[0], "fruit_y": fruit[1], "fruit_z": fruit[2],
+        **scene.layout.columns,  # every leaf's and fruit's pose, as the scene names them
     }
 
 

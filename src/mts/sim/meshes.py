@@ -41,13 +41,25 @@ def vertex_normals(vertices: np.ndarray, indices: np.ndarray) -> np.ndarray:
     return np.where(length > 1e-12, normals / np.maximum(length, 1e-12), [0.0, 0.0, 1.0])
 
 
-def obj_text(vertices: np.ndarray, indices: np.ndarray) -> str:
-    """The mesh as Wavefront OBJ text with normals (fixed formatting: same mesh, same bytes)."""
+def obj_text(vertices: np.ndarray, indices: np.ndarray, uv: np.ndarray | None = None) -> str:
+    """The mesh as Wavefront OBJ text with normals, and texture coordinates if given (fixed
+    formatting: same mesh, same bytes)."""
     normals = vertex_normals(vertices, indices)
     lines = [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in vertices]
+    if uv is not None:
+        lines += [f"vt {u:.6f} {v:.6f}" for u, v in uv]
     lines += [f"vn {x:.6f} {y:.6f} {z:.6f}" for x, y, z in normals]
-    lines += [f"f {a}//{a} {b}//{b} {c}//{c}" for a, b, c in indices.reshape(-1, 3) + 1]
+    face = "{0}/{0}/{0}" if uv is not None else "{0}//{0}"
+    lines += [" ".join(["f", *(face.format(i) for i in tri)]) for tri in indices.reshape(-1, 3) + 1]
     return "\n".join(lines) + "\n"
+
+
+def panel(width: float, height: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A flat rectangle in the local x-y plane facing +z, centred at the origin, with its uv."""
+    verts = np.array([[-0.5 * width, -0.5 * height, 0.0], [0.5 * width, -0.5 * height, 0.0],
+                      [0.5 * width, 0.5 * height, 0.0], [-0.5 * width, 0.5 * height, 0.0]])
+    uv = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    return verts, np.array([0, 1, 2, 0, 2, 3], dtype=np.int32), uv
 
 
 def sweet_pepper(width: float, height: float, lobes: int, lobe_depth: float,

@@ -1,58 +1,52 @@
-"""The simulated scene: a sweet pepper behind a randomly placed leaf, rendered by pybullet.
+"""The simulated scene of one seed, rendered by pybullet.
 
-The camera images come from one world that does nothing else. Ground truth ("how many fruit
-pixels at this pose, with and without the leaf") comes from two worlds of its own, one with the
-leaf and one without, so that no observation depends on a ground-truth query and no leaf is
-ever moved. All randomness comes from the scene seed through an explicit numpy Generator.
+The scene protocol: `scene._target_` names a dataclass (a `SceneBase` with its own keys and
+`check(key)`) whose `draw(seed)` returns the `SceneLayout`: everything random about that scene,
+drawn from the seed through an explicit numpy Generator, as the bodies to build, the light and
+the start pose. A user's crop is a YAML file and such a class; nothing in `mts` lists scenes.
+
+The camera images come from one world that does nothing else. Ground truth ("how many target
+pixels at this pose, with and without the occluders") comes from two worlds of its own, so that
+no observation depends on a ground-truth query and no body is ever moved.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from mts.config.schema import CameraConfig, RendererConfig, SceneConfig
-from mts.geometry import Pose, look_along
-from mts.sim.world import World
+from mts.config.schema import CameraConfig, RendererConfig, SceneBase
+from mts.geometry import Pose
+from mts.sim.world import Body, World
 
 
 @dataclass(frozen=True)
 class SceneLayout:
-    """Everything random about one scene, drawn from its seed."""
+    """One drawn scene: its bodies (in creation order), light and start pose."""
 
     seed: int
-    leaf_position: np.ndarray
-    leaf_angle: float  # rotation of the blade about the world x axis (the viewing axis), rad
     start: Pose
+    bodies: tuple[Body, ...]
+    # The trial table's columns for this scene: every leaf's and fruit's pose, as the scene names them.
+    columns: dict[str, float]
+    # Light keys of pybullet's getCameraImage that this scene sets over the renderer's defaults.
+    light: dict[str, Any] = field(default_factory=dict)
 
 
-def draw_layout(cfg: SceneConfig, seed: int) -> SceneLayout:
-    """Draw the leaf pose and the start pose of one scene (paper Table 1 ranges).
-
-    The draw order is fixed and the start offset is always drawn, so a scene seed gives the same
-    leaf whatever the start-offset range (Series 1 and 2 share leaf poses for a seed).
-    """
-    rng = np.random.default_rng(seed)
-    leaf = cfg.leaf
-    dz = rng.uniform(*leaf.vertical_offset)
-    dy = rng.uniform(*leaf.horizontal_offset)
-    angle = rng.uniform(*leaf.angle_offset)
-    start_delta = rng.uniform(cfg.start_offset[0], cfg.start_offset[1], size=3)
-    leaf_position = np.asarray(leaf.reference_position, dtype=float) + np.array([0.0, dy, dz])
-    start = Pose(rotation=look_along(np.array([1.0, 0.0, 0.0])),
-                 position=np.asarray(cfg.start_position, dtype=float) + start_delta)
-    return SceneLayout(seed=seed, leaf_position=leaf_position, leaf_angle=float(angle), start=start)
+def draw_layout(cfg: SceneBase, seed: int) -> SceneLayout:
+    """The layout the scene's class draws from a seed."""
+    return cfg.draw(seed)  # type: ignore[attr-defined]
 
 
 class Scene:
     """The observation world of one layout, and its ground-truth worlds (built when first asked)."""
 
-    def __init__(self, scene: SceneConfig, camera: CameraConfig, renderer: RendererConfig,
+    def __init__(self, scene: SceneBase, camera: CameraConfig, renderer: RendererConfig,
                  layout: SceneLayout) -> None:
         self.cfg, self.camera, self.layout = scene, camera, layout
-        self._make = lambda with_leaf: World(scene, camera, renderer, layout.leaf_position, layout.leaf_angle,
-                                             with_leaf)
+        self._make = lambda with_occluders: World(camera, renderer, layout.bodies, layout.light, with_occluders)
         self._observed = self._make(True)
         self._truth: dict[bool, World] = {}
 
@@ -60,23 +54,24 @@ class Scene:
         """RGB image (H, W, 3) uint8 seen from a camera pose."""
         return self._observed.capture(pose, with_mask=False)[0]
 
-    def _truth_world(self, with_leaf: bool) -> World:
-        if with_leaf not in self._truth:
-            self._truth[with_leaf] = self._make(with_leaf)
-        return self._truth[with_leaf]
+    def _truth_world(self, with_occluders: bool) -> World:
+        if with_occluders not in self._truth:
+            self._truth[with_occluders] = self._make(with_occluders)
+        return self._truth[with_occluders]
 
     def render_with_mask(self, pose: Pose, with_leaf: bool = True) -> tuple[np.ndarray, np.ndarray]:
-        """RGB image and the simulator's fruit mask (bool), from a ground-truth world."""
+        """RGB image and the simulator's mask of the target fruit (bool), from a ground-truth
+        world with its occluders (`with_leaf`) or without them."""
         world = self._truth_world(with_leaf)
         rgb, seg = world.capture(pose, with_mask=True)
-        return rgb, seg == world.fruit_id
+        return rgb, seg == world.target_id
 
     def fruit_pixels(self, pose: Pose, with_leaf: bool = True) -> int:
-        """Ground-truth count of fruit pixels, with the leaf in place or without it."""
+        """Ground-truth count of target pixels, with the occluders in place or without them."""
         return int(self.render_with_mask(pose, with_leaf)[1].sum())
 
     def occlusion(self, pose: Pose) -> float:
-        """1 - visible / unoccluded fruit pixels at this pose (1.0 if the fruit is out of view)."""
+        """1 - visible / unoccluded target pixels at this pose (1.0 if the target is out of view)."""
         unoccluded = self.fruit_pixels(pose, with_leaf=False)
         if unoccluded == 0:
             return 1.0

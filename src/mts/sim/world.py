@@ -1,4 +1,4 @@
-"""One pybullet world of the scene: the fruit with its stem (and stalk), and the leaf if asked.
+"""One pybullet world of a scene: its bodies, with the occluders or without them.
 
 Every world owns its own `BulletClient` in DIRECT mode (never the global pybullet client), so
 several worlds live side by side without sharing state. Meshes are generated from config values
@@ -15,18 +15,16 @@ import os
 import pkgutil
 import sys
 import tempfile
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from mts.config.schema import CameraConfig, RendererConfig, SceneConfig
-from mts.core.files import write_text
-from mts.geometry import Pose, matrix_to_quaternion_xyzw, rotvec_to_matrix
+from mts.config.schema import CameraConfig, RendererConfig
+from mts.core.files import write_bytes, write_text
+from mts.geometry import Pose, matrix_to_quaternion_xyzw
 from mts.sim import meshes
-
-# The blade's local frame (length x, width y, normal z) mapped to world (y, z, x): the leaf faces
-# the camera, which looks along world +x; the random angle then turns it about world x.
-_LEAF_BASE = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
 @contextlib.contextmanager
@@ -59,35 +57,75 @@ def live_clients() -> int:
     return sum(pb.isConnected(physicsClientId=i) for i in range(_MAX_CLIENTS))
 
 
-def mesh_file(vertices: np.ndarray, indices: np.ndarray) -> Path:
-    """The mesh as an OBJ file named by its content, written once per machine."""
-    text = meshes.obj_text(vertices, indices)
+def _shared_folder() -> Path:
     folder = Path(tempfile.gettempdir()) / f"mts-meshes-{os.getuid()}"
-    path = folder / f"{hashlib.sha1(text.encode()).hexdigest()[:16]}.obj"
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def mesh_file(vertices: np.ndarray, indices: np.ndarray, uv: np.ndarray | None = None) -> Path:
+    """The mesh as an OBJ file named by its content, written once per machine."""
+    text = meshes.obj_text(vertices, indices, uv)
+    path = _shared_folder() / f"{hashlib.sha1(text.encode()).hexdigest()[:16]}.obj"
     if not path.exists():
-        folder.mkdir(parents=True, exist_ok=True)
         write_text(text, path)
     return path
 
 
-class World:
-    """A pybullet world holding the scene's plant, with or without the occluding leaf."""
+TARGET, PLANT, OCCLUDER = "target", "plant", "occluder"
 
-    def __init__(self, scene: SceneConfig, camera: CameraConfig, renderer: RendererConfig,
-                 leaf_position: np.ndarray, leaf_angle: float, with_leaf: bool) -> None:
-        self.cfg, self.camera = scene, camera
+
+@dataclass(frozen=True)
+class Body:
+    """One rigid visual body of a scene.
+
+    role: TARGET is the fruit the servo seeks (its pixels are the ground-truth mask; one per
+    scene); OCCLUDER bodies are left out of the world that measures the unoccluded fruit; PLANT
+    bodies are in every world. A texture (RGB uint8) is mapped through the mesh's per-vertex uv.
+    """
+
+    mesh: tuple[np.ndarray, np.ndarray]
+    color: tuple[float, ...]
+    position: np.ndarray
+    rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+    role: str = PLANT
+    uv: np.ndarray | None = None
+    texture: np.ndarray | None = None
+
+
+def texture_file(image: np.ndarray) -> Path:
+    """The RGB image as a PNG named by its content, written once per machine."""
+    import cv2
+
+    ok, png = cv2.imencode(".png", cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+    if not ok:
+        raise RuntimeError("could not encode a texture")
+    data = png.tobytes()
+    path = _shared_folder() / f"{hashlib.sha1(data).hexdigest()[:16]}.png"
+    if not path.exists():
+        write_bytes(data, path)
+    return path
+
+
+class World:
+    """A pybullet world holding a scene's bodies, with its occluders or without them."""
+
+    def __init__(self, camera: CameraConfig, renderer: RendererConfig, bodies: tuple[Body, ...],
+                 light: dict[str, Any] | None, with_occluders: bool) -> None:
+        self.camera = camera
         with _quiet_c_output(1):  # pybullet's C side prints "argv[0]=" on every connect
             self.client = BulletClient(connection_mode=pb.DIRECT)
         self._renderer = self._select_renderer(renderer.backend)
         self._light = dict(lightDirection=list(renderer.light_direction), lightAmbientCoeff=renderer.ambient,
                            lightDiffuseCoeff=renderer.diffuse, lightSpecularCoeff=renderer.specular, shadow=0)
+        self._light.update(light or {})
         self._projection = self.client.computeProjectionMatrixFOV(
             fov=camera.fov_deg, aspect=1.0, nearVal=camera.near, farVal=camera.far)
-        self.fruit_id = self._add_fruit()
-        if with_leaf:
-            rotation = rotvec_to_matrix(np.array([leaf_angle, 0.0, 0.0])) @ _LEAF_BASE
-            leaf = scene.leaf
-            self._body(meshes.leaf_blade(leaf.length, leaf.width, leaf.cup), leaf.color, leaf_position, rotation)
+        self.target_id = -1
+        for body in bodies:  # created in the scene's order: the same bodies, the same ids and pixels
+            if with_occluders or body.role != OCCLUDER:
+                created = self._add(body)
+                self.target_id = created if body.role == TARGET else self.target_id
 
     def _select_renderer(self, backend: str) -> int:
         if backend == "tiny":
@@ -98,27 +136,17 @@ class World:
         self.client.loadPlugin(egl.get_filename(), "_eglRendererPlugin")
         return pb.ER_BULLET_HARDWARE_OPENGL
 
-    def _body(self, mesh: tuple[np.ndarray, np.ndarray], color: list[float],
-              position: np.ndarray, rotation: np.ndarray = np.eye(3)) -> int:
+    def _add(self, body: Body) -> int:
+        mesh = mesh_file(*body.mesh, uv=body.uv)
         shape = self.client.createVisualShape(
-            pb.GEOM_MESH, fileName=str(mesh_file(*mesh)), meshScale=[1.0, 1.0, 1.0], rgbaColor=[*color, 1.0])
-        return self.client.createMultiBody(
-            baseMass=0, baseVisualShapeIndex=shape, basePosition=list(position),
-            baseOrientation=list(matrix_to_quaternion_xyzw(rotation)))
-
-    def _add_fruit(self) -> int:
-        fruit = self.cfg.fruit
-        centre = np.asarray(fruit.position, dtype=float)
-        body = self._body(meshes.sweet_pepper(fruit.width, fruit.height, fruit.lobes, fruit.lobe_depth),
-                          fruit.color, centre)
-        # The stem rises from the dimple on top, bending back towards the plant stalk.
-        stem_base = centre + np.array([0.0, 0.0, 0.36 * fruit.height])
-        self._body(meshes.cylinder(0.006, 0.035), fruit.stem_color, stem_base,
-                   rotvec_to_matrix(np.array([0.0, 0.35, 0.0])))
-        if fruit.stalk:
-            stalk_base = centre + np.array([0.07, 0.0, -0.35])
-            self._body(meshes.cylinder(0.009, 0.8), fruit.stem_color, stalk_base)
-        return body
+            pb.GEOM_MESH, fileName=str(mesh), meshScale=[1.0, 1.0, 1.0], rgbaColor=[*body.color, 1.0])
+        created = self.client.createMultiBody(
+            baseMass=0, baseVisualShapeIndex=shape, basePosition=list(body.position),
+            baseOrientation=list(matrix_to_quaternion_xyzw(body.rotation)))
+        if body.texture is not None:
+            texture = self.client.loadTexture(str(texture_file(body.texture)))
+            self.client.changeVisualShape(created, -1, textureUniqueId=texture)
+        return created
 
     def capture(self, pose: Pose, with_mask: bool) -> tuple[np.ndarray, np.ndarray | None]:
         """RGB (H, W, 3) uint8 from a camera pose, and the body-id mask if asked.

@@ -1,5 +1,6 @@
 # The simulated scene of paper Table 1. Fruit and leaf sizes are not given in the paper; they
 # are calibrated so that start and final fruit sizes land in Table 3's ranges (see README).
+_target_: mts.sim.table1.Table1Scene   # the class that builds the scene (mts.sim.scene, "the scene protocol")
 fruit:
   position: [0.4, 0.6, 0.7]       # m, Table 1
   width: 0.08                     # m, across the shoulders (a sweet pepper of about 8 cm)

@@ -1,0 +1,153 @@
+"""The schema of the greenhouse scene: a procedural sweet-pepper plant whose every range lives in
+conf/scene/greenhouse.yaml (built by mts.sim.greenhouse.GreenhouseScene)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mts.config.checks import interval, positive, require, vector
+from mts.config.world import SceneBase
+
+
+def colour_range(low: list[float], high: list[float], key: str) -> None:
+    vector(low, f"{key}.color_low")
+    vector(high, f"{key}.color_high")
+    require(all(0 <= a <= b <= 1 for a, b in zip(low, high)), f"{key}.color_high", list(high),
+            f"each channel must lie in [{key}.color_low, 1] (color_low {list(low)})")
+
+
+@dataclass
+class FruitKind:
+    width: list[float]  # m, across the shoulders
+    height_ratio: list[float]  # height / width
+    lobes: list[int]  # [low, high], inclusive
+    lobe_depth: list[float]  # relative radial depth of the lobes
+    color_low: list[float]  # RGB in [0, 1]; each channel drawn in [low, high]
+    color_high: list[float]
+    stem_color: list[float]
+
+    def check(self, key: str) -> None:
+        interval(self.width, f"{key}.width", 0.02, 0.2)
+        interval(self.height_ratio, f"{key}.height_ratio", 0.5, 2.0)
+        interval(self.lobes, f"{key}.lobes", 0, 8)
+        interval(self.lobe_depth, f"{key}.lobe_depth", 0.0, 0.49)
+        colour_range(self.color_low, self.color_high, key)
+        vector(self.stem_color, f"{key}.stem_color")
+
+
+@dataclass
+class LeafKind:
+    length: list[float]  # m, blade length
+    width_ratio: list[float]  # blade width / length
+    cup: list[float]  # m, rise of the blade edges above the midrib
+    petiole: list[float]  # m, stalk from the stem to the blade
+    droop: list[float]  # rad below the horizontal, of the petiole and blade
+    color_low: list[float]
+    color_high: list[float]
+
+    def check(self, key: str) -> None:
+        interval(self.length, f"{key}.length", 0.01, 0.5)
+        interval(self.width_ratio, f"{key}.width_ratio", 0.1, 1.5)
+        interval(self.cup, f"{key}.cup", 0.0, 0.05)
+        interval(self.petiole, f"{key}.petiole", 0.0, 0.3)
+        interval(self.droop, f"{key}.droop", -math.pi / 2, math.pi / 2)
+        colour_range(self.color_low, self.color_high, key)
+
+
+@dataclass
+class OccludingLeafConfig:
+    """The blade that hangs in front of the target, placed with Table 1's ranges."""
+
+    reference_position: list[float]
+    vertical_offset: list[float]
+    horizontal_offset: list[float]
+    angle_offset: list[float]
+
+    def check(self, key: str) -> None:
+        vector(self.reference_position, f"{key}.reference_position")
+        interval(self.vertical_offset, f"{key}.vertical_offset")
+        interval(self.horizontal_offset, f"{key}.horizontal_offset")
+        interval(self.angle_offset, f"{key}.angle_offset", -math.pi, math.pi)
+
+
+@dataclass
+class NeighboursConfig:
+    count: list[int]  # [low, high], inclusive
+    distance: list[float]  # m, centre to centre across the view (world y-z)
+    depth: list[float]  # m, along the viewing axis (+: behind the target)
+
+    def check(self, key: str, widest: float) -> None:
+        interval(self.count, f"{key}.count", 0, 8)
+        interval(self.distance, f"{key}.distance", 0.0, 1.0)
+        require(self.distance[0] >= widest, f"{key}.distance", list(self.distance),
+                f"low must be >= {widest:g} m, the widest two fruit side by side, or a neighbouring fruit "
+                "could lie inside the target")
+        interval(self.depth, f"{key}.depth", -0.2, 0.2)
+
+
+@dataclass
+class StemConfig:
+    offset: float  # m, behind the target along the viewing axis
+    radius: float  # m
+    bottom: float  # m, world z
+    top: float
+    color: list[float]
+
+    def check(self, key: str) -> None:
+        positive(self.radius, f"{key}.radius")
+        require(self.top > self.bottom, f"{key}.top", self.top, f"must exceed {key}.bottom")
+        vector(self.color, f"{key}.color")
+
+
+@dataclass
+class LightRanges:
+    azimuth: list[float]  # rad about world z; 0: the light comes from behind the camera
+    elevation: list[float]  # rad above the horizontal
+    diffuse: list[float]  # pybullet's lightDiffuseCoeff: the light's intensity
+    ambient: list[float]
+
+    def check(self, key: str) -> None:
+        interval(self.azimuth, f"{key}.azimuth", -math.pi, math.pi)
+        interval(self.elevation, f"{key}.elevation", -math.pi / 2, math.pi / 2)
+        interval(self.diffuse, f"{key}.diffuse", 0.0, 1.0)
+        interval(self.ambient, f"{key}.ambient", 0.0, 1.0)
+
+
+@dataclass
+class BackdropConfig:
+    distance: float  # m, world x of the greenhouse wall behind the plant (inside camera.far)
+    variants: int  # distinct generated wall textures; each scene draws one
+
+    def check(self, key: str) -> None:
+        positive(self.distance, f"{key}.distance")
+        require(1 <= self.variants <= 64, f"{key}.variants", self.variants, "must lie in [1, 64]")
+
+
+@dataclass
+class GreenhouseConfig(SceneBase):
+    target_position: list[float]  # m, centre of the target fruit
+    fruit: list[FruitKind]  # the kinds the target and each neighbour draw from
+    neighbours: NeighboursConfig
+    stem: StemConfig
+    leaf_count: list[int]  # [low, high] leaves on the plant, the occluding one included
+    leaves: list[LeafKind]  # the kinds each leaf draws from
+    occluder: OccludingLeafConfig
+    light: LightRanges
+    backdrop: BackdropConfig
+
+    def check(self, key: str) -> None:
+        super().check(key)
+        vector(self.target_position, f"{key}.target_position")
+        require(len(self.fruit) >= 1, f"{key}.fruit", self.fruit, "must hold at least one fruit kind")
+        for i, kind in enumerate(self.fruit):
+            kind.check(f"{key}.fruit.{i}")
+        require(len(self.leaves) >= 1, f"{key}.leaves", self.leaves, "must hold at least one leaf kind")
+        for i, kind in enumerate(self.leaves):
+            kind.check(f"{key}.leaves.{i}")
+        self.neighbours.check(f"{key}.neighbours", max(kind.width[1] for kind in self.fruit))
+        self.stem.check(f"{key}.stem")
+        interval(self.leaf_count, f"{key}.leaf_count", 1, 40)
+        self.occluder.check(f"{key}.occluder")
+        self.light.check(f"{key}.light")
+        self.backdrop.check(f"{key}.backdrop")

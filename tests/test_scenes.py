@@ -1,0 +1,99 @@
+"""Scenes are components: the paper's Table 1 scene keeps its bytes and keys, the greenhouse
+draws a plant within its ranges from a seed, and a user's scene is a YAML file and a class."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from conftest import compose_config
+from mts.pipeline.dataset import dataset_fingerprint
+from mts.sim.scenarios import scene_for_seed
+from mts.sim.world import OCCLUDER, TARGET, World
+from mts.vision.segmentation import FruitSegmenter
+
+USER = Path(__file__).parent / "user_method"
+GREENHOUSE = ["scene=greenhouse", "camera.image_size=128"]
+
+
+def test_the_paper_scene_keeps_the_key_of_its_cached_dataset():
+    """The key the paper's dataset had before scenes named their class (measured on that code)."""
+    assert dataset_fingerprint(compose_config([])) == "bc4145f98c3b4b83"
+    assert dataset_fingerprint(compose_config(["scene=greenhouse"])) != "bc4145f98c3b4b83"
+
+
+def _neighbours(columns: dict) -> list[np.ndarray]:
+    count = len([k for k in columns if k.startswith("neighbour_") and k.endswith("_x")])
+    return [np.array([columns[f"neighbour_{j}_{a}"] for a in "xyz"]) for j in range(1, count + 1)]
+
+
+def test_the_greenhouse_draws_its_plants_within_the_ranges_of_its_file():
+    cfg = compose_config(GREENHOUSE)
+    s = cfg.scene
+    counts = set()
+    for seed in range(30):
+        layout = s.draw(seed)
+        columns = layout.columns
+        leaves = len([k for k in columns if k.startswith("leaf_") and k.endswith("_x")])  # leaf_x: the occluder
+        neighbours = _neighbours(columns)
+        counts.add(len(neighbours))
+        assert s.leaf_count[0] <= leaves <= s.leaf_count[1]
+        assert s.neighbours.count[0] <= len(neighbours) <= s.neighbours.count[1]
+        target = np.array([columns["fruit_x"], columns["fruit_y"], columns["fruit_z"]])
+        centres = [target, *neighbours]
+        gaps = [np.linalg.norm(a - b) for i, a in enumerate(centres) for b in centres[i + 1:]]
+        assert all(gap >= s.neighbours.distance[0] for gap in gaps)  # none inside the target or each other
+        assert s.light.diffuse[0] <= columns["light_diffuse"] <= s.light.diffuse[1]
+        assert s.light.azimuth[0] <= columns["light_azimuth"] <= s.light.azimuth[1]
+        assert sum(body.role == TARGET for body in layout.bodies) == 1
+    assert len(counts) > 1  # some scenes have neighbours, some fewer
+
+
+def test_a_greenhouse_seed_gives_the_same_plant_and_image_whatever_the_start_offset():
+    still = compose_config(GREENHOUSE)
+    offset = compose_config([*GREENHOUSE, "scene.start_offset=[-0.05,0.05]"])
+    a, b = still.scene.draw(7), offset.scene.draw(7)
+    assert a.columns == b.columns and not np.allclose(a.start.position, b.start.position)
+    with scene_for_seed(still, 7) as first, scene_for_seed(still, 7) as second:
+        assert np.array_equal(first.render(first.layout.start), second.render(second.layout.start))
+        assert first.render(first.layout.start).std() > 20  # a textured greenhouse, not a white void
+
+
+def test_the_target_mask_counts_the_target_alone_not_its_red_neighbours():
+    """A scene with a neighbouring fruit in view: the red pixels outnumber the target's, and the
+    unoccluded world (the occlusion's denominator) holds the target without its neighbours."""
+    cfg = compose_config(GREENHOUSE)
+    segmenter = FruitSegmenter(cfg.segmentation)
+    seed = next(seed for seed in range(50) if len(_neighbours(cfg.scene.draw(seed).columns)) >= 2)
+    with scene_for_seed(cfg, seed) as scene:
+        start = scene.layout.start
+        rgb, target = scene.render_with_mask(start)
+        red = segmenter.mask(rgb) > 0
+        assert target.sum() > 0 and red.sum() > 1.2 * target.sum()
+        assert (red & target).sum() > 0.8 * target.sum()
+        alone = World(cfg.camera, cfg.renderer, tuple(b for b in scene.layout.bodies if b.role != OCCLUDER),
+                      scene.layout.light, with_occluders=True)
+        try:
+            rgb_alone, seg_alone = alone.capture(start, with_mask=True)
+            unoccluded = scene.fruit_pixels(start, with_leaf=False)
+            assert unoccluded == (seg_alone == alone.target_id).sum()
+            assert (segmenter.mask(rgb_alone) > 0).sum() <= 1.05 * unoccluded  # no red there but the target's
+        finally:
+            alone.close()
+
+
+def test_a_users_scene_is_a_yaml_file_and_a_class(tmp_path):
+    """tests/user_method: a lone fruit, previewed through the CLI with no edit in mts."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(USER), os.environ.get("PYTHONPATH", "")])}
+    args = ["+experiment=scene_preview", "scene=lone_fruit", "trials.seed=3", "camera.image_size=64",
+            f"hydra.run.dir={tmp_path / 'run'}", "--config-dir", str(USER / "conf")]
+    result = subprocess.run([sys.executable, "-m", "mts.experiments", *args], cwd=tmp_path, capture_output=True,
+                            text=True, env=env, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    record = json.loads((tmp_path / "run" / "scene.json").read_text())
+    assert record["scene"] == "lone_fruit.LoneFruit" and record["start_occlusion"] == 0.0
+    assert 0.06 <= record["columns"]["fruit_width"] <= 0.09
+    assert (tmp_path / "run" / "scene_preview.png").stat().st_size > 10_000
