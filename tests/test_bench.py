@@ -27,7 +27,8 @@ def test_bench_produces_every_figure(tmp_path):
                      "deep_3dmts segment median", "deep_3dmts update median",
                      "deep_3dmts servo rate (median step)", "3dmts servo rate (median step)",
                      "2 workers over serial", "1 worker(s): ratio to the render limit", "Lightning over bare",
-                     "bare loop, system allocator (fresh process)", "dataset", "train", "evaluate", "total"):
+                     "bare loop, system allocator (fresh process)", "dataset", "train", "evaluate", "total",
+                     "scene greenhouse: render time over the run's scene"):
         assert expected in metrics, expected
     if mimalloc_library() is not None:
         assert "mimalloc over system allocator" in metrics
@@ -35,7 +36,7 @@ def test_bench_produces_every_figure(tmp_path):
         assert "pre-cast over autocast per call" in metrics
     machine = set(bench[bench.section == "machine"].metric)
     assert {"cpu", "cores (available)", "torch", "pybullet", "precision", "allocator"} <= machine
-    assert "## servo-cpu" in (out / "bench.md").read_text()
+    assert "## servo-cpu" in (out / "bench.md").read_text() and "## servo-cpu-greenhouse" in (out / "bench.md").read_text()
     summary = (out / "bench_summary.md").read_text()
     assert "Deep-3DMTS servo rate" in summary and "table3_series2 from an empty cache: total" in summary
     assert "| paper recipe | fast recipe |" in summary

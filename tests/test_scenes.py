@@ -97,3 +97,49 @@ def test_a_users_scene_is_a_yaml_file_and_a_class(tmp_path):
     assert record["scene"] == "lone_fruit.LoneFruit" and record["start_occlusion"] == 0.0
     assert 0.06 <= record["columns"]["fruit_width"] <= 0.09
     assert (tmp_path / "run" / "scene_preview.png").stat().st_size > 10_000
+
+
+def _discs(*discs) -> np.ndarray:
+    """A white image with red discs (u, v, radius)."""
+    import cv2
+
+    image = np.full((128, 128, 3), 255, np.uint8)
+    for u, v, r in discs:
+        cv2.circle(image, (u, v), r, (200, 10, 10), -1)
+    return image
+
+
+def test_the_target_rules_choose_the_largest_or_the_tracked_region():
+    """A big red disc off-centre and a small one at the centre: the paper's rule takes the big one;
+    the tracked rule starts at the centre, follows the point it is given, and loses a target that
+    jumped farther than max_jump_px."""
+    largest = FruitSegmenter(compose_config([]).segmentation)
+    tracked = FruitSegmenter(compose_config(["segmentation=hsv_red_tracked"]).segmentation)
+    image = _discs((20, 20, 15), (64, 64, 8))
+    assert np.allclose(largest(image).centroid, (20, 20), atol=0.5)
+    assert np.allclose(largest(image, near=(64, 64)).centroid, (20, 20), atol=0.5)  # it ignores the hint
+    assert np.allclose(tracked(image).centroid, (64, 64), atol=0.5)
+    assert np.allclose(tracked(image, near=(30, 25)).centroid, (20, 20), atol=0.5)
+    assert not tracked(image, near=(120, 120)).found  # more than 40 px from both: lost
+
+
+def test_the_tracked_target_is_kept_when_a_neighbour_looks_bigger():
+    """Greenhouse seed 4: at the start the largest red region is a neighbouring fruit. 3DMTS with
+    the paper's rule servoes to it and the trial ends as a wrong-fruit one; with the tracked rule it
+    ends on the target, its view cleared."""
+    from mts.control.episode import run_episode
+    from mts.control.methods import data_servo
+    from mts.pipeline.records import ended_on_another_fruit
+
+    ends = {}
+    for rule in ("hsv_red", "hsv_red_tracked"):
+        cfg = compose_config([*GREENHOUSE, f"segmentation={rule}"])
+        segmenter = FruitSegmenter(cfg.segmentation)
+        with scene_for_seed(cfg, 4) as scene:
+            rgb, target = scene.render_with_mask(scene.layout.start)
+            region = segmenter.segment(rgb)[2] > 0
+            result = run_episode(scene.render, data_servo(cfg), scene.layout.start, cfg.controller, cfg.camera)
+            ends[rule] = ((region & target).sum() / region.sum(), ended_on_another_fruit(scene, result, segmenter),
+                          scene.occlusion(result.final_pose))
+    assert ends["hsv_red"][0] < 0.5 and ends["hsv_red"][1]  # started and ended on the neighbour
+    assert ends["hsv_red_tracked"][0] > 0.9 and not ends["hsv_red_tracked"][1] and ends["hsv_red_tracked"][2] <= 0.05

@@ -147,6 +147,7 @@ class BenchConfig:
     train_batches: int  # training batches timed in the Lightning and bare loops
     recipes: list[str]  # fine-tuning recipes (conf/recipe/) whose pipelines and servo rates are compared
     methods: list[str]  # method files whose servo steps are timed side by side (the reference must be one)
+    scenes: list[str]  # scene files (conf/scene/) whose render and servo rates are measured beside the run's
 
     def check(self, key: str) -> None:
         for name in ("trials", "render_repeats", "datagen_trajectories", "train_batches"):
@@ -158,6 +159,9 @@ class BenchConfig:
         require(len(set(self.recipes)) == len(self.recipes), f"{key}.recipes", self.recipes,
                 "must name each recipe once")
         require(len(self.methods) >= 1, f"{key}.methods", self.methods, "must name at least one method")
+        scenes = available_options("scene")
+        for name in self.scenes:
+            require(name in scenes, f"{key}.scenes", name, f"must name scenes among {', '.join(scenes)}")
 
 
 @dataclass

@@ -22,7 +22,8 @@ from mts.config.checks import ConfigError, require
 from mts.config.learning import (BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig, PathsConfig,
                                  SoakConfig, TrainConfig)
 from mts.config.world import (CameraConfig, ControllerConfig, RendererConfig, SceneBase, SceneConfig,
-                              SegmentationConfig, TrialsConfig, typed_scene)
+                              SegmentationConfig, TrialsConfig, typed_scene,
+                              typed_target_rule)
 
 __all__ = ["ConfigError", "RootConfig", "validate_config", "CameraConfig", "ControllerConfig", "RendererConfig",
            "SceneBase", "SceneConfig", "SegmentationConfig", "TrialsConfig", "BenchConfig", "DatasetConfig",
@@ -89,7 +90,8 @@ def validate_config(cfg: DictConfig | dict) -> RootConfig:
     try:
         merged = OmegaConf.merge(OmegaConf.structured(RootConfig), raw)
         root: RootConfig = OmegaConf.to_object(merged)  # type: ignore[assignment]
-        root.scene = typed_scene(root.scene)
+        root.scene = typed_scene(root.scene)  # the typed views of the `_target_` nodes (the config is unchanged)
+        root.segmentation.target = typed_target_rule(root.segmentation.target, "segmentation.target")
     except OmegaConfBaseException as err:
         key = getattr(err, "full_key", None) or "config"
         message = str(getattr(err, "msg", err)).splitlines()[0]

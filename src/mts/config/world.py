@@ -84,19 +84,16 @@ class SceneConfig(SceneBase):
         super().check(key)
 
 
+def typed_target_rule(node: Any, key: str) -> TargetRule:
+    return typed_node(node, key, TargetRule, "a target rule (a TargetRule dataclass with choose)")
+
+
 def typed_scene(node: Any) -> SceneBase:
     """The scene node built as the dataclass its `_target_` names, every key type-checked."""
-    require(isinstance(node, dict) and isinstance(node.get("_target_"), str), "scene", node,
-            "must name its class in _target_")
-    cls = importable(node["_target_"], "scene._target_")
-    require(isinstance(cls, type) and issubclass(cls, SceneBase) and hasattr(cls, "draw"), "scene._target_",
-            node["_target_"], "must name a scene class (a SceneBase dataclass with draw(seed))")
-    try:
-        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(cls), node))  # type: ignore[return-value]
-    except OmegaConfBaseException as err:
-        key = getattr(err, "full_key", None) or ""
-        raise ConfigError(f"scene.{key}: {str(getattr(err, 'msg', err)).splitlines()[0]}".replace("scene.:", "scene:")) \
-            from None
+    scene = typed_node(node, "scene", SceneBase, "a scene class (a SceneBase dataclass with draw(seed))")
+    require(hasattr(scene, "draw"), "scene._target_", node["_target_"],
+            "must name a scene class (a SceneBase dataclass with draw(seed))")
+    return scene
 
 
 # The 3DMTS array layouts (their cameras: mts.geometry.ARRAY_LAYOUT_CAMERAS).
@@ -139,15 +136,42 @@ class RendererConfig:
 
 
 @dataclass
+class TargetRule:
+    """Which red region is the target (mts.vision.targets): `_target_` names the rule's class, a
+    dataclass of this and its own keys with `choose(contours, shape, near, min_area)`."""
+
+    _target_: str
+
+    def check(self, key: str) -> None:
+        pass
+
+
+def typed_node(node: Any, key: str, base: type, what: str) -> Any:
+    """A `_target_` node built as the dataclass it names (a subclass of `base`), every key type-checked."""
+    require(isinstance(node, dict) and isinstance(node.get("_target_"), str), key, node,
+            "must name its class in _target_")
+    cls = importable(node["_target_"], f"{key}._target_")
+    require(isinstance(cls, type) and issubclass(cls, base), f"{key}._target_", node["_target_"], f"must name {what}")
+    try:
+        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(cls), node))
+    except OmegaConfBaseException as err:
+        inner = getattr(err, "full_key", None)
+        raise ConfigError(f"{key}{'.' + inner if inner else ''}: {str(getattr(err, 'msg', err)).splitlines()[0]}") \
+            from None
+
+
+@dataclass
 class SegmentationConfig:
     low_hue: list[int]  # OpenCV hue, 0-180
     high_hue: list[int]  # wrap-around red band
     min_saturation: int
     min_value: int
     kernel: int  # erode-then-dilate kernel, px
-    min_area_px: int  # a largest contour smaller than this means "no fruit"
+    min_area_px: int  # a chosen region smaller than this means "no fruit"
+    target: Any  # which red region is the target: a TargetRule node (built by validate_config)
 
     def check(self, key: str) -> None:
+        self.target.check(f"{key}.target")
         interval(self.low_hue, f"{key}.low_hue", 0, 180)
         interval(self.high_hue, f"{key}.high_hue", 0, 180)
         require(0 <= self.min_saturation <= 255, f"{key}.min_saturation", self.min_saturation, "must lie in [0, 255]")

@@ -61,10 +61,11 @@ class EpisodeResult:
 
 
 class Views:
-    """The renders of one step at one pose: the source's own cameras, then any it asks for."""
+    """The renders of one step at one pose: the source's own cameras, then any it asks for; and
+    where the target's blob was at the previous step (the sources' `look.target`)."""
 
-    def __init__(self, render: Render, pose: Pose) -> None:
-        self.render, self.pose = render, pose
+    def __init__(self, render: Render, pose: Pose, target: tuple[float, float] | None = None) -> None:
+        self.render, self.pose, self.target = render, pose, target
         self.count, self.seconds = 0, 0.0
 
     def __call__(self, offsets: np.ndarray) -> list[np.ndarray]:
@@ -86,11 +87,12 @@ class Observed:
 
 
 def observe_at(render: Render, source: GradientSource, pose: Pose, step: int, controller: ControllerConfig,
-               camera: CameraConfig, keep_image: bool = False) -> Observed:
+               camera: CameraConfig, keep_image: bool = False, target: tuple[float, float] | None = None) -> Observed:
     """What the source measures at `pose`: the step's record (gradient, fruit blob, rotation: the
     method's own or the centring rule's), its own stop reason if any, the seconds spent
-    rendering, observing and updating, and the number of renders."""
-    views = Views(render, pose)
+    rendering, observing and updating, and the number of renders. `target`: where the target's
+    blob was at the step before (None at the first step)."""
+    views = Views(render, pose, target)
     images = views(source.offsets)
     obs = source.observe(images, views)
     t2 = time.perf_counter()
@@ -143,7 +145,8 @@ def run_episode(render: Render, method: Method, start: Pose, controller: Control
     step = 0
     while True:
         t0 = time.perf_counter()
-        observed = observe_at(render, source, pose, step, controller, camera, keep_images)
+        target = records[-1].centroid if records else None
+        observed = observe_at(render, source, pose, step, controller, camera, keep_images, target)
         record = observed.record
         t2 = time.perf_counter()
         default = stop.update(step, record.fruit_size, record.grad_norm)

@@ -3,8 +3,9 @@
 A gradient source names the camera offsets it needs rendered at every step and turns those
 images into an observation: the gradient (None when the fruit is lost), the reference view's
 fruit blob (for the orientation step, the stop rules and the metrics) and the time per stage.
-A source may ask for more views at the same pose through `look` (counted as renders), and may
-return its own orientation correction and stop decision; otherwise the episode's defaults (the
+A source may ask for more views at the same pose through `look` (counted as renders), finds
+where the target was at the step before in `look.target` (the segmenter's hint among other
+fruit), and may return its own orientation correction and stop decision; otherwise the episode's defaults (the
 centring rule, the running-mean stop rules) decide. Sources see images only, never the simulator.
 """
 
@@ -21,7 +22,16 @@ from mts.geometry import REFERENCE_INDEX
 from mts.vision.segmentation import FruitBlob, FruitSegmenter
 
 
-Look = Callable[[np.ndarray], list[np.ndarray]]  # camera offsets (K x 3, reference frame) -> their images
+class Look(Protocol):
+    """More views at the step's pose, and what the episode knows of the target so far."""
+
+    target: tuple[float, float] | None  # the target's centroid at the previous step (px); None at the first
+
+    def __call__(self, offsets: np.ndarray) -> list[np.ndarray]: ...  # camera offsets (K x 3) -> their images
+
+
+def target_hint(look: Look | None) -> tuple[float, float] | None:
+    return None if look is None else look.target
 
 
 @dataclass
@@ -62,9 +72,13 @@ class ArraySource:
 
     def observe(self, images: list[np.ndarray], look: Look | None = None) -> Observation:
         t0 = time.perf_counter()
-        blobs = [self.segmenter(image) for image in images]
+        k = self.reference_index
+        reference = self.segmenter(images[k], target_hint(look))
+        # The other cameras look for the target where the reference view found it (they are
+        # parallel to it, a few centimetres aside).
+        near = reference.centroid if reference.found else target_hint(look)
+        blobs = [reference if i == k else self.segmenter(image, near) for i, image in enumerate(images)]
         t1 = time.perf_counter()
-        reference = blobs[self.reference_index]
         grad = None
         if reference.found:
             sizes = np.array([b.size for b in blobs])
@@ -87,7 +101,7 @@ class CnnSource:
     def observe(self, images: list[np.ndarray], look: Look | None = None) -> Observation:
         grad, stages = self.predict(images[0])
         t0 = time.perf_counter()
-        reference = self.segmenter(images[0])
+        reference = self.segmenter(images[0], target_hint(look))
         stages = {**stages, "segment": time.perf_counter() - t0}
         return Observation(grad=grad if reference.found else None, reference=reference, stage_seconds=stages)
 
@@ -129,11 +143,11 @@ class HybridSource:
         if uncertainty > self.threshold:
             others = look(self.outer)
             k = self.array.reference_index
-            obs = self.array.observe([*others[:k], images[0], *others[k:]])
+            obs = self.array.observe([*others[:k], images[0], *others[k:]], look)
             return Observation(grad=obs.grad, reference=obs.reference, stage_seconds={**stages, **obs.stage_seconds},
                                extras={"uncertainty": uncertainty, "fell_back": 1.0})
         t0 = time.perf_counter()
-        reference = self.segmenter(images[0])
+        reference = self.segmenter(images[0], target_hint(look))
         return Observation(grad=out[:3] if reference.found else None, reference=reference,
                            stage_seconds={**stages, "segment": time.perf_counter() - t0},
                            extras={"uncertainty": uncertainty, "fell_back": 0.0})

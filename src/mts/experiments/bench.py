@@ -63,7 +63,8 @@ def machine(results: Results, precision: str) -> None:
     results.add("machine", "allocator", active_allocator())
 
 
-def servo_rate(cfg: RootConfig, run: RunMethods, results: Results, device: str, recipe: str) -> None:
+def servo_rate(cfg: RootConfig, run: RunMethods, results: Results, device: str, recipe: str,
+               section: str | None = None) -> None:
     """Per-step stage times of every method of the run, one after the other on the same eligible
     scenes, from the evaluation's starts (Series 2's offsets in +experiment=bench)."""
     from mts.pipeline.evaluation import evaluation_config
@@ -77,7 +78,7 @@ def servo_rate(cfg: RootConfig, run: RunMethods, results: Results, device: str, 
         with trial.scene:
             record.extend(run_trial(cfg, trial, methods))
     timings = pd.DataFrame(record.timings)
-    section = f"servo-{device}"
+    section = section or f"servo-{device}"
     for (method, stage), ms in timings.groupby(["method", "stage"]).ms:
         results.add(section, f"{method} {stage} median", float(ms.median()), "ms", recipe)
         results.add(section, f"{method} {stage} p95", float(ms.quantile(0.95)), "ms", recipe)
@@ -114,9 +115,9 @@ def precast_gain(checkpoint: Path, results: Results, recipe: str, repeats: int =
     results.add("forward", "pre-cast over autocast per call", medians["autocast"] / medians["precast"], "x", recipe)
 
 
-def render_limit(cfg: RootConfig, results: Results) -> float:
+def render_rate(cfg: RootConfig) -> float:
     """Bare renders per second, one process: the camera views of a real 3DMTS trajectory rendered
-    again with nothing else done, so that data generation is compared on the same views."""
+    again with nothing else done."""
     from mts.control.episode import run_episode
     from mts.control.methods import data_servo
     from mts.geometry import array_poses
@@ -132,10 +133,35 @@ def render_limit(cfg: RootConfig, results: Results) -> float:
         for _ in range(repeats):
             for pose in poses:
                 scene.render(pose)
-        rate = repeats * len(poses) / (time.perf_counter() - t0)
+        return repeats * len(poses) / (time.perf_counter() - t0)
+
+
+def render_limit(cfg: RootConfig, results: Results) -> float:
+    """The run's scene's render rate, against which data generation is compared on the same views."""
+    rate = render_rate(cfg)
     results.add("render", f"render limit ({cfg.camera.image_size} px, views of a 3DMTS trajectory)", rate,
                 "renders/s")
     return rate
+
+
+def scene_configs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfig]:
+    """Each scene of `bench.scenes`: this command line with `scene=` set to it."""
+    from mts.config.schema import validate_config
+    from mts.experiments.compose import compose_config
+
+    return {name: validate_config(compose_config(overrides, "scene", name)) for name in cfg.bench.scenes}
+
+
+def other_scenes(cfg: RootConfig, scenes: dict[str, RootConfig], limit: float, run: RunMethods,
+                 results: Results, recipe: str) -> None:
+    """Each of bench.scenes beside the run's: its render rate (measured right after the run's
+    render limit) and every method's servo rate on it, with the run's models."""
+    for name, scfg in scenes.items():
+        here = replace(cfg, scene=scfg.scene, segmentation=scfg.segmentation)
+        rate = render_rate(here)
+        results.add("render", f"scene {name}: renders per second", rate, "renders/s")
+        results.add("render", f"scene {name}: render time over the run's scene", limit / rate, "x")
+        servo_rate(here, run, results, "cpu", recipe, section=f"servo-cpu-{name}")
 
 
 def datagen_throughput(cfg: RootConfig, limit: float, results: Results) -> None:
@@ -241,9 +267,11 @@ def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
         # after the other in this process, so the rates are measured side by side.
         built = {name: pipeline_stages(rcfg, Path(tmp) / name, results, name)
                  for name, rcfg in recipe_configs(cfg, overrides).items()}
+        runs = {}
         for name, rcfg in built.items():
             # bench.methods, trained (if not the pipeline's) and timed one after the other
-            run = run_methods(replace(rcfg, evaluation=replace(rcfg.evaluation, methods=list(rcfg.bench.methods))), {})
+            run = runs[name] = run_methods(replace(rcfg, evaluation=replace(rcfg.evaluation,
+                                                                            methods=list(rcfg.bench.methods))), {})
             servo_rate(rcfg, run, results, "cpu", name)
             for checkpoint in dict.fromkeys(run.checkpoints.values()):
                 precast_gain(checkpoint, results, name)
@@ -251,6 +279,7 @@ def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
                 servo_rate(replace(rcfg, renderer=replace(rcfg.renderer, backend="egl")), run, results, "cuda", name)
         first = next(iter(built.values()))
         limit = render_limit(first, results)
+        other_scenes(first, scene_configs(cfg, overrides), limit, runs[next(iter(built))], results, next(iter(built)))
         datagen_throughput(first, limit, results)
         training_speed(first, resolve_dataset(first)[0], precision, results)
 

@@ -14,6 +14,7 @@ from pathlib import Path
 from mts.config.schema import RootConfig
 from mts.core.cache import CacheEntry, fingerprint
 from mts.sim.table1 import Table1Scene
+from mts.vision.targets import LargestBlob
 from mts.pipeline.dataset_assembly import assemble, rendered_views
 from mts.pipeline.dataset_simulation import simulate
 
@@ -33,6 +34,9 @@ def content_config(cfg: RootConfig) -> dict:
     if type(cfg.scene) is Table1Scene:
         # The paper's scene, the only one before scenes named their class: its datasets keep their keys.
         del content["scene"]["_target_"]
+    if type(cfg.segmentation.target) is LargestBlob:
+        # The paper's rule, the only one before the rule was a component: its datasets keep their keys.
+        del content["segmentation"]["target"]
     if not content["dataset"]["beyond_best_view"]:
         # The paper's data, the only kind before the key existed: its datasets keep their keys.
         del content["dataset"]["beyond_best_view"]

@@ -6,10 +6,10 @@ from dataclasses import dataclass, field, replace
 
 from mts.config.schema import RootConfig
 from mts.control.episode import EpisodeResult, Method, run_methods
+from mts.control.stopping import WRONG_FRUIT
 from mts.paper_numbers import CLEAR_OCCLUSION
 from mts.sim.scenarios import Trial
 from mts.vision.segmentation import FruitSegmenter
-
 
 
 @dataclass
@@ -35,6 +35,8 @@ def run_trial(cfg: RootConfig, trial: Trial, methods: list[Method]) -> TrialReco
     for method, result in zip(methods, results):
         if not method.segments:
             result = segmented_after(result, scene.render, segmenter)
+        if ended_on_another_fruit(scene, result, segmenter):
+            result = replace(result, stop_reason=WRONG_FRUIT)
         record.trials.append(trial_row(trial, result, scene.occlusion(result.final_pose)))
         record.trajectories += trajectory_rows(trial.index, result)
         record.timings += timing_rows(trial.index, result)
@@ -45,11 +47,25 @@ def run_trial(cfg: RootConfig, trial: Trial, methods: list[Method]) -> TrialReco
 def segmented_after(result: EpisodeResult, render, segmenter: FruitSegmenter) -> EpisodeResult:
     """The episode with every recorded view rendered again and segmented for the metrics (renders
     are a function of the pose alone); the method's own size estimates kept as predicted_size."""
-    records = []
+    records, near = [], None
     for rec in result.records:
-        blob = segmenter(render(rec.pose))
+        blob = segmenter(render(rec.pose), near)
+        near = blob.centroid
         records.append(replace(rec, fruit_size=blob.size, centroid=blob.centroid, predicted_size=rec.fruit_size))
     return replace(result, records=records)
+
+
+def ended_on_another_fruit(scene, result: EpisodeResult, segmenter: FruitSegmenter) -> bool:
+    """Whether less than half of the region the servo took for the target at its final view is
+    the target's (the simulator's mask): it ended on another fruit."""
+    final = result.records[-1]
+    if final.centroid is None:
+        return False
+    blob, _, region = segmenter.segment(scene.render(final.pose), final.centroid)
+    if not blob.found:
+        return False
+    chosen = region > 0
+    return bool((chosen & scene.render_with_mask(final.pose)[1]).sum() < 0.5 * chosen.sum())
 
 
 def steps_to_clear(result: EpisodeResult, occlusion) -> int | None:

@@ -4,4 +4,6 @@ high_hue: [170, 180]
 min_saturation: 100
 min_value: 40
 kernel: 5          # px, erode then dilate
-min_area_px: 20    # smaller largest contour = no fruit
+min_area_px: 20    # smaller chosen region = no fruit
+target:            # which red region is the target: the paper's rule, the largest (one fruit in view)
+  _target_: mts.vision.targets.LargestBlob
