@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from conftest import compose_config
 from mts.pipeline.dataset import dataset_fingerprint
@@ -143,3 +144,29 @@ def test_the_tracked_target_is_kept_when_a_neighbour_looks_bigger():
                           scene.occlusion(result.final_pose))
     assert ends["hsv_red"][0] < 0.5 and ends["hsv_red"][1]  # started and ended on the neighbour
     assert ends["hsv_red_tracked"][0] > 0.9 and not ends["hsv_red_tracked"][1] and ends["hsv_red_tracked"][2] <= 0.05
+
+
+@pytest.mark.parametrize("variant", ["table1_offset10", "two_leaves", "big_leaf", "shifted_light", "neighbour",
+                                     "greenhouse"])
+def test_an_ood_variant_changes_the_evaluation_alone(variant):
+    """Each conf/ood/ variant changes the trials' scene, segmentation or starts; the training data
+    (the run's scene and segmentation) and so the paper model's keys stay as they are."""
+    from mts.pipeline.evaluation import evaluation_config
+
+    paper = compose_config(["+experiment=table3_series2"])
+    cfg = compose_config(["+experiment=table3_series2", f"+ood={variant}"])
+    assert dataset_fingerprint(cfg) == dataset_fingerprint(paper)
+    trials, layout = evaluation_config(cfg), evaluation_config(cfg).scene.draw(5)
+    table1 = evaluation_config(paper).scene.draw(5)
+    expected = {  # what the variant's seed-5 scene has that Table 1's has not
+        "table1_offset10": lambda: trials.scene.start_offset == [-0.1, 0.1],
+        "two_leaves": lambda: sum(b.role == OCCLUDER for b in layout.bodies) == 2 and "leaf_2_x" in layout.columns,
+        "big_leaf": lambda: trials.scene.leaf.length == pytest.approx(1.5 * paper.scene.leaf.length),
+        "shifted_light": lambda: layout.light["lightDiffuseCoeff"] != paper.renderer.diffuse,
+        "neighbour": lambda: "neighbour_1_x" in layout.columns and type(trials.segmentation.target).__name__
+                             == "TrackedBlob",
+        "greenhouse": lambda: type(trials.scene).__name__ == "GreenhouseScene",
+    }[variant]
+    assert expected()
+    if variant not in ("table1_offset10", "big_leaf", "greenhouse"):  # Table 1's draws come first
+        assert all(layout.columns[k] == v for k, v in table1.columns.items())

@@ -20,6 +20,7 @@ COLUMNS = ("steps_deep", "steps_delta", "final_position_delta_mm", "start_size_p
            "final_size_delta_pp")
 # trials.csv's stop reasons (mts.control.stopping, which this layer does not import)
 SIZE_REACHED, GRADIENT_CONVERGED = "size_reached", "gradient_converged"
+WRONG_FRUIT = "wrong_fruit"  # a trial that ended on another fruit (mts.control.stopping.WRONG_FRUIT)
 HEADERS = ("Guidance steps: Deep 3DMTS", "Guidance steps: Δ_BL", "Final position Δ_BL [mm]",
            "Fruit size [% image]: Start", "Fruit size [% image]: Deep 3DMTS", "Fruit size [% image]: Δ_BL")
 

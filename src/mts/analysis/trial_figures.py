@@ -10,7 +10,7 @@ import pandas as pd
 
 from mts.analysis.bootstrap import mean_ci
 from mts.analysis.run_methods import read_run_methods
-from mts.analysis.table3 import paired_rows
+from mts.analysis.table3 import SIZE_REACHED, WRONG_FRUIT, paired_rows
 from mts.paper_numbers import UNOCCLUDED_FINAL
 
 
@@ -20,11 +20,14 @@ def _final_positions(rows: pd.DataFrame) -> np.ndarray:
 
 def per_trial_measures(rows: pd.DataFrame) -> dict[str, np.ndarray]:
     """One value per trial of a method: success (final occlusion <= 5 %, as 0/1), final size in
-    percent of the image, steps, and the final position's distance from the mean final position
-    of all trials (the spread, mm)."""
+    percent of the image, steps, the final position's distance from the mean final position of all
+    trials (the spread, mm), and as 0/1 whether it overshot (ended by the size stop) or ended on
+    another fruit."""
     final = _final_positions(rows)
     return {
         "success": (rows.final_occlusion <= UNOCCLUDED_FINAL).to_numpy(float),
+        "overshoot": (rows.stop_reason == SIZE_REACHED).to_numpy(float),
+        "wrong_fruit": (rows.stop_reason == WRONG_FRUIT).to_numpy(float),
         "final_size_pct": 100 * rows.final_size.to_numpy(float),
         "steps": rows.steps.to_numpy(float),
         "final_spread_mm": 1000 * np.linalg.norm(final - final.mean(axis=0), axis=1),

@@ -1,13 +1,14 @@
-"""The schema of the greenhouse scene: a procedural sweet-pepper plant whose every range lives in
-conf/scene/greenhouse.yaml (built by mts.sim.greenhouse.GreenhouseScene)."""
+"""The schemas of the scenes beyond Table 1: the greenhouse, a procedural sweet-pepper plant whose
+every range lives in conf/scene/greenhouse.yaml (built by mts.sim.greenhouse.GreenhouseScene),
+and Table 1 with more in it (conf/scene/table1_plus.yaml, mts.sim.table1.Table1Plus)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from mts.config.checks import interval, positive, require, vector
-from mts.config.world import SceneBase
+from mts.config.checks import interval, positive, require, unit_interval, vector
+from mts.config.world import LeafConfig, SceneBase, SceneConfig
 
 
 def colour_range(low: list[float], high: list[float], key: str) -> None:
@@ -151,3 +152,30 @@ class GreenhouseConfig(SceneBase):
         self.occluder.check(f"{key}.occluder")
         self.light.check(f"{key}.light")
         self.backdrop.check(f"{key}.backdrop")
+
+
+@dataclass
+class LightConfig:
+    direction: list[float]  # pybullet's lightDirection
+    diffuse: float  # intensity
+    ambient: float
+
+    def check(self, key: str) -> None:
+        vector(self.direction, f"{key}.direction")
+        unit_interval(self.diffuse, f"{key}.diffuse")
+        unit_interval(self.ambient, f"{key}.ambient")
+
+
+@dataclass
+class Table1PlusConfig(SceneConfig):
+    extra_leaves: list[LeafConfig]  # more occluding leaves, each drawn with its own Table 1 ranges
+    neighbours: NeighboursConfig  # fruit like the target beside it (count [0, 0]: none)
+    light: LightConfig | None  # None: the renderer's
+
+    def check(self, key: str) -> None:
+        super().check(key)
+        for i, leaf in enumerate(self.extra_leaves):
+            leaf.check(f"{key}.extra_leaves.{i}")
+        self.neighbours.check(f"{key}.neighbours", self.fruit.width)
+        if self.light is not None:
+            self.light.check(f"{key}.light")

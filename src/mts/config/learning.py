@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 from pathlib import Path
 
 from mts.config.checks import ConfigError, creatable_dir, interval, require, unit_interval, workers_in_range
@@ -123,6 +124,10 @@ class EvaluationConfig:
     reference: str  # the method the paired Δ columns of Table 3 are taken against
     device: str  # where the CNN runs: auto (GPU if present), cpu or cuda
     workers: int  # trial worker processes, 0 = one per available CPU (1 with a GPU); results are the same for any number
+    # The scene and the segmentation the trials are drawn and servoed in; null: the run's. The
+    # training data keeps the run's `scene` and `segmentation` (and its models their keys).
+    scene: Any  # a scene node (built by validate_config) or None
+    segmentation: Any  # a segmentation node (built by validate_config) or None
 
     def check(self, key: str) -> None:
         require(self.series in ("series1", "series2"), f"{key}.series", self.series,
@@ -137,6 +142,10 @@ class EvaluationConfig:
         require(self.device in ("auto", "cpu", "cuda"), f"{key}.device", self.device,
                  "must be auto, cpu or cuda")
         workers_in_range(self.workers, f"{key}.workers")
+        if self.scene is not None:
+            self.scene.check(f"{key}.scene")
+        if self.segmentation is not None:
+            self.segmentation.check(f"{key}.segmentation")
 
 
 @dataclass

@@ -23,7 +23,7 @@ from mts.config.learning import (BenchConfig, DatasetConfig, EvaluationConfig, M
                                  SoakConfig, TrainConfig)
 from mts.config.world import (CameraConfig, ControllerConfig, RendererConfig, SceneBase, SceneConfig,
                               SegmentationConfig, TrialsConfig, typed_scene,
-                              typed_target_rule)
+                              typed_segmentation, typed_target_rule)
 
 __all__ = ["ConfigError", "RootConfig", "validate_config", "CameraConfig", "ControllerConfig", "RendererConfig",
            "SceneBase", "SceneConfig", "SegmentationConfig", "TrialsConfig", "BenchConfig", "DatasetConfig",
@@ -92,6 +92,11 @@ def validate_config(cfg: DictConfig | dict) -> RootConfig:
         root: RootConfig = OmegaConf.to_object(merged)  # type: ignore[assignment]
         root.scene = typed_scene(root.scene)  # the typed views of the `_target_` nodes (the config is unchanged)
         root.segmentation.target = typed_target_rule(root.segmentation.target, "segmentation.target")
+        evaluation = root.evaluation
+        if evaluation.scene is not None:
+            evaluation.scene = typed_scene(evaluation.scene, "evaluation.scene")
+        if evaluation.segmentation is not None:
+            evaluation.segmentation = typed_segmentation(evaluation.segmentation, "evaluation.segmentation")
     except OmegaConfBaseException as err:
         key = getattr(err, "full_key", None) or "config"
         message = str(getattr(err, "msg", err)).splitlines()[0]

@@ -88,12 +88,24 @@ def typed_target_rule(node: Any, key: str) -> TargetRule:
     return typed_node(node, key, TargetRule, "a target rule (a TargetRule dataclass with choose)")
 
 
-def typed_scene(node: Any) -> SceneBase:
+def typed_scene(node: Any, key: str = "scene") -> SceneBase:
     """The scene node built as the dataclass its `_target_` names, every key type-checked."""
-    scene = typed_node(node, "scene", SceneBase, "a scene class (a SceneBase dataclass with draw(seed))")
-    require(hasattr(scene, "draw"), "scene._target_", node["_target_"],
+    scene = typed_node(node, key, SceneBase, "a scene class (a SceneBase dataclass with draw(seed))")
+    require(hasattr(scene, "draw"), f"{key}._target_", node["_target_"],
             "must name a scene class (a SceneBase dataclass with draw(seed))")
     return scene
+
+
+def typed_segmentation(node: Any, key: str) -> "SegmentationConfig":
+    """A segmentation node (the evaluation's own) type-checked like the run's."""
+    try:
+        seg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(SegmentationConfig), node))
+    except OmegaConfBaseException as err:
+        inner = getattr(err, "full_key", None)
+        raise ConfigError(f"{key}{'.' + inner if inner else ''}: {str(getattr(err, 'msg', err)).splitlines()[0]}") \
+            from None
+    seg.target = typed_target_rule(seg.target, f"{key}.target")
+    return seg
 
 
 # The 3DMTS array layouts (their cameras: mts.geometry.ARRAY_LAYOUT_CAMERAS).

@@ -33,7 +33,7 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     stages: dict = {}
     methods = run_methods(cfg, stages)
     device = resolve_device(cfg.evaluation.device)
-    built = methods.build(cfg, device)  # a factory that fails, fails here, before any trial
+    built = methods.build(evaluation_config(cfg), device)  # a factory that fails, fails here, before any trial
     run_configs = checkpoint_run_configs(methods.checkpoints)
     forbidden = forbidden_seeds(run_configs, Path(cfg.paths.cache_dir))
 

@@ -63,8 +63,12 @@ def resolve_device(choice: str) -> str:
 
 
 def evaluation_config(cfg: RootConfig) -> RootConfig:
-    """The evaluation scenes may start elsewhere than the training data did (Series 2)."""
-    return replace(cfg, scene=replace(cfg.scene, start_offset=list(cfg.evaluation.start_offset)))
+    """The trials' scene and segmentation: the evaluation's own where it names them (the training
+    data keeps the run's), starting where evaluation.start_offset says (Series 2)."""
+    evaluation = cfg.evaluation
+    scene = evaluation.scene if evaluation.scene is not None else cfg.scene
+    segmentation = evaluation.segmentation if evaluation.segmentation is not None else cfg.segmentation
+    return replace(cfg, scene=replace(scene, start_offset=list(evaluation.start_offset)), segmentation=segmentation)
 
 
 def evaluate_trial(cfg: RootConfig, methods: list[Method], trial: Trial, out_dir: Path) -> TrialRecord:

@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mts.config.world import SceneConfig
+from mts.config.greenhouse import Table1PlusConfig
+from mts.config.world import LeafConfig, SceneConfig
 from mts.geometry import Pose, look_along, rotvec_to_matrix
 from mts.sim import meshes
 from mts.sim.scene import SceneLayout
@@ -33,31 +34,76 @@ def fruit_bodies(centre: np.ndarray, width: float, height: float, lobes: int, lo
                  rotvec_to_matrix(np.array([0.0, 0.35, 0.0])), role=PLANT if role == TARGET else role)]
 
 
+def leaf_body(leaf: LeafConfig, rng: np.random.Generator) -> tuple[Body, float]:
+    """A leaf placed with its Table 1 ranges (height, sideways offset, angle about the viewing axis)."""
+    dz = rng.uniform(*leaf.vertical_offset)
+    dy = rng.uniform(*leaf.horizontal_offset)
+    angle = float(rng.uniform(*leaf.angle_offset))
+    position = np.asarray(leaf.reference_position, dtype=float) + np.array([0.0, dy, dz])
+    return Body(meshes.leaf_blade(leaf.length, leaf.width, leaf.cup), tuple(leaf.color), position,
+                rotvec_to_matrix(np.array([angle, 0.0, 0.0])) @ LEAF_BASE, role=OCCLUDER), angle
+
+
 @dataclass
 class Table1Scene(SceneConfig):
     def draw(self, seed: int) -> SceneLayout:
+        return self.draw_from(np.random.default_rng(seed), seed)
+
+    def draw_from(self, rng: np.random.Generator, seed: int) -> SceneLayout:
         """The leaf pose and the start pose of one scene (paper Table 1 ranges).
 
         The draw order is fixed and the start offset is always drawn, so a scene seed gives the
         same leaf whatever the start-offset range (Series 1 and 2 share leaf poses for a seed).
         """
-        rng = np.random.default_rng(seed)
-        leaf, fruit = self.leaf, self.fruit
-        dz = rng.uniform(*leaf.vertical_offset)
-        dy = rng.uniform(*leaf.horizontal_offset)
-        angle = float(rng.uniform(*leaf.angle_offset))
+        fruit = self.fruit
+        leaf, angle = leaf_body(self.leaf, rng)
         start_delta = rng.uniform(self.start_offset[0], self.start_offset[1], size=3)
-        leaf_position = np.asarray(leaf.reference_position, dtype=float) + np.array([0.0, dy, dz])
+        leaf_position = leaf.position
         centre = np.asarray(fruit.position, dtype=float)
         bodies = fruit_bodies(centre, fruit.width, fruit.height, fruit.lobes, fruit.lobe_depth, fruit.color,
                               fruit.stem_color, TARGET)
         if fruit.stalk:
             bodies.append(Body(meshes.cylinder(0.009, 0.8), tuple(fruit.stem_color),
                                centre + np.array([0.07, 0.0, -0.35])))
-        bodies.append(Body(meshes.leaf_blade(leaf.length, leaf.width, leaf.cup), tuple(leaf.color), leaf_position,
-                           rotvec_to_matrix(np.array([angle, 0.0, 0.0])) @ LEAF_BASE, role=OCCLUDER))
+        bodies.append(leaf)
         columns = {"leaf_x": leaf_position[0], "leaf_y": leaf_position[1], "leaf_z": leaf_position[2],
                    "leaf_angle": angle, "fruit_x": fruit.position[0], "fruit_y": fruit.position[1],
                    "fruit_z": fruit.position[2]}
         return SceneLayout(seed=seed, start=start_pose(self.start_position, start_delta), bodies=tuple(bodies),
                            columns=columns)
+
+
+@dataclass
+class Table1Plus(Table1PlusConfig, Table1Scene):
+    """Table 1 with more in it: its scene for the seed (the same draws first), then more occluding
+    leaves, neighbouring fruit like the target, and a light of its own."""
+
+    def draw(self, seed: int) -> SceneLayout:
+        rng = np.random.default_rng(seed)
+        base = self.draw_from(rng, seed)
+        bodies, columns = list(base.bodies), dict(base.columns)
+        for i, leaf_cfg in enumerate(self.extra_leaves, start=2):
+            leaf, angle = leaf_body(leaf_cfg, rng)
+            bodies.append(leaf)
+            columns.update({f"leaf_{i}_x": leaf.position[0], f"leaf_{i}_y": leaf.position[1],
+                            f"leaf_{i}_z": leaf.position[2], f"leaf_{i}_angle": angle})
+        target, fruit = np.asarray(self.fruit.position, dtype=float), self.fruit
+        near = self.neighbours
+        placed = [target]
+        for j in range(1, int(rng.integers(near.count[0], near.count[1] + 1)) + 1):
+            for _ in range(20):  # a fixed number of tries keeps the draw order fixed
+                r, theta = rng.uniform(*near.distance), rng.uniform(0.0, 2 * np.pi)
+                centre = target + np.array([rng.uniform(*near.depth), r * np.cos(theta), r * np.sin(theta)])
+                if all(np.linalg.norm(centre - c) >= near.distance[0] for c in placed):
+                    break
+            else:
+                continue
+            placed.append(centre)
+            bodies += fruit_bodies(centre, fruit.width, fruit.height, fruit.lobes, fruit.lobe_depth, fruit.color,
+                                   fruit.stem_color, OCCLUDER)
+            columns.update({f"neighbour_{j}_{k}": v for k, v in zip("xyz", centre)})
+        light = {}
+        if self.light is not None:
+            light = {"lightDirection": list(self.light.direction), "lightDiffuseCoeff": self.light.diffuse,
+                     "lightAmbientCoeff": self.light.ambient}
+        return SceneLayout(seed=seed, start=base.start, bodies=tuple(bodies), columns=columns, light=light)

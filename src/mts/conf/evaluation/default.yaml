@@ -8,3 +8,5 @@ methods: [3dmts, deep_3dmts]   # method files (conf/method/), run on the same sc
 reference: 3dmts         # the method the paired Δ columns (Table 3) are taken against
 device: auto             # the CNN's device: auto (GPU if present), cpu, cuda
 workers: 0               # trial worker processes: 0 = one per CPU core (1 on a GPU); same results for any number
+scene: null              # a scene node the trials are drawn from (e.g. defaults: /scene@evaluation.scene); null = the run's
+segmentation: null       # a segmentation node for the trials; null = the run's (the training data keeps the run's)
