@@ -154,7 +154,7 @@ def test_an_ood_variant_changes_the_evaluation_alone(variant):
     from mts.pipeline.evaluation import evaluation_config
 
     paper = compose_config(["+experiment=table3_series2"])
-    cfg = compose_config(["+experiment=table3_series2", f"+ood={variant}"])
+    cfg = compose_config([f"ood={variant}", "+experiment=ood_series"])  # the sweeper puts its override first
     assert dataset_fingerprint(cfg) == dataset_fingerprint(paper)
     trials, layout = evaluation_config(cfg), evaluation_config(cfg).scene.draw(5)
     table1 = evaluation_config(paper).scene.draw(5)

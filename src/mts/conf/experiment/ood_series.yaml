@@ -7,6 +7,7 @@
 # final size, overshoots and wrong-fruit endings.
 defaults:
   - table3_series2
+  - /ood: table1_offset10   # after the series, so a variant's values win over its
   - override /hydra/sweeper: basic
   - _self_
 
@@ -22,12 +23,12 @@ hydra:
   mode: MULTIRUN
   sweeper:
     params:
-      +ood: table1_offset10,two_leaves,big_leaf,shifted_light,neighbour,greenhouse
+      ood: table1_offset10,two_leaves,big_leaf,shifted_light,neighbour,greenhouse
   callbacks:
     sweep:
       metrics: [3dmts.success, deep_3dmts.success, deep_3dmts_full.success, hybrid.success,
                 deep_3dmts.paired.final_position_delta_mm, hybrid.paired.final_position_delta_mm,
                 3dmts.final_size_pct, deep_3dmts.final_size_pct, deep_3dmts.overshoot, hybrid.overshoot,
                 3dmts.wrong_fruit, deep_3dmts.wrong_fruit, hybrid.wrong_fruit]
-      x: +ood
+      x: ood
       title: "Out-of-distribution series (24 scenes per variant)"
