@@ -184,7 +184,8 @@ def test_deep_3dmts_full_segments_nothing_inside_its_loop(tmp_path, tiny_dataset
     base, full = run.build(cfg, "cpu")
     calls = []
     original = segmentation.FruitSegmenter.__call__
-    monkeypatch.setattr(segmentation.FruitSegmenter, "__call__", lambda self, rgb: calls.append(1) or original(self, rgb))
+    monkeypatch.setattr(segmentation.FruitSegmenter, "__call__",
+                        lambda self, rgb, near=None: calls.append(1) or original(self, rgb, near))
     (trial,) = eligible_trials(cfg, 1000, __import__("collections").Counter(), 1)
     calls.clear()  # the eligibility check segments the start image, before any episode
     with trial.scene as scene:
