@@ -170,3 +170,17 @@ def test_an_ood_variant_changes_the_evaluation_alone(variant):
     assert expected()
     if variant not in ("table1_offset10", "big_leaf", "greenhouse"):  # Table 1's draws come first
         assert all(layout.columns[k] == v for k, v in table1.columns.items())
+
+
+def test_a_trial_that_ends_on_another_fruit_is_a_failure_however_clear_its_view():
+    import pandas as pd
+
+    from mts.analysis.trial_figures import per_trial_measures
+
+    rows = pd.DataFrame({"final_occlusion": [0.0, 0.0, 0.3], "stop_reason": ["gradient_converged", "wrong_fruit",
+                                                                             "size_reached"],
+                         "final_size": [0.3, 0.3, 0.4], "steps": [30, 30, 30], "final_x": [0.2] * 3,
+                         "final_y": [0.6] * 3, "final_z": [0.7] * 3})
+    measures = per_trial_measures(rows)
+    assert list(measures["success"]) == [1.0, 0.0, 0.0]
+    assert list(measures["wrong_fruit"]) == [0.0, 1.0, 0.0] and list(measures["overshoot"]) == [0.0, 0.0, 1.0]

@@ -21,6 +21,12 @@ COLUMNS = ("steps_deep", "steps_delta", "final_position_delta_mm", "start_size_p
 # trials.csv's stop reasons (mts.control.stopping, which this layer does not import)
 SIZE_REACHED, GRADIENT_CONVERGED = "size_reached", "gradient_converged"
 WRONG_FRUIT = "wrong_fruit"  # a trial that ended on another fruit (mts.control.stopping.WRONG_FRUIT)
+
+
+def cleared(rows: pd.DataFrame) -> pd.Series:
+    """Trials that cleared the target: final occlusion <= 5 %, and not ended on another fruit
+    (whose view may leave the target unhidden but is a failure all the same)."""
+    return (rows.final_occlusion <= UNOCCLUDED_FINAL) & (rows.stop_reason != WRONG_FRUIT)
 HEADERS = ("Guidance steps: Deep 3DMTS", "Guidance steps: Δ_BL", "Final position Δ_BL [mm]",
            "Fruit size [% image]: Start", "Fruit size [% image]: Deep 3DMTS", "Fruit size [% image]: Δ_BL")
 
@@ -84,7 +90,7 @@ def table3_criteria(trials: pd.DataFrame, method: str, reference: str) -> pd.Dat
     trials are scaled to 12."""
     deep = trials[trials.method == method]
     metrics = per_trial(trials, method, reference)
-    values = (12 * float((deep.final_occlusion <= UNOCCLUDED_FINAL).mean()),
+    values = (12 * float(cleared(deep).mean()),
               float(metrics.final_position_delta_mm.mean()), float(metrics.final_size_delta_pp.mean()),
               100 * float(deep.final_size.mean()), float(deep.final_size.mean() / deep.start_size.mean()))
     rows = [{"criterion": name, "value": value, "threshold": threshold,
@@ -106,7 +112,7 @@ def methods_table(trials: pd.DataFrame, measures: pd.DataFrame, methods: list[tu
         extra = measures[measures.method == name]
         rows.append({"method": name, "label": label, "trials": len(own),
                      **per_trial(trials, name, reference).mean().to_dict(),
-                     "clear": int((own.final_occlusion <= UNOCCLUDED_FINAL).sum()),
+                     "clear": int(cleared(own).sum()),
                      "overshoot_rate": float((own.stop_reason == SIZE_REACHED).mean()),
                      "steps_to_clear": float(extra.steps_to_clear.mean()),
                      "renders_per_step": float(extra.renders_per_step.mean()),

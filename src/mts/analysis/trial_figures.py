@@ -10,8 +10,7 @@ import pandas as pd
 
 from mts.analysis.bootstrap import mean_ci
 from mts.analysis.run_methods import read_run_methods
-from mts.analysis.table3 import SIZE_REACHED, WRONG_FRUIT, paired_rows
-from mts.paper_numbers import UNOCCLUDED_FINAL
+from mts.analysis.table3 import SIZE_REACHED, WRONG_FRUIT, cleared, paired_rows
 
 
 def _final_positions(rows: pd.DataFrame) -> np.ndarray:
@@ -19,13 +18,14 @@ def _final_positions(rows: pd.DataFrame) -> np.ndarray:
 
 
 def per_trial_measures(rows: pd.DataFrame) -> dict[str, np.ndarray]:
-    """One value per trial of a method: success (final occlusion <= 5 %, as 0/1), final size in
+    """One value per trial of a method: success (cleared: final occlusion <= 5 % and not on another
+    fruit, as 0/1), final size in
     percent of the image, steps, the final position's distance from the mean final position of all
     trials (the spread, mm), and as 0/1 whether it overshot (ended by the size stop) or ended on
     another fruit."""
     final = _final_positions(rows)
     return {
-        "success": (rows.final_occlusion <= UNOCCLUDED_FINAL).to_numpy(float),
+        "success": cleared(rows).to_numpy(float),
         "overshoot": (rows.stop_reason == SIZE_REACHED).to_numpy(float),
         "wrong_fruit": (rows.stop_reason == WRONG_FRUIT).to_numpy(float),
         "final_size_pct": 100 * rows.final_size.to_numpy(float),
