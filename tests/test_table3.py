@@ -12,8 +12,8 @@ from mts.core.errors import UserError
 
 
 def _row(trial, method, steps, start, final, end):
-    return {"trial": trial, "method": method, "steps": steps, "start_size": start, "final_size": final,
-            "final_x": end[0], "final_y": end[1], "final_z": end[2]}
+    return {"trial": trial, "method": method, "steps": steps, "stop_reason": "gradient_converged", "start_size": start,
+            "final_size": final, "final_x": end[0], "final_y": end[1], "final_z": end[2]}
 
 
 @pytest.fixture
@@ -52,6 +52,9 @@ def test_the_criteria_judge_deep_3dmts_against_the_baseline(hand_made):
     holds = table3_criteria(trials, "deep_3dmts", "3dmts").holds.tolist()
     assert holds[0] is False and holds[2:] == [True, True, True]  # 8 of 12 clear fails; the rest hold
     assert table3_criteria(trials.assign(final_occlusion=0.0), "deep_3dmts", "3dmts").holds.iloc[0]  # 12 of 12 clear
+    on_a_neighbour = trials.assign(final_occlusion=0.0,
+                                   stop_reason=trials.method.map({"3dmts": "gradient_converged", "deep_3dmts": "wrong_fruit"}))
+    assert table3_criteria(on_a_neighbour, "deep_3dmts", "3dmts").value.iloc[0] == 0.0  # none cleared the target
 
 
 def test_missing_baseline_rows_are_an_error(hand_made):
