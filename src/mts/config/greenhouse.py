@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 
 from mts.config.checks import interval, positive, require, unit_interval, vector
-from mts.config.world import LeafConfig, SceneBase, SceneConfig
+from mts.config.world import LeafConfig, LeafPlacement, SceneBase, SceneConfig
 
 
 def colour_range(low: list[float], high: list[float], key: str) -> None:
@@ -54,22 +54,6 @@ class LeafKind:
         interval(self.petiole, f"{key}.petiole", 0.0, 0.3)
         interval(self.droop, f"{key}.droop", -math.pi / 2, math.pi / 2)
         colour_range(self.color_low, self.color_high, key)
-
-
-@dataclass
-class OccludingLeafConfig:
-    """The blade that hangs in front of the target, placed with Table 1's ranges."""
-
-    reference_position: list[float]
-    vertical_offset: list[float]
-    horizontal_offset: list[float]
-    angle_offset: list[float]
-
-    def check(self, key: str) -> None:
-        vector(self.reference_position, f"{key}.reference_position")
-        interval(self.vertical_offset, f"{key}.vertical_offset")
-        interval(self.horizontal_offset, f"{key}.horizontal_offset")
-        interval(self.angle_offset, f"{key}.angle_offset", -math.pi, math.pi)
 
 
 @dataclass
@@ -133,7 +117,7 @@ class GreenhouseConfig(SceneBase):
     stem: StemConfig
     leaf_count: list[int]  # [low, high] leaves on the plant, the occluding one included
     leaves: list[LeafKind]  # the kinds each leaf draws from
-    occluder: OccludingLeafConfig
+    occluder: LeafPlacement  # the blade that hangs in front of the target, with Table 1's ranges
     light: LightRanges
     backdrop: BackdropConfig
 

@@ -35,24 +35,33 @@ class FruitConfig:
 
 
 @dataclass
-class LeafConfig:
+class LeafPlacement:
+    """Where a leaf hangs in front of the fruit: paper Table 1's reference and ranges."""
+
     reference_position: list[float]
-    length: float  # blade length, m
-    width: float  # blade width, m
-    cup: float  # how far the blade edges rise above the midrib, m
     vertical_offset: list[float]
     horizontal_offset: list[float]
     angle_offset: list[float]
-    color: list[float]
 
     def check(self, key: str) -> None:
         vector(self.reference_position, f"{key}.reference_position")
-        positive(self.length, f"{key}.length")
-        positive(self.width, f"{key}.width")
-        require(self.cup >= 0, f"{key}.cup", self.cup, "must be >= 0")
         interval(self.vertical_offset, f"{key}.vertical_offset")
         interval(self.horizontal_offset, f"{key}.horizontal_offset")
         interval(self.angle_offset, f"{key}.angle_offset", -math.pi, math.pi)
+
+
+@dataclass
+class LeafConfig(LeafPlacement):
+    length: float  # blade length, m
+    width: float  # blade width, m
+    cup: float  # how far the blade edges rise above the midrib, m
+    color: list[float]
+
+    def check(self, key: str) -> None:
+        super().check(key)
+        positive(self.length, f"{key}.length")
+        positive(self.width, f"{key}.width")
+        require(self.cup >= 0, f"{key}.cup", self.cup, "must be >= 0")
         vector(self.color, f"{key}.color")
 
 
@@ -98,12 +107,7 @@ def typed_scene(node: Any, key: str = "scene") -> SceneBase:
 
 def typed_segmentation(node: Any, key: str) -> "SegmentationConfig":
     """A segmentation node (the evaluation's own) type-checked like the run's."""
-    try:
-        seg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(SegmentationConfig), node))
-    except OmegaConfBaseException as err:
-        inner = getattr(err, "full_key", None)
-        raise ConfigError(f"{key}{'.' + inner if inner else ''}: {str(getattr(err, 'msg', err)).splitlines()[0]}") \
-            from None
+    seg = structured(SegmentationConfig, node, key)
     seg.target = typed_target_rule(seg.target, f"{key}.target")
     return seg
 
@@ -164,6 +168,11 @@ def typed_node(node: Any, key: str, base: type, what: str) -> Any:
             "must name its class in _target_")
     cls = importable(node["_target_"], f"{key}._target_")
     require(isinstance(cls, type) and issubclass(cls, base), f"{key}._target_", node["_target_"], f"must name {what}")
+    return structured(cls, node, key)
+
+
+def structured(cls: type, node: Any, key: str) -> Any:
+    """The node built as dataclass `cls`, every key type-checked; a failure is one line naming it."""
     try:
         return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(cls), node))
     except OmegaConfBaseException as err:
