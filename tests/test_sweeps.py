@@ -89,3 +89,32 @@ def test_a_failing_job_is_a_failed_row_and_the_sweep_goes_on(tmp_path):
     assert list(table.status) == ["ok", "failed"]
     assert "controller.max_steps" in table.error[1] and pd.isna(table.error[0])
     assert "Failed jobs" in (tmp_path / "sweep" / "sweep.md").read_text()
+
+
+def _job(sweep_dir, number: int, overrides: list[str], summary: dict) -> None:
+    import json
+
+    job = sweep_dir / str(number)
+    (job / ".hydra").mkdir(parents=True)
+    (job / ".hydra" / "overrides.yaml").write_text("".join(f"- {o}\n" for o in overrides))
+    (job / "result.json").write_text(json.dumps({"status": "ok", "objective": 1.0, "wall_s": 1.0}))
+    (job / "summary.json").write_text(json.dumps(summary))
+
+
+def test_a_study_narrowed_to_one_value_of_its_x_key_draws_against_the_key_that_varies(tmp_path):
+    from mts.analysis.sweep import write_sweep
+
+    for number, radius in enumerate((0.07, 0.1)):
+        _job(tmp_path, number, ["+experiment=study_camera_array", "camera.layout=plus5", f"camera.radius={radius}"],
+             {"3dmts": {"final_size_pct": 20.0 + 100 * radius}})
+    frame = write_sweep(tmp_path, ["3dmts.final_size_pct"], x="camera.layout", title="narrowed")
+    assert list(frame["camera.radius"]) == [0.07, 0.1] and "camera.layout" not in frame
+    assert (tmp_path / "sweep.png").stat().st_size > 0 and (tmp_path / "sweep.pdf").stat().st_size > 0
+
+
+def test_a_failing_sweep_callback_is_one_mts_line(capsys):
+    from mts.cli.callbacks import SweepWriter, report_failure
+
+    report_failure(SweepWriter(), lambda: {}["camera.layout"])
+    err = capsys.readouterr().err
+    assert err == "mts: SweepWriter could not gather the sweep: KeyError: 'camera.layout'\n"

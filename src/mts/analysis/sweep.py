@@ -13,6 +13,7 @@ overrides whose values differ between jobs.
 from __future__ import annotations
 
 import json
+import logging
 import math
 from pathlib import Path
 
@@ -27,6 +28,7 @@ from mts.config.files import split_override
 from mts.core.files import write_csv, write_text
 
 OUTCOME = ("job", "status", "wall_s", "error")
+log = logging.getLogger(__name__)
 
 
 def flatten(tree: dict, prefix: str = "") -> dict[str, object]:
@@ -147,5 +149,16 @@ def write_sweep(sweep_dir: Path, metrics: list[str] = (), x: str | None = None, 
     metrics = list(metrics) or ["objective"]
     write_csv(frame, sweep_dir / "sweep.csv")
     write_text(sweep_markdown(frame, swept, metrics, title) + "\n", sweep_dir / "sweep.md")
-    draw_sweep_figure(frame, swept, metrics, x or (swept[0] if swept else "job"), sweep_dir, title)
+    draw_sweep_figure(frame, swept, metrics, figure_x(x, swept), sweep_dir, title)
     return frame
+
+
+def figure_x(wanted: str | None, swept: list[str]) -> str:
+    """The figure's x key: the one asked for where it varies in this sweep, else the first key
+    that does (a study narrowed to one value of its x key still gets its figure), else the job."""
+    if wanted in swept:
+        return wanted
+    x = swept[0] if swept else "job"
+    if wanted:
+        log.info("sweep figure drawn against %s: %s does not vary in this sweep", x, wanted)
+    return x

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
@@ -36,13 +37,23 @@ class ValidateOnStart(Callback):
         exit_on_config_error(config, "hydra.sweep.dir")
 
 
+def report_failure(callback: Callback, gather: Callable[[], object]) -> None:
+    """Run an end-of-sweep step; a failure is one `mts:` line instead of Hydra's warning with a
+    traceback (the jobs' own outputs are complete either way)."""
+    try:
+        gather()
+    except Exception as err:  # noqa: BLE001 - any failure of the step is reported, none hidden
+        print(f"mts: {type(callback).__name__} could not gather the sweep: {type(err).__name__}: {err}",
+              file=sys.stderr)
+
+
 class Table2Writer(Callback):
     """At the end of a fine-tuning sweep, gather every job into table2.csv/.md and a plot."""
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         from mts.analysis.table2 import write_table2
 
-        write_table2(Path(config.hydra.sweep.dir))
+        report_failure(self, lambda: write_table2(Path(config.hydra.sweep.dir)))
 
 
 class SweepWriter(Callback):
@@ -55,4 +66,4 @@ class SweepWriter(Callback):
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         from mts.analysis.sweep import write_sweep
 
-        write_sweep(Path(config.hydra.sweep.dir), self.metrics, self.x, self.title)
+        report_failure(self, lambda: write_sweep(Path(config.hydra.sweep.dir), self.metrics, self.x, self.title))
