@@ -8,8 +8,9 @@ times uniformly inside the windows of data generation, training and evaluation (
 the points spread over the three), starts the pipeline on an empty cache, sends SIGKILL to its
 process group at that time, reruns it to the end and compares trials.csv, trajectories.csv,
 table3.csv and the model's best.ckpt with the reference's, and looks for .partial, .work or
-.lock leftovers. Then it sends SIGINT (Ctrl-C) once in each stage: the run must end with exit
-status 130 and one line, and its rerun must match too. Prints one line per point and a summary;
+.lock leftovers. Then it sends SIGINT (Ctrl-C, to the command line) and SIGTERM (a scheduler's
+stop, to the whole process group) once in each stage: the run must end with exit status 130 or
+143 and one line, with no process of its group left, and its rerun must match too. Prints one line per point and a summary;
 exit status 0 when every point matched.
 """
 
@@ -32,14 +33,21 @@ CONFIG = ["+experiment=smoke", "dataset.n_trajectories=4", "dataset.workers=2", 
           "trials.n_trials=3", "evaluation.workers=2", "progress=false"]
 COMPARED = ("trials.csv", "trajectories.csv", "table3.csv")
 STAGES = ("dataset", "train", "evaluate")
+CLEAN_STOPS = {signal.SIGINT: (130, "mts: interrupted"), signal.SIGTERM: (143, "mts: terminated")}
 
 
 def start(work: Path, name: str) -> tuple[subprocess.Popen, Path, Path]:
     cache, run = work / name / "cache", work / name / "run"
     proc = subprocess.Popen([sys.executable, "-m", "mts.experiments", *CONFIG, f"paths.cache_dir={cache}",
                              f"hydra.run.dir={run}"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True, preexec_fn=_as_from_a_terminal)
     return proc, cache, run
+
+
+def _as_from_a_terminal() -> None:
+    """Ctrl-C as a terminal delivers it, however the campaign was started (a shell's background
+    job ignores SIGINT, and a child inherits that)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def finish(work: Path, name: str) -> tuple[Path, Path, float]:
@@ -74,6 +82,24 @@ def windows(run: Path, total: float) -> dict[str, tuple[float, float]]:
     return out
 
 
+def group_left(pgid: int) -> int:
+    """Processes still in the run's process group (its workers and training child included), after
+    a grace of two seconds for the kernel to reap them."""
+    deadline = time.monotonic() + 2
+    while True:
+        left = sum(1 for stat in Path("/proc").glob("[0-9]*/stat") if _pgid_of(stat) == pgid)
+        if not left or time.monotonic() > deadline:
+            return left
+        time.sleep(0.1)
+
+
+def _pgid_of(stat: Path) -> int | None:
+    try:
+        return int(stat.read_text().rsplit(")", 1)[1].split()[2])
+    except (OSError, IndexError, ValueError):
+        return None
+
+
 def kill_points(spans: dict[str, tuple[float, float]], kills: int, seed: int) -> list[tuple[str, float]]:
     rng = np.random.default_rng(seed)
     per_stage = [kills // len(STAGES) + (i < kills % len(STAGES)) for i in range(len(STAGES))]
@@ -88,14 +114,18 @@ def run_point(work: Path, name: str, stage: str, at: float, sig: int, reference:
     if proc.poll() is not None:
         err = proc.stderr.read().strip().splitlines()
         return False, f"finished before the signal (exit {proc.returncode}: {err[-1:] or 'no output'})"
-    (os.killpg if sig == signal.SIGKILL else os.kill)(proc.pid, sig)
+    (os.kill if sig == signal.SIGINT else os.killpg)(proc.pid, sig)
     _, err = proc.communicate(timeout=300)
     notes = []
-    if sig == signal.SIGINT:
+    if sig in CLEAN_STOPS:
+        code, line = CLEAN_STOPS[sig]
         lines = err.strip().splitlines()
-        clean = proc.returncode == 130 and "Traceback" not in err and lines and lines[-1].startswith("mts: interrupted")
-        notes.append("exit 130, one line" if clean else f"exit {proc.returncode}: {lines[-1:] or err[-300:]}")
-        if not clean:
+        clean = proc.returncode == code and "Traceback" not in err and lines and lines[-1].startswith(line)
+        notes.append(f"exit {code}, one line" if clean else f"exit {proc.returncode}: {lines[-1:] or err[-300:]}")
+        left = group_left(proc.pid)
+        if left:
+            notes.append(f"{left} processes of the job left")
+        if not clean or left:
             return False, "; ".join(notes)
     cache, run, _ = finish(work, name)
     same = outputs(cache, run) == reference
@@ -121,7 +151,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"reference run {total:.1f} s; stage windows " +
           ", ".join(f"{s} {a:.1f}-{b:.1f} s" for s, (a, b) in spans.items()), flush=True)
     points = [(stage, at, signal.SIGKILL) for stage, at in kill_points(spans, args.kills, args.seed)]
-    points += [(stage, a + 0.3 * (b - a), signal.SIGINT) for stage, (a, b) in spans.items()]
+    points += [(stage, a + frac * (b - a), sig) for sig, frac in ((signal.SIGINT, 0.3), (signal.SIGTERM, 0.5))
+               for stage, (a, b) in spans.items()]
     passed = 0
     for number, (stage, at, sig) in enumerate(points):
         ok, note = run_point(work, f"point{number:02d}", stage, at, sig, reference)

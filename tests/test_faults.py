@@ -1,4 +1,4 @@
-"""The fault campaign as a (slow) test: 20 SIGKILLs and a Ctrl-C per stage, each rerun identical."""
+"""The fault campaign as a (slow) test: 20 SIGKILLs, and a Ctrl-C and a SIGTERM per stage, each rerun identical."""
 
 import pytest
 

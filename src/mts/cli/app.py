@@ -2,7 +2,8 @@
 
 A single run that fails for a reason the user can fix (a bad value, a damaged cache entry, a
 file that is not what it claims to be) prints one line and exits with the error's status; Ctrl-C
-prints one line and exits with 130 (a rerun resumes). In a sweep a failed job is recorded in
+prints one line and exits with 130, SIGTERM (a scheduler's stop) likewise with 143: the workers
+and the training child are gone first, and a rerun resumes. In a sweep a failed job is recorded in
 its `result.json` and returns NaN, so the other jobs carry on.
 """
 
@@ -13,6 +14,7 @@ import logging
 import math
 import os
 import shutil
+import signal
 import sys
 import time
 from pathlib import Path
@@ -28,6 +30,17 @@ from mts.core.files import write_text
 log = logging.getLogger("mts")
 SWEEP_JOBS = "MTS_SWEEP_JOBS"  # jobs in this sweep, for the jobs' share of the CPUs
 Run = Callable[[DictConfig, Path, list[str]], float]
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised where the main thread is so that it unwinds as Ctrl-C does: every pool and
+    child process is stopped on the way out. Not a KeyboardInterrupt, which Lightning's fit turns
+    into exit status 1."""
+
+
+def _on_sigterm(signum: int, frame: object) -> NoReturn:
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM must not cut the clean-up short
+    raise Terminated()
 
 
 def exit_with(err: UserError) -> NoReturn:
@@ -202,10 +215,15 @@ def command_line(run: Run) -> Callable[[], None]:
     def main() -> None:
         check_experiment_names(sys.argv[1:])
         check_composition(sys.argv[1:])
+        signal.signal(signal.SIGTERM, _on_sigterm)
         try:
             hydra_entry()
         except KeyboardInterrupt:
             print("\nmts: interrupted; finished work is kept, rerun the same command to resume", file=sys.stderr)
             sys.exit(130)
+        except Terminated:
+            print("\nmts: terminated (SIGTERM); finished work is kept, rerun the same command to resume",
+                  file=sys.stderr)
+            sys.exit(143)
 
     return main

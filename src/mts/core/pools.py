@@ -14,12 +14,19 @@ from typing import Callable, Iterator
 
 
 def _start_worker(initializer: Callable | None, initargs: tuple) -> None:
-    # Ctrl-C is the parent's to handle: it stops the workers itself, so none prints a traceback;
-    # and a worker dies with its parent, so a killed run leaves no orphan writing beside its rerun.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    die_with_parent()
+    leave_stopping_to_parent()
     if initializer is not None:
         initializer(*initargs)
+
+
+def leave_stopping_to_parent() -> None:
+    """In a worker or child process: Ctrl-C and SIGTERM (a terminal or a scheduler sends them to
+    the whole process group) are the parent's to handle: it stops its children itself, so none
+    prints a traceback or breaks the pool before the parent has said why. And the child dies
+    with its parent, so a killed run leaves no orphan writing beside its rerun."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    die_with_parent()
 
 
 def die_with_parent() -> None:

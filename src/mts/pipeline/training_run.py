@@ -8,7 +8,6 @@ import contextlib
 import json
 import logging
 import os
-import signal
 import subprocess
 import sys
 import tempfile
@@ -23,7 +22,7 @@ from mts.config.schema import ConfigError, RootConfig
 from mts.core.allocator import active_allocator, allocator_environment, mimalloc_wanted
 from mts.core.errors import UserError
 from mts.core.files import write_csv, write_text
-from mts.core.pools import die_with_parent
+from mts.core.pools import leave_stopping_to_parent
 
 log = logging.getLogger(__name__)
 
@@ -67,7 +66,7 @@ def fit_in_best_process(cfg: RootConfig, dataset_dir: Path, dataset_key: str, we
         job_file.write_text(json.dumps(job))
         child = subprocess.Popen([sys.executable, "-m", "mts.pipeline.training_job", str(job_file)],
                                  env=allocator_environment("mimalloc", dict(os.environ)),
-                                 preexec_fn=_die_with_parent)
+                                 preexec_fn=leave_stopping_to_parent)
         try:
             code = child.wait()
         except BaseException:
@@ -81,13 +80,6 @@ def fit_in_best_process(cfg: RootConfig, dataset_dir: Path, dataset_key: str, we
             raise failure
     if code != 0:
         raise RuntimeError(f"training failed in its process (exit status {code}); the messages above say why")
-
-
-def _die_with_parent() -> None:
-    """In the child, before exec: be killed when the parent dies, so a killed run leaves no
-    orphan training beside its rerun; and leave Ctrl-C to the parent, which stops the child."""
-    die_with_parent()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def build_trainer(cfg: RootConfig, work: Path, precision: str, extra_callbacks: list):
