@@ -54,6 +54,7 @@ CONFIG = [  # (overrides, key the message names); all exit with status 2
     (["evaluation.series=series3"], "evaluation.series"),
     (["bench.trials=0"], "bench.trials"),
     (["bench.recipes=[paper,quick]"], "bench.recipes"),
+    (["task=paper", "paper_series=[paper]"], "paper_series"),  # the paper runs series, never itself
     (["soak.episodes=20"], "soak.episodes"),  # fewer than its warm-up and window
     (["~logger.csv"], "logger"),
     (["+callbacks.extra=5"], "callbacks.extra"),

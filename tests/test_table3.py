@@ -123,6 +123,12 @@ def test_paper_experiment_reports_both_series(tmp_path, smoke_cache):
     for name in ("table3_series1/fig4_series1.png", "table3_series2/fig5_series2.png", "fig3_loss.png"):
         assert (out / name).stat().st_size > 0, name
     assert len(pd.read_csv(out / "table3_series1" / "trials.csv")) == 4  # the override reached both series
+    from mts.experiments.record import rerun
+
+    again = tmp_path / "series1_again"  # a sub-run reruns alone from the record in its folder
+    rerun(out / "table3_series1", again)
+    for name in ("trials.csv", "trajectories.csv", "table3.csv", "trial_measures.csv", "settings.json"):
+        assert (again / name).read_bytes() == (out / "table3_series1" / name).read_bytes(), name
 
 
 def assert_videos_outline_the_fruit(run_dir, trials):

@@ -6,7 +6,9 @@ folder; the repository's top-level `conf` is a link to it.
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
+from typing import Iterator
 
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 
@@ -25,3 +27,24 @@ def available_options(group: str) -> list[str]:
 
 def available_experiments() -> list[str]:
     return available_options("experiment")
+
+
+@contextlib.contextmanager
+def hydra_ready() -> Iterator[None]:
+    """Inside the command line Hydra is set up already; elsewhere (tests, scripts) set it up here."""
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    if GlobalHydra.instance().is_initialized():
+        yield
+    else:
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            yield
+
+
+def experiment_task(name: str) -> str:
+    """The task an experiment file composes to (its own `task:` or one its defaults give)."""
+    from hydra import compose
+
+    with hydra_ready():
+        return str(compose(config_name="config", overrides=[f"+experiment={name}"]).get("task"))

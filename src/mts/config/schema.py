@@ -62,11 +62,19 @@ class RootConfig:
     paper_series: list[str]  # for task=paper: the experiment files of the series to run
 
     def check_paper(self) -> None:
-        from mts.config.files import available_experiments
+        """The paper runs series experiments, each as its own command line would: one that is not a
+        series (the paper itself, say) would have the paper re-enter the dispatcher."""
+        from mts.config.files import available_experiments, experiment_task
 
         known = available_experiments()
         for name in self.paper_series:
             require(name in known, "paper_series", name, f"must name experiments among {', '.join(known)}")
+        if self.task != "paper":
+            return
+        for name in self.paper_series:
+            if experiment_task(name) != "series":
+                series = [n for n in known if experiment_task(n) == "series"]
+                require(False, "paper_series", name, f"must name series experiments, among {', '.join(series)}")
 
     def check(self) -> None:
         require(self.task in TASKS, "task", self.task, f"must be one of {', '.join(TASKS)}")

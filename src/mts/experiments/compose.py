@@ -4,24 +4,9 @@ compose, so group overrides (`renderer=egl`) and deletions (`~key`) reach it too
 
 from __future__ import annotations
 
-import contextlib
-
 from omegaconf import DictConfig
 
-from mts.config.files import CONF_DIR, split_override
-
-
-@contextlib.contextmanager
-def _hydra_ready():
-    """Inside the command line Hydra is set up already; elsewhere (tests, scripts) set it up here."""
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    if GlobalHydra.instance().is_initialized():
-        yield
-    else:
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            yield
+from mts.config.files import hydra_ready, split_override
 
 
 def compose_config(overrides: list[str], replacing: str, value: str) -> DictConfig:
@@ -31,5 +16,5 @@ def compose_config(overrides: list[str], replacing: str, value: str) -> DictConf
 
     kept = [o for o in overrides if split_override(o)[0] != replacing]
     added = f"{'+' if replacing == 'experiment' else ''}{replacing}={value}"
-    with _hydra_ready():
+    with hydra_ready():
         return compose(config_name="config", overrides=[added, *kept])

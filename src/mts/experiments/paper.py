@@ -2,7 +2,8 @@
 
 Each series is composed by Hydra from its own experiment file and the command line's overrides,
 exactly as `+experiment=<series> <overrides>` would be, so group overrides (`renderer=egl`) and
-deletions (`~key`) reach both series.
+deletions (`~key`) reach both series. Each series' folder records its config and overrides as
+a run's does (`.hydra/`), so it reruns alone from there (`mts.experiments.record`).
 """
 
 from __future__ import annotations
@@ -12,24 +13,33 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
+from mts.config.files import split_override
+from mts.config.schema import validate_config
 from mts.experiments.compose import compose_config
+from mts.experiments.record import write_record
 
 log = logging.getLogger(__name__)
 
 
-def series_configs(paper_series: list[str], overrides: list[str]) -> dict[str, DictConfig]:
-    """Each series' config: its experiment file, then the user's overrides (the paper's own
+def series_overrides(name: str, overrides: list[str]) -> list[str]:
+    """A series' command line: its experiment file, then the user's overrides (the paper's own
     `+experiment=` replaced)."""
-    return {name: compose_config(overrides, "experiment", name) for name in paper_series}
+    return [f"+experiment={name}", *(o for o in overrides if split_override(o)[0] != "experiment")]
+
+
+def series_configs(paper_series: list[str], overrides: list[str]) -> dict[str, DictConfig]:
+    """Each series' config, as its command line composes it."""
+    return {name: compose_config(series_overrides(name, overrides), "experiment", name) for name in paper_series}
 
 
 def run_paper(cfg: DictConfig, out_dir: Path, overrides: list[str]) -> float:
     from mts.analysis.paper_report import write_report
-    from mts.experiments.run import run
+    from mts.experiments.series import run_series
 
     objectives = []
     for name, series_cfg in series_configs(list(cfg.paper_series), overrides).items():
-        log.info("paper: running %s", name)
-        objectives.append(run(series_cfg, out_dir / name))
+        log.info("paper: running %s", name)  # a series experiment (RootConfig.check_paper)
+        write_record(series_cfg, series_overrides(name, overrides), out_dir / name)
+        objectives.append(run_series(validate_config(series_cfg), out_dir / name))
     write_report(out_dir, list(cfg.paper_series))
     return max(objectives)
