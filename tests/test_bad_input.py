@@ -55,6 +55,8 @@ CONFIG = [  # (overrides, key the message names); all exit with status 2
     (["bench.trials=0"], "bench.trials"),
     (["bench.recipes=[paper,quick]"], "bench.recipes"),
     (["task=paper", "paper_series=[paper]"], "paper_series"),  # the paper runs series, never itself
+    (["executor=ray", "executor.address=127.0.0.1:9"], "executor.address"),  # nothing listens there
+    (["executor=ray", "executor.cpus_per_task=0"], "executor.cpus_per_task"),
     (["soak.episodes=20"], "soak.episodes"),  # fewer than its warm-up and window
     (["~logger.csv"], "logger"),
     (["+callbacks.extra=5"], "callbacks.extra"),
@@ -158,6 +160,12 @@ def test_hydras_own_errors_are_one_line_too(tmp_path, cache, overrides, fragment
     before = _snapshot(cache)
     _assert_refused(_cli(tmp_path, ["+experiment=smoke", f"paths.cache_dir={cache}", *overrides]), 2, fragment,
                     tmp_path, cache, before)
+
+
+def test_a_ray_cluster_that_nothing_answers_for_is_refused_before_the_sweep(tmp_path, cache):
+    result = _cli(tmp_path, ["-m", "+experiment=smoke", f"paths.cache_dir={cache}", "hydra/launcher=ray",
+                             "hydra.launcher.address=127.0.0.1:9", "trials.n_trials=1,2"])
+    _assert_refused(result, 2, "hydra.launcher.address='127.0.0.1:9'", tmp_path, cache, _snapshot(cache))
 
 
 def test_an_unknown_experiment_lists_the_known_ones(tmp_path, cache):

@@ -1,5 +1,7 @@
 """The benchmark in miniature: every figure is produced and positive (timings are not asserted)."""
 
+import importlib.util
+
 import pandas as pd
 
 from conftest import compose_raw
@@ -36,6 +38,9 @@ def test_bench_produces_every_figure(tmp_path):
         assert "pre-cast over autocast per call" in metrics
     machine = set(bench[bench.section == "machine"].metric)
     assert {"cpu", "cores (available)", "torch", "pybullet", "precision", "allocator"} <= machine
+    if importlib.util.find_spec("ray") is not None:  # the extra: data generation on Ray beside the local pool
+        assert {"executor ray, 2 workers: views rendered per second",
+                "executor ray, 2 workers over the local pool's"} <= metrics
     assert "## servo-cpu" in (out / "bench.md").read_text() and "## servo-cpu-greenhouse" in (out / "bench.md").read_text()
     summary = (out / "bench_summary.md").read_text()
     assert "Deep-3DMTS servo rate" in summary and "table3_series2 from an empty cache: total" in summary

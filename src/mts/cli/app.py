@@ -142,9 +142,10 @@ def _grid_size(overrides: list[str]) -> int:
 def parallel_jobs(launcher: DictConfig) -> int:
     """How many jobs of this sweep share the machine at once: joblib's n_jobs (-1 = one per
     CPU) and submitit-local's array_parallelism, neither more than the sweep has jobs (the
-    command line counts them into MTS_SWEEP_JOBS before Hydra starts the sweep). Other
-    launchers start jobs with CPUs of their own (SLURM sets each job's affinity)."""
-    from mts.core.cpus import available_cpus
+    command line counts them into MTS_SWEEP_JOBS before Hydra starts the sweep); on Ray, as
+    many as the node has room for at cpus_per_job each. Other launchers start jobs with CPUs
+    of their own (SLURM sets each job's affinity)."""
+    from mts.core.cpus import available_cpus, machine_cpus
 
     target = str(launcher.get("_target_", ""))
     jobs = int(os.environ.get(SWEEP_JOBS, 0)) or math.inf
@@ -153,6 +154,8 @@ def parallel_jobs(launcher: DictConfig) -> int:
         return int(min(available_cpus() if n_jobs < 0 else n_jobs, jobs))
     if target.endswith("LocalLauncher"):  # submitit's local launcher: the whole array at once
         return int(min(int(launcher.get("array_parallelism", 256)), jobs, available_cpus()))
+    if target.endswith("RayLauncher"):  # a Ray task of cpus_per_job CPUs on a node shared with others
+        return max(1, machine_cpus() // int(launcher.get("cpus_per_job", 1)))
     return 1
 
 

@@ -35,6 +35,19 @@ class ValidateOnStart(Callback):
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         exit_on_config_error(config, "hydra.sweep.dir")
+        check_launcher(config.hydra.launcher)
+
+
+def check_launcher(node: DictConfig) -> None:
+    """A launcher class may check its own node (`check_node`), here before the sweep folder exists."""
+    from hydra.utils import get_class
+
+    check = getattr(get_class(str(node._target_)), "check_node", None)
+    if check is not None:
+        try:
+            check(node)
+        except ConfigError as err:
+            exit_with(err)
 
 
 def report_failure(callback: Callback, gather: Callable[[], object]) -> None:

@@ -18,6 +18,7 @@ defaults:
   - bench: default
   - soak: default
   - paths: default
+  - executor: local   # or ray (conf/executor/ray.yaml): where simulations run
   - _self_
 
 task: baseline

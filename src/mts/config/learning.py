@@ -157,6 +157,7 @@ class BenchConfig:
     recipes: list[str]  # fine-tuning recipes (conf/recipe/) whose pipelines and servo rates are compared
     methods: list[str]  # method files whose servo steps are timed side by side (the reference must be one)
     scenes: list[str]  # scene files (conf/scene/) whose render and servo rates are measured beside the run's
+    executors: list[str]  # executor files (conf/executor/) whose data generation is timed beside the local pool's
 
     def check(self, key: str) -> None:
         for name in ("trials", "render_repeats", "datagen_trajectories", "train_batches"):
@@ -171,6 +172,9 @@ class BenchConfig:
         scenes = available_options("scene")
         for name in self.scenes:
             require(name in scenes, f"{key}.scenes", name, f"must name scenes among {', '.join(scenes)}")
+        executors = available_options("executor")
+        for name in self.executors:
+            require(name in executors, f"{key}.executors", name, f"must name executors among {', '.join(executors)}")
 
 
 @dataclass

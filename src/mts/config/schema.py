@@ -19,6 +19,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 from omegaconf.errors import OmegaConfBaseException
 
 from mts.config.checks import ConfigError, require
+from mts.config.executor import typed_executor
 from mts.config.learning import (BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig, PathsConfig,
                                  SoakConfig, TrainConfig)
 from mts.config.world import (CameraConfig, ControllerConfig, RendererConfig, SceneBase, SceneConfig,
@@ -57,6 +58,7 @@ class RootConfig:
     evaluation: EvaluationConfig
     bench: BenchConfig
     soak: SoakConfig
+    executor: Any  # a `_target_` node, built as its executor class (typed_executor)
     paths: PathsConfig
     progress: bool  # progress bars on stderr
     paper_series: list[str]  # for task=paper: the experiment files of the series to run
@@ -98,6 +100,7 @@ def validate_config(cfg: DictConfig | dict) -> RootConfig:
     try:
         merged = OmegaConf.merge(OmegaConf.structured(RootConfig), raw)
         root: RootConfig = OmegaConf.to_object(merged)  # type: ignore[assignment]
+        root.executor = typed_executor(root.executor)
         root.scene = typed_scene(root.scene)  # the typed views of the `_target_` nodes (the config is unchanged)
         root.segmentation.target = typed_target_rule(root.segmentation.target, "segmentation.target")
         evaluation = root.evaluation

@@ -18,12 +18,16 @@ def share_with_parallel_jobs(n_jobs: int) -> None:
     _parallel_jobs = max(1, int(n_jobs))
 
 
-def available_cpus() -> int:
+def machine_cpus() -> int:
+    """The CPUs this process may run on, whatever share of them this job has."""
     try:
-        cpus = len(os.sched_getaffinity(0))
+        return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not Linux
-        cpus = os.cpu_count() or 1
-    return max(1, cpus // _parallel_jobs)
+        return os.cpu_count() or 1
+
+
+def available_cpus() -> int:
+    return max(1, machine_cpus() // _parallel_jobs)
 
 
 def worker_count(requested: int, jobs: int) -> int:

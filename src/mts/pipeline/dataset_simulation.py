@@ -1,7 +1,7 @@
 """Simulating candidate seeds for the training data (paper section 3.1).
 
-Candidate scene seeds dataset.seed, dataset.seed + 1, ... are simulated (in worker processes if
-asked) and each finished seed is stored at once in the entry's work folder, so an interrupted
+Candidate scene seeds dataset.seed, dataset.seed + 1, ... are simulated (in worker processes or
+Ray tasks if asked: the `executor` group) and each finished seed is stored at once in the entry's work folder, so an interrupted
 run resumes where it stopped. The dataset uses the first n_trajectories eligible seeds in seed
 order, which makes it independent of the number of workers and of interruptions.
 """
@@ -23,10 +23,8 @@ from mts.config.schema import RootConfig
 from mts.control.episode import StepRecord, observe_at, run_episode
 from mts.control.methods import array_source, data_servo
 from mts.control.stopping import FRUIT_LOST
-from mts.core.cpus import worker_count
 from mts.core.errors import UserError
 from mts.core.files import write_bytes, write_text
-from mts.core.pools import spawn_pool
 from mts.geometry import Pose
 from mts.sim.scenarios import eligibility, scene_for_seed
 from mts.vision.segmentation import FruitSegmenter
@@ -168,22 +166,17 @@ def simulate(cfg: RootConfig, work: Path) -> SeedSelector:
     bar = tqdm(total=cfg.dataset.n_trajectories, desc="eligible trajectories", unit="traj",
                disable=not cfg.progress, dynamic_ncols=True)
     selector = SeedSelector(cfg, bar)
-    workers = worker_count(cfg.dataset.workers, cfg.trials.max_candidates)
     try:
-        if workers == 1:
+        with cfg.executor.pool(cfg.dataset.workers, cfg.trials.max_candidates) as pool:
+            pending = set()
             while not selector.done:
-                selector.add(record_candidate(cfg, selector.take_seed(), work))
-        else:
-            with spawn_pool(workers) as pool:
-                pending = set()
-                while not selector.done:
-                    while len(pending) < workers:
-                        pending.add(pool.submit(_record_job, (cfg, selector.take_seed(), work)))
-                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for future in finished:
-                        selector.add(future.result())
-                for future in pending:
-                    future.cancel()
+                while len(pending) < pool.workers:
+                    pending.add(pool.submit(_record_job, (cfg, selector.take_seed(), work)))
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    selector.add(future.result())
+            for future in pending:
+                future.cancel()
     finally:
         bar.close()
     return selector

@@ -19,10 +19,8 @@ from tqdm import tqdm
 
 from mts.config.schema import RootConfig
 from mts.control.episode import Method
-from mts.core.cpus import available_cpus, worker_count
 from mts.core.errors import UserError
 from mts.core.files import write_bytes
-from mts.core.pools import spawn_pool
 from mts.pipeline.methods import RunMethods
 from mts.pipeline.records import TrialRecord, run_trial
 from mts.sim.scenarios import Trial, TrialSpec, eligible_specs, eligible_trials
@@ -83,13 +81,15 @@ def evaluate_trial(cfg: RootConfig, methods: list[Method], trial: Trial, out_dir
 _worker: tuple[RootConfig, list[Method]] | None = None  # a trial worker's config and methods, set up once
 
 
-def _start_trial_worker(cfg: RootConfig, methods: RunMethods, device: str, threads: int) -> None:
+def _start_trial_worker(cfg: RootConfig, methods: RunMethods, device: str, threads: int | None) -> None:
     import torch
 
     global _worker
-    # A share of the cores each for the worker's torch work; the CNN forward itself always runs
-    # on mts.models.predictor.INFERENCE_THREADS, so any number of workers records the same bytes.
-    torch.set_num_threads(threads)
+    # A share of the cores each for the worker's torch work (None: the executor's own); the CNN
+    # forward itself always runs on mts.models.predictor.INFERENCE_THREADS, so any number of
+    # workers records the same bytes.
+    if threads is not None:
+        torch.set_num_threads(threads)
     _worker = cfg, methods.build(cfg, device)
 
 
@@ -105,18 +105,17 @@ def evaluate_trials(cfg: RootConfig, methods: RunMethods, built: list[Method], d
     n_trials = cfg.trials.n_trials
     bar = tqdm(total=n_trials, desc=f"{cfg.evaluation.series} trials", unit="trial", disable=not cfg.progress,
                dynamic_ncols=True)
-    # One process on a GPU, which the processes would only share.
-    workers = 1 if device == "cuda" else worker_count(cfg.evaluation.workers, n_trials)
+    requested = 1 if device == "cuda" else cfg.evaluation.workers  # one process on a GPU, which processes would share
+    threads = cfg.executor.threads_per_worker(requested, n_trials)
     record = TrialRecord()
     try:
-        if workers == 1:
-            for trial in eligible_trials(cfg, cfg.trials.seed, skipped, n_trials, forbidden):
-                record.extend(evaluate_trial(cfg, built, trial, out_dir))
-                bar.update(1)
-            return record
-        specs = eligible_specs(cfg, cfg.trials.seed, skipped, n_trials, forbidden)
-        threads = max(1, available_cpus() // workers)
-        with spawn_pool(workers, _start_trial_worker, (cfg, methods, device, threads)) as pool:
+        with cfg.executor.pool(requested, n_trials, _start_trial_worker, (cfg, methods, device, threads)) as pool:
+            if pool.inline:
+                for trial in eligible_trials(cfg, cfg.trials.seed, skipped, n_trials, forbidden):
+                    record.extend(evaluate_trial(cfg, built, trial, out_dir))
+                    bar.update(1)
+                return record
+            specs = eligible_specs(cfg, cfg.trials.seed, skipped, n_trials, forbidden)
             futures = [pool.submit(_trial_job, spec, out_dir) for spec in specs]
             for _ in as_completed(futures):
                 bar.update(1)
