@@ -11,6 +11,7 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
+from mts.config.content import DATASET_GROUPS, DATASET_KEYS, content_of
 from mts.config.schema import RootConfig
 from mts.core.cache import CacheEntry, fingerprint
 from mts.sim.table1 import Table1Scene
@@ -27,10 +28,8 @@ REBUILD = "python -m mts.experiments +experiment=datagen"
 
 
 def content_config(cfg: RootConfig) -> dict:
-    """Every config value that changes the dataset's bytes (not workers, not progress)."""
-    content = {name: asdict(getattr(cfg, name))
-               for name in ("scene", "camera", "renderer", "segmentation", "controller", "dataset")}
-    content["dataset"].pop("workers")
+    """Every config value that changes the dataset's bytes (mts.config.content)."""
+    content = {name: content_of(asdict(getattr(cfg, name)), name) for name in DATASET_GROUPS}
     if type(cfg.scene) is Table1Scene:
         # The paper's scene, the only one before scenes named their class: its datasets keep their keys.
         del content["scene"]["_target_"]
@@ -43,7 +42,7 @@ def content_config(cfg: RootConfig) -> dict:
     if content["camera"]["layout"] == "grid9":
         # The paper's array, the only one before camera.layout existed: its datasets keep their keys.
         del content["camera"]["layout"]
-    content["eligibility"] = {"min_occlusion": cfg.trials.min_occlusion, "max_occlusion": cfg.trials.max_occlusion}
+    content["eligibility"] = {key.split(".", 1)[1]: getattr(cfg.trials, key.split(".", 1)[1]) for key in DATASET_KEYS}
     return content
 
 

@@ -13,9 +13,10 @@ from __future__ import annotations
 import json
 import logging
 import time
-from dataclasses import asdict
+from dataclasses import asdict, is_dataclass
 from pathlib import Path
 
+from mts.config.content import MODEL_GROUPS, content_of
 from mts.config.schema import RootConfig
 from mts.core.cache import MANIFEST, CacheEntry, fingerprint, folder_digest, verify_folder
 from mts.core.errors import UserError
@@ -32,11 +33,16 @@ MODEL_FILES = ("metrics.json", "fig3_loss.png", "fig3_loss.pdf", "csv/metrics.cs
 
 
 def model_key(cfg: RootConfig, dataset_key: str, weights: Path | None, precision: str) -> str:
-    train = {k: v for k, v in asdict(cfg.train).items() if k != "dataset_dir"}
-    return fingerprint({"format": FORMAT_VERSION, "dataset": dataset_key,
-                        "model": {**asdict(cfg.model), "weights_path": None},
-                        "weights": weights.name if weights else None, "train": train, "precision": precision,
-                        "trainer": cfg.trainer, "callbacks": cfg.callbacks, "logger": cfg.logger})
+    """Every value that changes the weights (mts.config.content), the dataset's key, the ImageNet
+    file's name and the resolved precision."""
+    groups = {name: content_of(_plain(getattr(cfg, name)), name) for name in MODEL_GROUPS}
+    groups["model"]["weights_path"] = None  # as the key has held it since the path was a key: models keep their keys
+    return fingerprint({"format": FORMAT_VERSION, "dataset": dataset_key, **groups,
+                        "weights": weights.name if weights else None, "precision": precision})
+
+
+def _plain(values) -> dict:
+    return asdict(values) if is_dataclass(values) else dict(values)
 
 
 def dataset_identity(dataset_dir: Path) -> str:

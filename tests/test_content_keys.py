@@ -1,0 +1,59 @@
+"""The dataset and model keys follow the one list of content groups (mts.config.content): a value
+changed in any group changes the dataset's key exactly when the list says it makes the data, and
+the model's key exactly when it makes the data or the weights."""
+
+import pytest
+from omegaconf import OmegaConf
+
+from conftest import compose_config, compose_raw
+from mts.config.content import DATASET_GROUPS, DATASET_KEYS, MODEL_GROUPS, NOT_CONTENT
+from mts.pipeline.dataset import dataset_fingerprint
+from mts.pipeline.training import model_key
+
+BASE = ["+experiment=table3_series2"]
+CHANGES = {  # one override for every group of the root config (and for each listed key)
+    "scene": "scene.fruit.width=0.081",
+    "camera": "camera.radius=0.06",
+    "renderer": "renderer.ambient=0.5",
+    "segmentation": "segmentation.min_saturation=90",
+    "controller": "controller.max_steps=100",
+    "trials": "trials.n_trials=5",
+    "trials.min_occlusion": "trials.min_occlusion=0.03",
+    "trials.max_occlusion": "trials.max_occlusion=0.8",
+    "dataset": "dataset.n_trajectories=20",
+    "dataset.workers": "dataset.workers=2",
+    "model": "model.input_size=160",
+    "model.weights_path": "model.weights_path=/elsewhere/resnet18.pth",
+    "train": "train.lr=2e-5",
+    "trainer": "trainer.deterministic=false",
+    "callbacks": "~callbacks.last_checkpoint",
+    "logger": "logger=tensorboard",
+    "evaluation": "evaluation.workers=1",
+    "bench": "bench.trials=2",
+    "soak": "soak.episodes=500",
+    "paths": "paths.cache_dir=/elsewhere/cache",
+    "executor": "executor=ray",
+}
+
+
+def _keys(*overrides: str) -> tuple[str, str]:
+    cfg = compose_config([*BASE, *overrides])
+    data = dataset_fingerprint(cfg)
+    return data, model_key(cfg, data, None, "32-true")
+
+
+def test_every_group_of_the_config_is_tried():
+    groups = {k for k, v in OmegaConf.to_container(compose_raw(BASE)).items() if isinstance(v, dict)}
+    assert groups == {k for k in CHANGES if "." not in k}
+    assert set(DATASET_KEYS) | {k for k in NOT_CONTENT if k != "train.dataset_dir"} <= set(CHANGES)
+
+
+@pytest.mark.parametrize("name", list(CHANGES))
+def test_a_changed_value_changes_the_keys_the_list_says(name):
+    base_data, base_model = _keys()
+    data, model = _keys(CHANGES[name])
+    group = name.split(".", 1)[0]
+    makes_data = (group in DATASET_GROUPS or name in DATASET_KEYS) and name not in NOT_CONTENT
+    makes_weights = makes_data or (group in MODEL_GROUPS and name not in NOT_CONTENT)
+    assert (data != base_data) == makes_data, name
+    assert (model != base_model) == makes_weights, name
