@@ -40,6 +40,9 @@ CONFIG = [  # (overrides, key the message names); all exit with status 2
     (["segmentation.low_hue=[10,0]"], "segmentation.low_hue"),
     (["controller.w1=0.6"], "controller.w2"),  # w1 + w2 != 1
     (["controller.max_steps=0"], "controller.max_steps"),
+    (["controller.max_steps=12"], "controller.max_steps"),  # shorter than the sampling rule's trajectories
+    (["evaluation.videos=[5]"], "evaluation.videos"),  # a trial the run does not have
+    (["trials.max_candidates=1"], "trials.max_candidates"),  # fewer scenes than trials
     (["trials.n_trials=0"], "trials.n_trials"),
     (["trials.min_occlusion=0.5", "trials.max_occlusion=0.4"], "trials.max_occlusion"),
     (["dataset.val_fraction=1.0"], "dataset.val_fraction"),
@@ -164,7 +167,7 @@ def test_hydras_own_errors_are_one_line_too(tmp_path, cache, overrides, fragment
 
 def test_a_ray_cluster_that_nothing_answers_for_is_refused_before_the_sweep(tmp_path, cache):
     result = _cli(tmp_path, ["-m", "+experiment=smoke", f"paths.cache_dir={cache}", "hydra/launcher=ray",
-                             "hydra.launcher.address=127.0.0.1:9", "trials.n_trials=1,2"])
+                             "hydra.launcher.address=127.0.0.1:9", "trials.n_trials=2,3"])
     _assert_refused(result, 2, "hydra.launcher.address='127.0.0.1:9'", tmp_path, cache, _snapshot(cache))
 
 
@@ -231,7 +234,7 @@ FILE_ROWS = [  # (experiment, override template, status, fragment)
 def test_a_file_that_is_not_what_it_claims_is_refused(tmp_path, cache, files, experiment, template, status,
                                                       fragment):
     before = _snapshot(cache)
-    args = [f"+experiment={experiment}", *TINY_DATA, *TINY_TRAIN, "trials.n_trials=1",
+    args = [f"+experiment={experiment}", *TINY_DATA, *TINY_TRAIN, "trials.n_trials=1", "evaluation.examples=[0]",
             f"paths.cache_dir={cache}", *template.format(**files).split()]
     _assert_refused(_cli(tmp_path, args), status, fragment, tmp_path, cache, before)
 

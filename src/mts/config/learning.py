@@ -28,6 +28,10 @@ class DatasetConfig:
     # measured there. [] = none (the paper's data).
     beyond_best_view: list[float] = field(default_factory=list)
 
+    def shortest_trajectory(self) -> int:
+        """Fewest recorded steps a trajectory needs for the sampling rule: 30 for the paper."""
+        return max(self.samples_per_trajectory, self.early_steps[1] + self.n_middle + self.n_last)
+
     def check(self, key: str) -> None:
         require(1 <= self.n_trajectories <= 100000, f"{key}.n_trajectories", self.n_trajectories,
                  "must lie in [1, 100000]")

@@ -31,6 +31,7 @@ __all__ = ["ConfigError", "RootConfig", "validate_config", "CameraConfig", "Cont
            "EvaluationConfig", "ModelConfig", "PathsConfig", "SoakConfig", "TrainConfig"]
 
 TASKS = ("baseline", "datagen", "finetune", "series", "paper", "bench", "soak", "preview")
+TASKS_WITH_DATA = ("datagen", "finetune", "series", "bench", "soak")  # build (or reuse) the training data
 
 
 def _targets(nodes: dict[str, Any], key: str) -> None:
@@ -89,6 +90,27 @@ class RootConfig:
         require("csv" in self.logger, "logger", sorted(self.logger),
                 "must keep the csv logger (metrics.csv feeds Fig. 3, metrics.json and resumes)")
         self.check_paper()
+        self.check_across_groups()
+
+    def check_across_groups(self) -> None:
+        """Keys that name a trial, or a count or size of another group's key, checked against it
+        before any work starts (a mismatch would fail, or quietly do less, only later)."""
+        n_trials = self.trials.n_trials
+        if self.task == "series":  # the series draws these trials in its figures and videos
+            for name in ("examples", "videos"):
+                listed = list(getattr(self.evaluation, name))
+                require(all(t < n_trials for t in listed), f"evaluation.{name}", listed,
+                        f"must name trials of this run: indices below trials.n_trials={n_trials}")
+        require(self.trials.max_candidates >= n_trials, "trials.max_candidates", self.trials.max_candidates,
+                f"must be >= trials.n_trials={n_trials} (each trial is a candidate scene)")
+        if self.task not in TASKS_WITH_DATA:
+            return
+        need = self.dataset.shortest_trajectory()
+        require(need <= self.controller.max_steps + 1, "controller.max_steps", self.controller.max_steps,
+                f"must allow the {need} recorded steps that dataset's sampling rule draws from (>= {need - 1})")
+        require(self.trials.max_candidates >= self.dataset.n_trajectories, "trials.max_candidates",
+                self.trials.max_candidates,
+                f"must be >= dataset.n_trajectories={self.dataset.n_trajectories} (each is a candidate seed)")
 
 
 def validate_config(cfg: DictConfig | dict) -> RootConfig:

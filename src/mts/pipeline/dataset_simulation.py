@@ -48,8 +48,7 @@ BEYOND_VIEWS = StoredViews("b", "beyond.npz", "beyond")  # dataset.beyond_best_v
 
 def min_records(cfg: RootConfig) -> int:
     """Shortest trajectory (in recorded steps) the sampling rule can draw from: 30 for the paper."""
-    d = cfg.dataset
-    return max(d.samples_per_trajectory, d.early_steps[1] + d.n_middle + d.n_last)
+    return cfg.dataset.shortest_trajectory()
 
 
 def seed_folder(work: Path, seed: int) -> Path:
