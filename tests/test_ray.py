@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 
 from conftest import TINY_DATA, compose_config
+from fault_campaign import group_left
 from test_datagen import _assert_same_dataset
 
 pytest.importorskip("ray")
@@ -56,6 +57,24 @@ def test_a_killed_ray_worker_has_its_seed_run_again_and_the_bytes_hold(tiny_data
     assert proc.returncode == 0, err[-2000:]
     _assert_same_dataset(tiny_dataset, cache / "datasets" / tiny_dataset.name)
     assert not [p for p in _ray_workers_busy()], "the local cluster outlived its run"
+
+
+def test_sigterm_stops_a_ray_run_in_one_line_and_its_cluster_with_it(tiny_dataset, tmp_path):
+    cache = tmp_path / "cache"
+    proc = subprocess.Popen([sys.executable, "-m", "mts.experiments", "+experiment=datagen", *TINY_DATA, *RAY,
+                             "executor.num_cpus=2", f"paths.cache_dir={cache}", f"hydra.run.dir={tmp_path / 'run'}"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.time() + 180
+    while not _ray_workers_busy() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before a seed was running"
+    os.kill(proc.pid, signal.SIGTERM)  # to the command line, as `kill PID` and Kubernetes send it
+    _, err = proc.communicate(timeout=120)
+    lines = err.strip().splitlines()
+    assert proc.returncode == 143 and "Traceback" not in err, err[-2000:]
+    assert lines[-1].startswith("mts: terminated (SIGTERM)")
+    assert group_left(proc.pid) == 0  # the local cluster's processes (raylet, GCS, workers) too
+    assert not (cache / "datasets" / tiny_dataset.name).exists()
 
 
 SWEEP = ["+experiment=baseline_3dmts", "trials.n_trials=1", "camera.image_size=128", "controller.max_steps=25",

@@ -1,5 +1,6 @@
 """Table 3 from a hand-made trials.csv whose statistics are known, and the smoke pipeline."""
 
+import importlib.util
 import json
 
 import numpy as np
@@ -99,6 +100,12 @@ def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache):
                 *(f"start_images/{p.name}" for p in (out / "start_images").iterdir())]
     for name in compared:
         assert (again / name).read_bytes() == (out / name).read_bytes(), name
+    if importlib.util.find_spec("ray") is not None:  # the extra: the trials as Ray tasks, the same bytes
+        on_ray = tmp_path / "on_ray"
+        run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}", "executor=ray", "executor.num_cpus=2",
+                         "evaluation.workers=0", "evaluation.videos=[]"]), on_ray)
+        for name in compared:
+            assert (on_ray / name).read_bytes() == (out / name).read_bytes(), name
 
 
 def test_evaluation_seeds_must_not_touch_the_training_seeds(tmp_path, smoke_cache):

@@ -22,10 +22,17 @@ class RayLauncher(Launcher):
     def check_node(node: DictConfig) -> None:
         """Before Hydra writes the sweep folder (mts.cli.callbacks.ValidateOnStart): one line for a
         bad value or an address nothing answers on."""
+        from omegaconf import OmegaConf
+
         from mts.config.checks import require
         from mts.pipeline.executors import answering
 
-        require(int(node.cpus_per_job) >= 1, "hydra.launcher.cpus_per_job", node.cpus_per_job, "must be >= 1")
+        require(not OmegaConf.is_missing(node, "address"), "hydra.launcher.address", "???",
+                "must be set: host:port of the cluster's head (or auto)")
+        for name in ("cpus_per_job", "num_cpus"):
+            value = node.get(name)
+            require(value is None and name == "num_cpus" or isinstance(value, int) and value >= 1,
+                    f"hydra.launcher.{name}", value, "must be an integer >= 1" + (" or null" if name == "num_cpus" else ""))
         if node.address not in (None, "auto"):
             answering(str(node.address), "hydra.launcher.address")
 

@@ -22,7 +22,7 @@ from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig, open_dict
 
 from mts.core.errors import UserError
-from mts.pipeline.executors import connect_ray
+from mts.pipeline.executors import connect_ray, stops_raised
 
 log = logging.getLogger(__name__)
 
@@ -30,7 +30,8 @@ log = logging.getLogger(__name__)
 def _execute_job(idx: int, overrides: Sequence[str], hydra_context: HydraContext, config: DictConfig,
                  task_function: TaskFunction, singleton_state: dict[Any, Any], cwd: str) -> JobReturn:
     """One job in its Ray worker, as Hydra's joblib launcher runs one in its process."""
-    os.chdir(cwd)  # the sweep folder and the cache are named relative to the command line's folder
+    if os.path.isdir(cwd):  # relative sweep and cache folders mean the command line's folder;
+        os.chdir(cwd)       # on a node without it they must be absolute paths on a shared filesystem
     setup_globals()
     Singleton.set_state(singleton_state)
     sweep_config = hydra_context.config_loader.load_sweep_config(config, list(overrides))
@@ -65,7 +66,8 @@ def launch_on_ray(launcher, job_overrides: Sequence[Sequence[str]], initial_job_
     try:
         refs = [job.remote(initial_job_idx + idx, overrides, hydra_context, config, task_function, state, os.getcwd())
                 for idx, overrides in enumerate(job_overrides)]
-        return ray.get(refs)
+        with stops_raised():
+            return ray.get(refs)
     finally:
         if started:
             ray.shutdown()

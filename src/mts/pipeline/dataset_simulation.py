@@ -12,7 +12,6 @@ import json
 import shutil
 from collections import Counter
 from dataclasses import dataclass
-from concurrent.futures import FIRST_COMPLETED, wait
 from pathlib import Path
 
 import cv2
@@ -171,7 +170,7 @@ def simulate(cfg: RootConfig, work: Path) -> SeedSelector:
             while not selector.done:
                 while len(pending) < pool.workers:
                     pending.add(pool.submit(_record_job, (cfg, selector.take_seed(), work)))
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                finished, pending = pool.wait_any(pending)
                 for future in finished:
                     selector.add(future.result())
             for future in pending:

@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import logging
 from collections import Counter
-from concurrent.futures import as_completed
 from dataclasses import replace
 from pathlib import Path
 
@@ -21,6 +20,7 @@ from mts.config.schema import RootConfig
 from mts.control.episode import Method
 from mts.core.errors import UserError
 from mts.core.files import write_bytes
+from mts.pipeline.executors import LocalProcesses
 from mts.pipeline.methods import RunMethods
 from mts.pipeline.records import TrialRecord, run_trial
 from mts.sim.scenarios import Trial, TrialSpec, eligible_specs, eligible_trials
@@ -105,21 +105,29 @@ def evaluate_trials(cfg: RootConfig, methods: RunMethods, built: list[Method], d
     n_trials = cfg.trials.n_trials
     bar = tqdm(total=n_trials, desc=f"{cfg.evaluation.series} trials", unit="trial", disable=not cfg.progress,
                dynamic_ncols=True)
-    requested = 1 if device == "cuda" else cfg.evaluation.workers  # one process on a GPU, which processes would share
-    threads = cfg.executor.threads_per_worker(requested, n_trials)
+    # One process on a GPU, which processes (or Ray tasks, which ask for no GPU) would only share.
+    executor = LocalProcesses("mts.pipeline.executors.LocalProcesses") if device == "cuda" else cfg.executor
+    requested = 1 if device == "cuda" else cfg.evaluation.workers
+    threads = executor.threads_per_worker(requested, n_trials)
     record = TrialRecord()
     try:
-        with cfg.executor.pool(requested, n_trials, _start_trial_worker, (cfg, methods, device, threads)) as pool:
+        with executor.pool(requested, n_trials, _start_trial_worker, (cfg, methods, device, threads)) as pool:
             if pool.inline:
                 for trial in eligible_trials(cfg, cfg.trials.seed, skipped, n_trials, forbidden):
                     record.extend(evaluate_trial(cfg, built, trial, out_dir))
                     bar.update(1)
                 return record
-            specs = eligible_specs(cfg, cfg.trials.seed, skipped, n_trials, forbidden)
-            futures = [pool.submit(_trial_job, spec, out_dir) for spec in specs]
-            for _ in as_completed(futures):
-                bar.update(1)
-            for future in futures:
+            futures, pending = [], set()
+            for spec in eligible_specs(cfg, cfg.trials.seed, skipped, n_trials, forbidden):
+                if len(pending) >= pool.workers:  # at most pool.workers trials in flight
+                    finished, pending = pool.wait_any(pending)
+                    bar.update(len(finished))
+                futures.append(pool.submit(_trial_job, spec, out_dir))
+                pending.add(futures[-1])
+            while pending:
+                finished, pending = pool.wait_any(pending)
+                bar.update(len(finished))
+            for future in futures:  # in trial order, whichever worker ran it
                 record.extend(future.result())
         return record
     finally:

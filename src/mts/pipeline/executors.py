@@ -10,9 +10,11 @@ worker that dies has its task run again (`max_retries`), as a killed local run i
 from __future__ import annotations
 
 import contextlib
+import signal
 import socket
+import threading
 import uuid
-from concurrent.futures import Future
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator
 
@@ -34,6 +36,9 @@ class InlinePool:
         future.set_result(fn(*args))
         return future
 
+    def wait_any(self, futures: set[Future]) -> tuple[set[Future], set[Future]]:
+        return wait(futures, return_when=FIRST_COMPLETED)
+
 
 class ProcessPool:
     """Spawned worker processes on this machine (mts.core.pools)."""
@@ -45,6 +50,10 @@ class ProcessPool:
 
     def submit(self, fn: Callable, *args: Any) -> Future:
         return self._executor.submit(fn, *args)
+
+    def wait_any(self, futures: set[Future]) -> tuple[set[Future], set[Future]]:
+        """(the finished, the rest), once at least one has finished."""
+        return wait(futures, return_when=FIRST_COMPLETED)
 
 
 @dataclass
@@ -108,7 +117,9 @@ class RayTasks(ExecutorBase):
 
 def connect_ray(address: str | None, num_cpus: int | None, key: str = "executor.address"):
     """(the ray module, whether this call started the cluster). A missing package or an address
-    nothing answers on is one line, before any work."""
+    nothing answers on is one line, before any work. `address` null always starts a local
+    cluster (never one that RAY_ADDRESS or an earlier `ray start` left), and the command line's
+    SIGTERM handler survives `ray.init`, which installs its own."""
     try:
         import ray
     except ImportError:
@@ -118,14 +129,20 @@ def connect_ray(address: str | None, num_cpus: int | None, key: str = "executor.
     if address not in (None, "auto"):
         answering(address, key)
     options = dict(include_dashboard=False, logging_level="warning", log_to_driver=True)
+    on_sigterm = signal.getsignal(signal.SIGTERM)
     try:
         if address is None:
-            ray.init(num_cpus=num_cpus or available_cpus(), **options)
+            ray.init(address="local", num_cpus=num_cpus or available_cpus(), **options)
         else:
             ray.init(address=address, **options)
     except (ConnectionError, RuntimeError, ValueError) as err:
-        raise UserError(f"{key}={address!r}: no Ray cluster answers there "
-                        f"({str(err).splitlines()[0] if str(err) else type(err).__name__})") from None
+        reason = str(err).splitlines()[0] if str(err) else type(err).__name__
+        if address is None:
+            raise UserError(f"executor=ray: the local Ray cluster did not start ({reason})") from None
+        raise UserError(f"{key}={address!r}: no Ray cluster answers there ({reason})") from None
+    finally:
+        if on_sigterm is not None and threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, on_sigterm)
     return ray, address is None
 
 
@@ -138,6 +155,19 @@ def answering(address: str, key: str, timeout_s: float = 5.0) -> None:
         socket.create_connection((host, int(port)), timeout=timeout_s).close()
     except OSError as err:
         require(False, key, address, f"no Ray cluster answers there ({err.strerror or err})")
+
+
+@contextlib.contextmanager
+def stops_raised() -> Iterator[None]:
+    """Ctrl-C or SIGTERM inside a blocking Ray call, as itself: Ray's compiled wait runs the
+    signal handler, and its exception comes back wrapped in a SystemError."""
+    try:
+        yield
+    except SystemError as err:
+        stop = err.__context__
+        if isinstance(stop, BaseException) and not isinstance(stop, Exception):
+            raise stop from None
+        raise
 
 
 _ready: str | None = None  # the pool whose initializer has run in this Ray worker process
@@ -161,22 +191,41 @@ class RayPool:
         self._ray, self.workers = ray, workers
         self._remote = ray.remote(num_cpus=cpus_per_task, max_retries=max_retries, retry_exceptions=False)(_ray_job)
         self._token = uuid.uuid4().hex
-        self._init = initializer, initargs
-        self._refs: list = []
+        self._init = initializer, ray.put(initargs)  # sent once, not with every task
+        self._refs: dict[Future, Any] = {}
 
     def submit(self, fn: Callable, *args: Any) -> Future:
         ref = self._remote.remote(self._token, *self._init, fn, args)
-        self._refs.append(ref)
         future: Future = Future()
+        self._refs[future] = ref
         ref.future().add_done_callback(lambda done: _settle(future, done, self._ray))
         return future
 
-    def cancel_pending(self) -> None:
-        """Stop what is still running or queued (after an error, Ctrl-C or SIGTERM, or the
-        extra seeds a finished data generation no longer needs)."""
-        for ref in self._refs:
+    def wait_any(self, futures: set[Future]) -> tuple[set[Future], set[Future]]:
+        """(the finished, the rest), once at least one has finished. Waits in `ray.wait`, so that a
+        job that is itself a Ray task (hydra/launcher=ray) lends its CPUs to its own tasks meanwhile."""
+        refs = {self._refs[f]: f for f in futures}
+        done: set[Future] = set()
+        while not done:  # a second at a time: Ctrl-C and SIGTERM are handled between the waits
+            with stops_raised():
+                ready, _ = self._ray.wait(list(refs), num_returns=1, timeout=1.0)
+            done = {refs[r] for r in ready} | {f for f in futures if f.done()}
+        for future in done:
+            with contextlib.suppress(BaseException):
+                future.exception()  # the callback settles it a moment after Ray does
+        return done, set(futures) - done
+
+    def cancel_pending(self, timeout_s: float = 30.0) -> None:
+        """Stop what is still running or queued (after an error, Ctrl-C or SIGTERM, or the extra
+        seeds a finished data generation no longer needs), and wait until it has stopped, so that
+        none writes into a cache entry after the stage has published it."""
+        unfinished = [ref for future, ref in self._refs.items() if not future.done()]
+        for ref in unfinished:
             with contextlib.suppress(Exception):
                 self._ray.cancel(ref, force=True)
+        if unfinished:
+            with contextlib.suppress(Exception):
+                self._ray.wait(unfinished, num_returns=len(unfinished), timeout=timeout_s)
 
 
 def _settle(future: Future, done: Future, ray) -> None:
