@@ -12,7 +12,8 @@ from mts.experiments.paper import series_configs
 
 
 def test_paper_series_take_group_overrides_and_deletions():
-    overrides = ["+experiment=paper", "renderer=egl", "trials.n_trials=3", "~callbacks.last_checkpoint"]
+    overrides = ["+experiment=paper", "renderer=egl", "trials.n_trials=3", "evaluation.examples=[0,1,2]",
+                 "~callbacks.last_checkpoint"]
     configs = series_configs(["table3_series1", "table3_series2"], overrides)
     assert list(configs) == ["table3_series1", "table3_series2"]
     for name, cfg in configs.items():

@@ -31,7 +31,7 @@ CHANGES = {  # one override for every group of the root config (and for each lis
     "evaluation": "evaluation.workers=1",
     "bench": "bench.trials=2",
     "soak": "soak.episodes=500",
-    "paths": "paths.cache_dir=/elsewhere/cache",
+    "paths": "paths.cache_dir=/tmp/mts-content-keys/cache",
     "executor": "executor=ray",
 }
 

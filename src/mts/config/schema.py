@@ -103,8 +103,8 @@ class RootConfig:
                         f"must name trials of this run: indices below trials.n_trials={n_trials}")
         require(self.trials.max_candidates >= n_trials, "trials.max_candidates", self.trials.max_candidates,
                 f"must be >= trials.n_trials={n_trials} (each trial is a candidate scene)")
-        if self.task not in TASKS_WITH_DATA:
-            return
+        if self.task not in TASKS_WITH_DATA or self.train.dataset_dir or self.evaluation.checkpoint:
+            return  # no training data is made (a given dataset or checkpoint stands in for it)
         need = self.dataset.shortest_trajectory()
         require(need <= self.controller.max_steps + 1, "controller.max_steps", self.controller.max_steps,
                 f"must allow the {need} recorded steps that dataset's sampling rule draws from (>= {need - 1})")

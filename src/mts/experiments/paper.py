@@ -36,10 +36,12 @@ def run_paper(cfg: DictConfig, out_dir: Path, overrides: list[str]) -> float:
     from mts.analysis.paper_report import write_report
     from mts.experiments.series import run_series
 
+    composed = series_configs(list(cfg.paper_series), overrides)
+    checked = {name: validate_config(c) for name, c in composed.items()}  # every series, before anything is written
     objectives = []
-    for name, series_cfg in series_configs(list(cfg.paper_series), overrides).items():
+    for name, series_cfg in composed.items():
         log.info("paper: running %s", name)  # a series experiment (RootConfig.check_paper)
         write_record(series_cfg, series_overrides(name, overrides), out_dir / name)
-        objectives.append(run_series(validate_config(series_cfg), out_dir / name))
+        objectives.append(run_series(checked[name], out_dir / name))
     write_report(out_dir, list(cfg.paper_series))
     return max(objectives)

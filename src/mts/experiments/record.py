@@ -1,7 +1,9 @@
 """What ran, in the run's own folder: `.hydra/config.yaml` (the composed config) and
 `.hydra/overrides.yaml` (the command line's overrides that composed it). Hydra writes them for
 the run it starts; `write_record` writes them for a sub-run composed inside a run (each series
-of `+experiment=paper`). A record is all a rerun needs, here or on another machine:
+of `+experiment=paper`, each recipe's pipeline of `+experiment=bench`). A record is all a rerun
+needs, here or on another machine (where the record's paths, the cache's above all, must name
+the same folders: give them absolute on a shared filesystem):
 
     python -m mts.experiments.record RUN_FOLDER NEW_FOLDER
 
