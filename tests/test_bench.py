@@ -3,6 +3,7 @@
 import importlib.util
 
 import pandas as pd
+from omegaconf import OmegaConf
 
 from conftest import compose_raw
 from mts.core.allocator import mimalloc_library
@@ -20,6 +21,9 @@ def test_bench_produces_every_figure(tmp_path):
         own = set(bench[bench.recipe == recipe].metric)
         assert {"deep_3dmts servo rate (median step)", "dataset", "train", "evaluate", "total"} <= own, recipe
     assert not (tmp_path / "cache").exists()  # the pipelines ran in empty caches of their own
+    for recipe in ("paper", "fast"):  # each pipeline is a series run with its own record
+        record = OmegaConf.load(out / "pipelines" / recipe / ".hydra" / "config.yaml")
+        assert record.task == "series" and (out / "pipelines" / recipe / "trials.csv").stat().st_size > 0
     numbers = bench[bench.section != "machine"]
     values = pd.to_numeric(numbers.value)
     assert (values > 0).all(), numbers[values <= 0]
@@ -47,13 +51,14 @@ def test_bench_produces_every_figure(tmp_path):
     assert "| paper recipe | fast recipe |" in summary
 
 
-def test_each_recipe_is_the_command_line_with_its_recipe():
-    from mts.experiments.bench import recipe_configs
+def test_each_recipe_is_the_command_line_with_its_recipe(tmp_path):
+    from mts.experiments.bench import recipe_overrides
 
     overrides = ["+experiment=bench", "recipe=fast", "trials.n_trials=2", "renderer=egl"]
-    configs = recipe_configs(validate_config(compose_raw(overrides)), overrides)
-    assert list(configs) == ["paper", "fast"]
+    configs = {name: validate_config(compose_raw(recipe_overrides(name, overrides, tmp_path / name)))
+               for name in ("paper", "fast")}
     fast = validate_config(compose_raw(["recipe=fast"]))
     assert [c.model.input_size for c in configs.values()] == [224, fast.model.input_size]
-    assert all(c.trials.n_trials == 2 and c.renderer.backend == "egl" and c.task == "bench"
-               for c in configs.values())  # the user's other overrides reach every recipe
+    assert all(c.trials.n_trials == 2 and c.renderer.backend == "egl" and c.task == "series" and not c.progress
+               for c in configs.values())  # the user's other overrides reach every recipe, run as a series
+    assert configs["fast"].paths.cache_dir == str(tmp_path / "fast")

@@ -4,7 +4,8 @@ the Table 3 pipeline's stage times, measured side by side in one run.
 Each fine-tuning recipe of `bench.recipes` (paper, fast) runs table3_series2 from an empty cache
 of its own, and its model's servo loop is timed; rendering, data generation and training speed
 are measured once, on the first recipe's data. Writes bench.csv (recipe, section, metric, value,
-unit), bench.md and bench_summary.md. Numbers are for reading, not for asserting: the tests only
+unit), bench.md and bench_summary.md, and each recipe's series run in pipelines/<recipe>/ with its
+config as it ran (.hydra/). Numbers are for reading, not for asserting: the tests only
 check that every figure is produced and positive.
 """
 
@@ -164,26 +165,32 @@ def other_scenes(cfg: RootConfig, scenes: dict[str, RootConfig], limit: float, r
         servo_rate(here, run, results, "cpu", recipe, section=f"servo-cpu-{name}")
 
 
-def recipe_configs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfig]:
-    """Each recipe's config: this command line with `recipe=` set to it."""
+def recipe_overrides(name: str, overrides: list[str], cache: Path) -> list[str]:
+    """A recipe's pipeline run: the command line with that recipe, as a series, quiet, in `cache`."""
+    from mts.experiments.compose import changed_overrides
+
+    return changed_overrides(overrides, {"recipe": name, "task": "series", "progress": "false",
+                                         "paths.cache_dir": str(cache)})
+
+
+def pipeline_stages(name: str, overrides: list[str], work_dir: Path, run_dir: Path, results: Results) -> RootConfig:
+    """Run table3_series2 with recipe `name` from an empty cache in `work_dir`, in `run_dir`,
+    which records its config as it ran (mts.experiments.record); record its stage times and
+    return its config (pointing at that cache, which holds its dataset and model)."""
     from mts.config.schema import validate_config
-    from mts.experiments.compose import compose_config
-
-    return {name: validate_config(compose_config(overrides, "recipe", name)) for name in cfg.bench.recipes}
-
-
-def pipeline_stages(cfg: RootConfig, work_dir: Path, results: Results, recipe: str) -> RootConfig:
-    """Run table3_series2 with this recipe from an empty cache in `work_dir`; record its stage
-    times and return its config (pointing at that cache, which holds its dataset and model)."""
+    from mts.experiments.compose import compose_overrides
+    from mts.experiments.record import write_record
     from mts.experiments.series import run_series
 
-    cfg = replace(cfg, progress=False, paths=replace(cfg.paths, cache_dir=str(work_dir / "cache")))
-    (work_dir / "run").mkdir(parents=True)
-    run_series(cfg, work_dir / "run")
-    stages = json.loads((work_dir / "run" / "stages.json").read_text())
+    series = recipe_overrides(name, overrides, work_dir / "cache")
+    composed = compose_overrides(series)
+    write_record(composed, series, run_dir)
+    cfg = validate_config(composed)
+    run_series(cfg, run_dir)
+    stages = json.loads((run_dir / "stages.json").read_text())
     for stage, info in stages.items():
-        results.add("pipeline", f"{stage}{' (cache hit)' if info['cache_hit'] else ''}", info["seconds"], "s", recipe)
-    results.add("pipeline", "total", sum(info["seconds"] for info in stages.values()), "s", recipe)
+        results.add("pipeline", f"{stage}{' (cache hit)' if info['cache_hit'] else ''}", info["seconds"], "s", name)
+    results.add("pipeline", "total", sum(info["seconds"] for info in stages.values()), "s", name)
     return cfg
 
 
@@ -242,8 +249,8 @@ def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
     with tempfile.TemporaryDirectory(prefix="mts-bench-") as tmp:
         # Every recipe's pipeline first, each from an empty cache; then the servo loops one
         # after the other in this process, so the rates are measured side by side.
-        built = {name: pipeline_stages(rcfg, Path(tmp) / name, results, name)
-                 for name, rcfg in recipe_configs(cfg, overrides).items()}
+        built = {name: pipeline_stages(name, overrides, Path(tmp) / name, out_dir / "pipelines" / name, results)
+                 for name in cfg.bench.recipes}
         runs = {}
         for name, rcfg in built.items():
             # bench.methods, trained (if not the pipeline's) and timed one after the other

@@ -12,9 +12,18 @@ from mts.config.files import hydra_ready, split_override
 def compose_config(overrides: list[str], replacing: str, value: str) -> DictConfig:
     """The config of `overrides` with the override of key `replacing` (if any) replaced by
     `replacing=value` (`+` added for the experiment, which the primary config has no default for)."""
+    return compose_overrides(changed_overrides(overrides, {replacing: value}))
+
+
+def changed_overrides(overrides: list[str], changes: dict[str, str]) -> list[str]:
+    """`overrides` with each key of `changes` set to its value (its own overrides dropped)."""
+    kept = [o for o in overrides if split_override(o)[0] not in changes]
+    added = [f"{'+' if key == 'experiment' else ''}{key}={value}" for key, value in changes.items()]
+    return [*added, *kept]
+
+
+def compose_overrides(overrides: list[str]) -> DictConfig:
     from hydra import compose
 
-    kept = [o for o in overrides if split_override(o)[0] != replacing]
-    added = f"{'+' if replacing == 'experiment' else ''}{replacing}={value}"
     with hydra_ready():
-        return compose(config_name="config", overrides=[added, *kept])
+        return compose(config_name="config", overrides=list(overrides))
