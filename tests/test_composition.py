@@ -75,3 +75,19 @@ def test_parallel_joblib_jobs_divide_the_cpus():
     assert parallel_jobs(joblib) == 2
     basic = OmegaConf.create({"_target_": "hydra._internal.core_plugins.basic_launcher.BasicLauncher"})
     assert parallel_jobs(basic) == 1
+
+
+def test_the_cluster_launcher_examples_compose():
+    from hydra import compose, initialize_config_dir
+
+    from mts.config.files import CONF_DIR
+
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        slurm = compose(config_name="config", overrides=["+experiment=smoke", "hydra/launcher=slurm",
+                                                         "hydra.launcher.partition=cpu"], return_hydra_config=True)
+        ray = compose(config_name="config", overrides=["+experiment=smoke", "hydra/launcher=ray_cluster",
+                                                       "hydra.launcher.address=head:6379"], return_hydra_config=True)
+    assert slurm.hydra.launcher._target_.endswith("SlurmLauncher") and slurm.hydra.launcher.partition == "cpu"
+    assert slurm.hydra.launcher.max_num_timeout == 3 and slurm.hydra.launcher.cpus_per_task == 8
+    assert ray.hydra.launcher._target_.endswith("RayLauncher") and ray.hydra.launcher.address == "head:6379"
+    assert ray.hydra.launcher.cpus_per_job == 2
