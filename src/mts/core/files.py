@@ -9,9 +9,11 @@ from __future__ import annotations
 import contextlib
 import os
 from pathlib import Path
-from typing import Iterator
+from typing import TYPE_CHECKING, Iterator
 
-import pandas as pd
+if TYPE_CHECKING:
+    import pandas as pd
+
 
 FLOAT_FORMAT = "%.10g"  # fixed formatting keeps same-seed CSVs byte-identical
 
@@ -39,7 +41,9 @@ def write_text(text: str, path: Path) -> Path:
     return write_bytes(text.encode(), path)
 
 
-def write_csv(rows: list[dict] | pd.DataFrame, path: Path) -> Path:
+def write_csv(rows: "list[dict] | pd.DataFrame", path: Path) -> Path:
+    import pandas as pd  # here, not at import: the command line's start (and every one-line refusal) skips it
+
     frame = rows if isinstance(rows, pd.DataFrame) else pd.DataFrame(rows)
     with atomic_path(path) as tmp:
         frame.to_csv(tmp, index=False, float_format=FLOAT_FORMAT, lineterminator="\n")
