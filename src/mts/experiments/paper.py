@@ -13,9 +13,8 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from mts.config.files import split_override
 from mts.config.schema import validate_config
-from mts.experiments.compose import compose_config
+from mts.experiments.compose import changed_overrides, compose_overrides
 from mts.experiments.record import write_record
 
 log = logging.getLogger(__name__)
@@ -24,12 +23,12 @@ log = logging.getLogger(__name__)
 def series_overrides(name: str, overrides: list[str]) -> list[str]:
     """A series' command line: its experiment file, then the user's overrides (the paper's own
     `+experiment=` replaced)."""
-    return [f"+experiment={name}", *(o for o in overrides if split_override(o)[0] != "experiment")]
+    return changed_overrides(overrides, {"experiment": name})
 
 
 def series_configs(paper_series: list[str], overrides: list[str]) -> dict[str, DictConfig]:
     """Each series' config, as its command line composes it."""
-    return {name: compose_config(series_overrides(name, overrides), "experiment", name) for name in paper_series}
+    return {name: compose_overrides(series_overrides(name, overrides)) for name in paper_series}
 
 
 def run_paper(cfg: DictConfig, out_dir: Path, overrides: list[str]) -> float:

@@ -20,7 +20,6 @@ from mts.config.schema import RootConfig
 from mts.control.episode import Method
 from mts.core.errors import UserError
 from mts.core.files import write_bytes
-from mts.pipeline.executors import LocalProcesses
 from mts.pipeline.methods import RunMethods
 from mts.pipeline.records import TrialRecord, run_trial
 from mts.sim.scenarios import Trial, TrialSpec, eligible_specs, eligible_trials
@@ -101,22 +100,19 @@ def _trial_job(spec: TrialSpec, out_dir: Path) -> TrialRecord:
 def evaluate_trials(cfg: RootConfig, methods: RunMethods, built: list[Method], device: str, forbidden: set[int],
                     skipped: Counter, out_dir: Path) -> TrialRecord:
     """Every eligible trial's rows, in trial order, run here (with `built`, the methods built in
-    this process) or in worker processes (each building its own)."""
+    this process) or by the executor's workers (each building its own)."""
     n_trials = cfg.trials.n_trials
     bar = tqdm(total=n_trials, desc=f"{cfg.evaluation.series} trials", unit="trial", disable=not cfg.progress,
                dynamic_ncols=True)
-    # One process on a GPU, which processes (or Ray tasks, which ask for no GPU) would only share.
-    executor = LocalProcesses("mts.pipeline.executors.LocalProcesses") if device == "cuda" else cfg.executor
-    requested = 1 if device == "cuda" else cfg.evaluation.workers
-    threads = executor.threads_per_worker(requested, n_trials)
     record = TrialRecord()
     try:
-        with executor.pool(requested, n_trials, _start_trial_worker, (cfg, methods, device, threads)) as pool:
+        if device == "cuda":  # one process on a GPU, which processes (or Ray tasks, asking for none) would share
+            return _evaluate_here(cfg, built, forbidden, skipped, out_dir, record, bar)
+        requested = cfg.evaluation.workers
+        threads = cfg.executor.threads_per_worker(requested, n_trials)
+        with cfg.executor.pool(requested, n_trials, _start_trial_worker, (cfg, methods, device, threads)) as pool:
             if pool.inline:
-                for trial in eligible_trials(cfg, cfg.trials.seed, skipped, n_trials, forbidden):
-                    record.extend(evaluate_trial(cfg, built, trial, out_dir))
-                    bar.update(1)
-                return record
+                return _evaluate_here(cfg, built, forbidden, skipped, out_dir, record, bar)
             futures, pending = [], set()
             for spec in eligible_specs(cfg, cfg.trials.seed, skipped, n_trials, forbidden):
                 if len(pending) >= pool.workers:  # at most pool.workers trials in flight
@@ -132,3 +128,11 @@ def evaluate_trials(cfg: RootConfig, methods: RunMethods, built: list[Method], d
         return record
     finally:
         bar.close()
+
+
+def _evaluate_here(cfg: RootConfig, built: list[Method], forbidden: set[int], skipped: Counter, out_dir: Path,
+                   record: TrialRecord, bar: tqdm) -> TrialRecord:
+    for trial in eligible_trials(cfg, cfg.trials.seed, skipped, cfg.trials.n_trials, forbidden):
+        record.extend(evaluate_trial(cfg, built, trial, out_dir))
+        bar.update(1)
+    return record

@@ -25,7 +25,13 @@ from mts.core.errors import UserError
 from mts.core.pools import spawn_pool
 
 
-class InlinePool:
+class _LocalFutures:
+    def wait_any(self, futures: set[Future]) -> tuple[set[Future], set[Future]]:
+        """(the finished, the rest), once at least one has finished."""
+        return wait(futures, return_when=FIRST_COMPLETED)
+
+
+class InlinePool(_LocalFutures):
     """One worker: each job runs here, at once, in this process."""
 
     workers = 1
@@ -36,11 +42,8 @@ class InlinePool:
         future.set_result(fn(*args))
         return future
 
-    def wait_any(self, futures: set[Future]) -> tuple[set[Future], set[Future]]:
-        return wait(futures, return_when=FIRST_COMPLETED)
 
-
-class ProcessPool:
+class ProcessPool(_LocalFutures):
     """Spawned worker processes on this machine (mts.core.pools)."""
 
     inline = False
@@ -50,10 +53,6 @@ class ProcessPool:
 
     def submit(self, fn: Callable, *args: Any) -> Future:
         return self._executor.submit(fn, *args)
-
-    def wait_any(self, futures: set[Future]) -> tuple[set[Future], set[Future]]:
-        """(the finished, the rest), once at least one has finished."""
-        return wait(futures, return_when=FIRST_COMPLETED)
 
 
 @dataclass
