@@ -218,7 +218,8 @@ class RayPool:
         """Stop what is still running or queued (after an error, Ctrl-C or SIGTERM, or the extra
         seeds a finished data generation no longer needs), and wait until it has stopped, so that
         none writes into a cache entry after the stage has published it."""
-        unfinished = [ref for future, ref in self._refs.items() if not future.done()]
+        refs = list(self._refs.values())  # by Ray's state: a future its caller cancelled still has a task running
+        _, unfinished = self._ray.wait(refs, num_returns=len(refs), timeout=0) if refs else ([], [])
         for ref in unfinished:
             with contextlib.suppress(Exception):
                 self._ray.cancel(ref, force=True)
