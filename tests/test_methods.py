@@ -16,6 +16,7 @@ from conftest import TINY_DATA, TINY_TRAIN, compose_config
 from mts.config.checks import ConfigError
 from mts.config.files import CONF_DIR
 from mts.config.methods import load_methods
+from mts.config.setting import data_setting, evaluation_setting
 
 USER = Path(__file__).parent / "user_method"
 FOLDERS = [CONF_DIR, USER / "conf"]
@@ -66,13 +67,13 @@ def test_the_order_of_the_methods_changes_none_of_their_episodes():
     try:
         from mts.control.episode import run_methods
         from mts.pipeline.methods import RunMethods
-        from mts.sim.scene import Scene, draw_layout
+        from mts.sim.scenarios import scene_for_seed
 
         cfg = compose_config(["camera.image_size=128", "progress=false", "controller.max_steps=40",
                               "evaluation.methods=[3dmts,centroid_approach]"])
         specs = load_methods(cfg, FOLDERS)
-        forward = RunMethods(specs, "3dmts", {}).build(cfg, "cpu")
-        with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, 5)) as scene:
+        forward = RunMethods(specs, "3dmts", {}).build(cfg, data_setting(cfg), "cpu")
+        with scene_for_seed(data_setting(cfg), 5) as scene:
             ahead = run_methods(scene.render, forward, scene.layout.start, cfg.controller, cfg.camera)
             behind = run_methods(scene.render, forward[::-1], scene.layout.start, cfg.controller, cfg.camera)
     finally:
@@ -140,11 +141,11 @@ class _LooksTwiceOnEvenSteps:
 def test_renders_are_counted_per_step_with_the_views_a_method_asks_for():
     from mts.control.episode import Method, run_episode
     from mts.control.methods import array_source
-    from mts.sim.scene import Scene, draw_layout
+    from mts.sim.scenarios import scene_for_seed
 
     cfg = compose_config(["camera.image_size=128", "progress=false", "controller.max_steps=6"])
-    method = Method("asks", "Asks", _LooksTwiceOnEvenSteps(array_source(cfg)), grad_window=5)
-    with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, 5)) as scene:
+    method = Method("asks", "Asks", _LooksTwiceOnEvenSteps(array_source(cfg, cfg.segmentation)), grad_window=5)
+    with scene_for_seed(data_setting(cfg), 5) as scene:
         result = run_episode(scene.render, method, scene.layout.start, cfg.controller, cfg.camera)
     assert result.renders == [5 if step % 2 == 0 else 1 for step in range(len(result.records))]
 
@@ -181,12 +182,13 @@ def test_deep_3dmts_full_segments_nothing_inside_its_loop(tmp_path, tiny_dataset
     metrics = json_module.loads((run.checkpoints["deep_3dmts_full"].parent.parent / "metrics.json").read_text())
     assert {"val/r2_x", "val/r2_y", "val/r2_z", "val/r2_drot_x", "val/r2_drot_y", "val/r2_fruit_size"} <= \
         set(metrics["final"])
-    base, full = run.build(cfg, "cpu")
+    setting = evaluation_setting(cfg)
+    base, full = run.build(cfg, setting, "cpu")
     calls = []
     original = segmentation.FruitSegmenter.__call__
     monkeypatch.setattr(segmentation.FruitSegmenter, "__call__",
                         lambda self, rgb, near=None: calls.append(1) or original(self, rgb, near))
-    (trial,) = eligible_trials(cfg, 1000, __import__("collections").Counter(), 1)
+    (trial,) = eligible_trials(cfg, setting, 1000, __import__("collections").Counter(), 1)
     calls.clear()  # the eligibility check segments the start image, before any episode
     with trial.scene as scene:
         result = run_episode(scene.render, full, scene.layout.start, cfg.controller, cfg.camera)
@@ -195,7 +197,7 @@ def test_deep_3dmts_full_segments_nothing_inside_its_loop(tmp_path, tiny_dataset
         rec = result.records[0]
         predicted, _ = full.source.predict(scene.render(rec.pose))
         np.testing.assert_array_equal(rec.rotation, [predicted[3], predicted[4], 0.0])  # its own orientation
-        record = run_trial(cfg, trial, [full])
+        record = run_trial(cfg, setting, trial, [full])
     assert len(calls) == len(result.records)  # the metrics segment each recorded view once, afterwards
     rows = pd.DataFrame(record.trajectories)
     assert rows.fruit_size_predicted.notna().all() and (rows.fruit_size > 0).any()
@@ -228,7 +230,7 @@ def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_da
     each built hybrid reports per step whether it fell back."""
     from mts.control.episode import run_episode
     from mts.pipeline.methods import prepared_record, run_methods
-    from mts.sim.scene import Scene, draw_layout
+    from mts.sim.scenarios import scene_for_seed
 
     cache = _tiny_cache(tmp_path, tiny_dataset)
     cfg = compose_config([*TINY_DATA, *TINY_TRAIN, f"paths.cache_dir={cache}",
@@ -240,10 +242,10 @@ def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_da
         # at most the views above the 0.75-quantile: a quarter, give or take one view
         assert -1 <= record["spearman"] <= 1 and 0 <= record["validation_fallback"] <= 0.26
         assert record["quantile"] in (None, 0.75, 0.8, 0.85, 0.9, 0.95)
-    _, laplace, ensemble = run.build(cfg, "cpu")
+    _, laplace, ensemble = run.build(cfg, data_setting(cfg), "cpu")
     # short episodes: the step limit is the episode's alone (the data servo's enters the dataset key)
     controller = OmegaConf.merge(cfg.controller, {"max_steps": 8})
-    with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, 5)) as scene:
+    with scene_for_seed(data_setting(cfg), 5) as scene:
         for method in (laplace, ensemble):
             result = run_episode(scene.render, method, scene.layout.start, controller, cfg.camera)
             assert all(r.extras["fell_back"] in (0.0, 1.0) for r in result.records)

@@ -8,7 +8,8 @@ from conftest import compose_config
 from mts.control.episode import run_episode, run_methods
 from mts.control.methods import data_servo
 from mts.geometry import array_poses
-from mts.sim.scene import Scene, draw_layout
+from mts.config.setting import data_setting
+from mts.sim.scenarios import scene_for_seed
 
 
 def _digest(images) -> str:
@@ -24,7 +25,7 @@ def _trajectory_views(cfg, scene):
 
 def test_renders_do_not_depend_on_earlier_renders_or_ground_truth_queries():
     cfg = compose_config(["progress=false"])  # 256 px: TinyRenderer's history showed at this size
-    with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, 5)) as scene:
+    with scene_for_seed(data_setting(cfg), 5) as scene:
         poses = _trajectory_views(cfg, scene)
         reference = _digest(scene.render(p) for p in poses)
         assert _digest(scene.render(p) for p in poses) == reference  # the same views again
@@ -34,7 +35,7 @@ def test_renders_do_not_depend_on_earlier_renders_or_ground_truth_queries():
         scene.render_with_mask(poses[5])
         scene.fruit_pixels(poses[7], with_leaf=False)
         assert _digest(scene.render(p) for p in poses) == reference
-        with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, 5)) as fresh:
+        with scene_for_seed(data_setting(cfg), 5) as fresh:
             assert _digest(fresh.render(p) for p in poses) == reference  # a fresh world agrees
         occlusions = [scene.occlusion(p) for p in poses[::40]]
         assert [scene.occlusion(p) for p in poses[::40]] == occlusions  # ground truth is repeatable too
@@ -42,7 +43,7 @@ def test_renders_do_not_depend_on_earlier_renders_or_ground_truth_queries():
 
 def test_the_methods_of_a_trial_see_identical_start_images():
     cfg = compose_config(["progress=false"])
-    with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, 5)) as scene:
+    with scene_for_seed(data_setting(cfg), 5) as scene:
         start = scene.layout.start
         seen = []
 

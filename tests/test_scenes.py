@@ -12,7 +12,9 @@ import pytest
 
 from conftest import compose_config
 from mts.pipeline.dataset import dataset_fingerprint
+from mts.config.setting import data_setting, evaluation_setting
 from mts.sim.scenarios import scene_for_seed
+from mts.sim.scene import draw_layout
 from mts.sim.world import OCCLUDER, TARGET, World
 from mts.vision.segmentation import FruitSegmenter
 
@@ -36,7 +38,7 @@ def test_the_greenhouse_draws_its_plants_within_the_ranges_of_its_file():
     s = cfg.scene
     counts = set()
     for seed in range(30):
-        layout = s.draw(seed)
+        layout = s.draw(seed, s.start_offset)
         columns = layout.columns
         leaves = len([k for k in columns if k.startswith("leaf_") and k.endswith("_x")])  # leaf_x: the occluder
         neighbours = _neighbours(columns)
@@ -56,9 +58,9 @@ def test_the_greenhouse_draws_its_plants_within_the_ranges_of_its_file():
 def test_a_greenhouse_seed_gives_the_same_plant_and_image_whatever_the_start_offset():
     still = compose_config(GREENHOUSE)
     offset = compose_config([*GREENHOUSE, "scene.start_offset=[-0.05,0.05]"])
-    a, b = still.scene.draw(7), offset.scene.draw(7)
+    a, b = (draw_layout(data_setting(c), 7) for c in (still, offset))
     assert a.columns == b.columns and not np.allclose(a.start.position, b.start.position)
-    with scene_for_seed(still, 7) as first, scene_for_seed(still, 7) as second:
+    with scene_for_seed(data_setting(still), 7) as first, scene_for_seed(data_setting(still), 7) as second:
         assert np.array_equal(first.render(first.layout.start), second.render(second.layout.start))
         assert first.render(first.layout.start).std() > 20  # a textured greenhouse, not a white void
 
@@ -68,8 +70,8 @@ def test_the_target_mask_counts_the_target_alone_not_its_red_neighbours():
     unoccluded world (the occlusion's denominator) holds the target without its neighbours."""
     cfg = compose_config(GREENHOUSE)
     segmenter = FruitSegmenter(cfg.segmentation)
-    seed = next(seed for seed in range(50) if len(_neighbours(cfg.scene.draw(seed).columns)) >= 2)
-    with scene_for_seed(cfg, seed) as scene:
+    seed = next(seed for seed in range(50) if len(_neighbours(draw_layout(data_setting(cfg), seed).columns)) >= 2)
+    with scene_for_seed(data_setting(cfg), seed) as scene:
         start = scene.layout.start
         rgb, target = scene.render_with_mask(start)
         red = segmenter.mask(rgb) > 0
@@ -136,7 +138,7 @@ def test_the_tracked_target_is_kept_when_a_neighbour_looks_bigger():
     for rule in ("hsv_red", "hsv_red_tracked"):
         cfg = compose_config([*GREENHOUSE, f"segmentation={rule}"])
         segmenter = FruitSegmenter(cfg.segmentation)
-        with scene_for_seed(cfg, 4) as scene:
+        with scene_for_seed(data_setting(cfg), 4) as scene:
             rgb, target = scene.render_with_mask(scene.layout.start)
             region = segmenter.segment(rgb)[2] > 0
             result = run_episode(scene.render, data_servo(cfg), scene.layout.start, cfg.controller, cfg.camera)
@@ -151,15 +153,13 @@ def test_the_tracked_target_is_kept_when_a_neighbour_looks_bigger():
 def test_an_ood_variant_changes_the_evaluation_alone(variant):
     """Each conf/ood/ variant changes the trials' scene, segmentation or starts; the training data
     (the run's scene and segmentation) and so the paper model's keys stay as they are."""
-    from mts.pipeline.evaluation import evaluation_config
-
     paper = compose_config(["+experiment=table3_series2"])
     cfg = compose_config([f"ood={variant}", "+experiment=ood_series"])  # the sweeper puts its override first
     assert dataset_fingerprint(cfg) == dataset_fingerprint(paper)
-    trials, layout = evaluation_config(cfg), evaluation_config(cfg).scene.draw(5)
-    table1 = evaluation_config(paper).scene.draw(5)
+    trials = evaluation_setting(cfg)
+    layout, table1 = draw_layout(trials, 5), draw_layout(evaluation_setting(paper), 5)
     expected = {  # what the variant's seed-5 scene has that Table 1's has not
-        "table1_offset10": lambda: trials.scene.start_offset == [-0.1, 0.1],
+        "table1_offset10": lambda: trials.start_offset == (-0.1, 0.1),
         "two_leaves": lambda: sum(b.role == OCCLUDER for b in layout.bodies) == 2 and "leaf_2_x" in layout.columns,
         "big_leaf": lambda: trials.scene.leaf.length == pytest.approx(1.5 * paper.scene.leaf.length),
         "shifted_light": lambda: layout.light["lightDiffuseCoeff"] != paper.renderer.diffuse,

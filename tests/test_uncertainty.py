@@ -50,18 +50,19 @@ def test_the_hybrid_takes_the_arrays_step_exactly_where_it_is_unsure():
     from mts.control.episode import Method, observe_at
     from mts.control.methods import array_source
     from mts.control.sources import HybridSource
-    from mts.sim.scene import Scene, draw_layout
+    from mts.config.setting import data_setting
+    from mts.sim.scenarios import scene_for_seed
     from mts.vision.segmentation import FruitSegmenter
 
     cfg = compose_config(["camera.image_size=128", "progress=false"])
-    array = array_source(cfg)
+    array = array_source(cfg, cfg.segmentation)
     unsure = {"value": 0.0}
 
     def predict(rgb):  # a network that always says "forward", as sure as the test says
         return np.array([0.0, 0.0, 5.0]), unsure["value"], {"forward": 0.0}
 
     hybrid = HybridSource(predict, threshold=1.0, array=array, segmenter=FruitSegmenter(cfg.segmentation))
-    with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, 5)) as scene:
+    with scene_for_seed(data_setting(cfg), 5) as scene:
         pose = scene.layout.start
         sure = observe_at(scene.render, hybrid, pose, 0, cfg.controller, cfg.camera)
         unsure["value"] = 2.0

@@ -5,14 +5,15 @@ import numpy as np
 
 from mts.control.orientation import centring_rotation
 from mts.geometry import Pose
-from mts.sim.scene import Scene, draw_layout
+from mts.config.setting import data_setting
+from mts.sim.scenarios import scene_for_seed
 from mts.vision.segmentation import FruitSegmenter
 
 
 def _views(cfg, seeds):
     """(occlusion, rgb, ground-truth mask) at the start pose and 0.15 m further in."""
     for seed in seeds:
-        with Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, seed)) as scene:
+        with scene_for_seed(data_setting(cfg), seed) as scene:
             start = scene.layout.start
             for pose in (start, start.moved(np.array([0.0, 0.0, 0.15]), np.zeros(3))):
                 rgb, mask = scene.render_with_mask(pose)
@@ -39,7 +40,7 @@ def test_segmentation_matches_the_simulator_mask(table1):
 
 
 def test_no_fruit_in_view_is_reported_as_not_found(table1):
-    with Scene(table1.scene, table1.camera, table1.renderer, draw_layout(table1.scene, 0)) as scene:
+    with scene_for_seed(data_setting(table1), 0) as scene:
         away = Pose(scene.layout.start.rotation @ np.array([[-1.0, 0, 0], [0, 1, 0], [0, 0, -1]]),
                     scene.layout.start.position)  # turned round, looking away from the plant
         blob = FruitSegmenter(table1.segmentation)(scene.render(away))
@@ -49,7 +50,7 @@ def test_no_fruit_in_view_is_reported_as_not_found(table1):
 def test_orientation_step_reduces_the_centroid_error(table1):
     segment = FruitSegmenter(table1.segmentation)
     size, fov = table1.camera.image_size, np.deg2rad(table1.camera.fov_deg)
-    with Scene(table1.scene, table1.camera, table1.renderer, draw_layout(table1.scene, 0)) as scene:
+    with scene_for_seed(data_setting(table1), 0) as scene:
         pose = scene.layout.start.moved(np.zeros(3), np.array([0.12, -0.2, 0.0]))  # fruit off-centre
         errors = []
         for _ in range(3):

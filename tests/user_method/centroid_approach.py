@@ -42,6 +42,6 @@ class CentroidApproach:
 def centroid_approach(context: MethodContext, name: str, label: str, grad_window: int, gain: float,
                       target_size: float) -> Method:
     camera = context.cfg.camera
-    source = CentroidApproach(FruitSegmenter(context.cfg.segmentation), camera.image_size, camera.fov_deg, gain,
+    source = CentroidApproach(FruitSegmenter(context.segmentation), camera.image_size, camera.fov_deg, gain,
                               target_size)
     return Method(name, label, source, grad_window)

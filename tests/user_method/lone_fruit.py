@@ -1,7 +1,7 @@
 """A user's own scene, outside `mts`: a bare sweet pepper on its own, no leaf, no plant.
 
 It is a YAML file (conf/scene/lone_fruit.yaml) and this class: a SceneBase dataclass with its
-keys, `check(key)` and `draw(seed)`."""
+keys, `check(key)` and `draw(seed, start_offset)`."""
 
 from dataclasses import dataclass
 
@@ -25,12 +25,12 @@ class LoneFruit(SceneBase):
         vector(self.position, f"{key}.position")
         positive(self.width[0], f"{key}.width")
 
-    def draw(self, seed: int) -> SceneLayout:
+    def draw(self, seed: int, start_offset: tuple[float, float]) -> SceneLayout:
         rng = np.random.default_rng(seed)
         width = float(rng.uniform(*self.width))
         centre = np.asarray(self.position, dtype=float)
         fruit = Body(meshes.sweet_pepper(width, width, 4, 0.05), (0.8, 0.05, 0.05), centre, role=TARGET)
-        delta = rng.uniform(self.start_offset[0], self.start_offset[1], size=3)
+        delta = rng.uniform(start_offset[0], start_offset[1], size=3)
         return SceneLayout(seed=seed, start=start_pose(self.start_position, delta), bodies=(fruit,),
                            columns={"fruit_x": centre[0], "fruit_y": centre[1], "fruit_z": centre[2],
                                     "fruit_width": width})

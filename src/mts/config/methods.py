@@ -15,6 +15,7 @@ read-only: the run records them as they ran in `methods.yaml`.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, fields, is_dataclass, replace
 from importlib import resources
 from pathlib import Path
@@ -156,16 +157,17 @@ def _check_model_keys(changes: Any, run_config: Any, key: str) -> None:
     replace(run_config.model, **changes).check(key)
 
 
-def load_methods(run_config: Any, folders: list[Path]) -> list[MethodSpec]:
-    """`evaluation.methods` as resolved method files, in the order given, with the checks that
-    span them: no method twice, the reference among them, every learned method with a model."""
+def load_methods(run_config: Any, folders: list[Path], key: str = "evaluation.methods") -> list[MethodSpec]:
+    """The methods the run's `key` names (a list, or one name: the baseline runs
+    evaluation.reference alone) as resolved method files, in the order given, with the checks
+    that span them: no method twice, the reference among them, every learned method with a model."""
     evaluation = run_config.evaluation
-    names, reference = list(evaluation.methods), evaluation.reference
-    require(len(names) >= 1, "evaluation.methods", names, "must name at least one method")
+    value = functools.reduce(getattr, key.split("."), run_config)
+    names, reference = [value] if isinstance(value, str) else list(value), evaluation.reference
+    require(len(names) >= 1, key, names, "must name at least one method")
     twice = sorted({n for n in names if names.count(n) > 1})
-    require(not twice, "evaluation.methods", names, f"must name each method once ({', '.join(twice)} twice)")
-    require(reference in names, "evaluation.reference", reference,
-            f"must be one of evaluation.methods ({', '.join(names)})")
+    require(not twice, key, names, f"must name each method once ({', '.join(twice)} twice)")
+    require(reference in names, "evaluation.reference", reference, f"must be one of {key} ({', '.join(names)})")
     specs = [read_method(name, folders, run_config) for name in names]
     for spec in specs:
         if spec.learned:

@@ -68,7 +68,7 @@ class LeafConfig(LeafPlacement):
 @dataclass
 class SceneBase:
     """What every scene file holds. `_target_` names the scene's class: a dataclass of these
-    fields and its own, with `check(key)` and `draw(seed)` (mts.sim.scene, "the scene protocol")."""
+    fields and its own, with `check(key)` and `draw(seed, start_offset)` (mts.sim.scene, "the scene protocol")."""
 
     _target_: str
     start_position: list[float]
@@ -99,9 +99,9 @@ def typed_target_rule(node: Any, key: str) -> TargetRule:
 
 def typed_scene(node: Any, key: str = "scene") -> SceneBase:
     """The scene node built as the dataclass its `_target_` names, every key type-checked."""
-    scene = typed_node(node, key, SceneBase, "a scene class (a SceneBase dataclass with draw(seed))")
+    scene = typed_node(node, key, SceneBase, "a scene class (a SceneBase dataclass with draw(seed, start_offset))")
     require(hasattr(scene, "draw"), f"{key}._target_", node["_target_"],
-            "must name a scene class (a SceneBase dataclass with draw(seed))")
+            "must name a scene class (a SceneBase dataclass with draw(seed, start_offset))")
     return scene
 
 

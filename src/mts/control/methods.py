@@ -17,7 +17,7 @@ from hydra.utils import instantiate
 
 from mts.config.checks import ConfigError
 from mts.config.methods import MethodSpec
-from mts.config.schema import RootConfig
+from mts.config.schema import RootConfig, SegmentationConfig
 from mts.control.episode import Method
 from mts.control.sources import ArraySource
 from mts.geometry import camera_array_offsets, reference_index
@@ -26,19 +26,22 @@ from mts.vision.segmentation import FruitSegmenter
 
 @dataclass(frozen=True)
 class MethodContext:
-    """What a factory may use: the run's config, the checkpoint of a learned method (resolved or
-    trained by the pipeline before any trial) and the device its network runs on."""
+    """What a factory may use: the run's config, the segmentation of the scenes the method runs in
+    (evaluation.segmentation where the evaluation names one, else the run's), the checkpoint of a
+    learned method (resolved or trained by the pipeline before any trial) and the device its
+    network runs on."""
 
     cfg: RootConfig
+    segmentation: SegmentationConfig
     checkpoint: Path | None = None
     device: str = "cpu"
     prepared: Any = None  # what the file's `prepare` callable returned (the hybrid: its calibration)
 
 
-def array_source(cfg: RootConfig) -> ArraySource:
+def array_source(cfg: RootConfig, segmentation: SegmentationConfig) -> ArraySource:
     camera = cfg.camera
     offsets = camera_array_offsets(camera.radius, camera.angle_step_deg, camera.layout)
-    return ArraySource(offsets, FruitSegmenter(cfg.segmentation), cfg.controller.w1, cfg.controller.w2,
+    return ArraySource(offsets, FruitSegmenter(segmentation), cfg.controller.w1, cfg.controller.w2,
                        reference=reference_index(camera.layout))
 
 
@@ -47,12 +50,12 @@ def array_method(context: MethodContext, name: str, label: str, grad_window: int
     from the trial's start in a seeded direction (3DMTS against itself: its noise floor)."""
     if not 0.0 <= start_shift <= 0.05:
         raise ConfigError(f"method.{name}.start_shift={start_shift!r} is invalid: must lie in [0, 0.05] m")
-    return Method(name, label, array_source(context.cfg), grad_window, start_shift)
+    return Method(name, label, array_source(context.cfg, context.segmentation), grad_window, start_shift)
 
 
 def data_servo(cfg: RootConfig) -> Method:
     """The 3DMTS servo whose trajectories are the training data (its window: controller.grad_window)."""
-    return Method("dataset_servo", "3DMTS", array_source(cfg), cfg.controller.grad_window)
+    return Method("dataset_servo", "3DMTS", array_source(cfg, cfg.segmentation), cfg.controller.grad_window)
 
 
 def build_method(spec: MethodSpec, context: MethodContext) -> Method:

@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import logging
 from collections import Counter
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +13,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from mts.config.schema import RootConfig
+from mts.config.setting import data_setting
 from mts.core.files import write_csv, write_text
 from mts.pipeline.methods import run_methods
 from mts.pipeline.records import TrialRecord, run_trial
@@ -25,15 +25,18 @@ log = logging.getLogger(__name__)
 def run_baseline(cfg: RootConfig, out_dir: Path) -> float:
     """Run the reference method (evaluation.reference, 3DMTS by default) on `trials.n_trials`
     eligible scenes; write CSVs, summary.json and the figure. Returns mean steps."""
-    run = run_methods(replace(cfg, evaluation=replace(cfg.evaluation, methods=[cfg.evaluation.reference])), {})
-    methods = run.build(cfg, "cpu")
+    run = run_methods(cfg, {}, key="evaluation.reference")
+    # The run's own scene and starts (scene.start_offset): the baseline studies 3DMTS where its
+    # training data is made, not in the evaluation's setting.
+    setting = data_setting(cfg)
+    methods = run.build(cfg, setting, "cpu")
     skipped: Counter = Counter()
     record = TrialRecord()
     bar = tqdm(total=cfg.trials.n_trials, desc=f"{methods[0].label} trials", unit="trial", disable=not cfg.progress,
                dynamic_ncols=True)
-    for trial in eligible_trials(cfg, cfg.trials.seed, skipped, cfg.trials.n_trials):
+    for trial in eligible_trials(cfg, setting, cfg.trials.seed, skipped, cfg.trials.n_trials):
         with trial.scene:
-            record.extend(run_trial(cfg, trial, methods))
+            record.extend(run_trial(cfg, setting, trial, methods))
         bar.update(1)
         bar.set_postfix(skipped=sum(skipped.values()))
     bar.close()

@@ -25,6 +25,7 @@ import pandas as pd
 
 from mts.analysis.markdown import markdown_table
 from mts.config.schema import RootConfig
+from mts.config.setting import Setting, data_setting, evaluation_setting
 from mts.core.allocator import active_allocator
 from mts.core.cpus import available_cpus
 from mts.core.files import write_csv, write_text
@@ -65,19 +66,18 @@ def machine(results: Results, precision: str) -> None:
 
 
 def servo_rate(cfg: RootConfig, run: RunMethods, results: Results, device: str, recipe: str,
-               section: str | None = None) -> None:
+               section: str | None = None, setting: Setting | None = None) -> None:
     """Per-step stage times of every method of the run, one after the other on the same eligible
-    scenes, from the evaluation's starts (Series 2's offsets in +experiment=bench)."""
-    from mts.pipeline.evaluation import evaluation_config
+    scenes of `setting` (default: the evaluation's, Series 2's starts in +experiment=bench)."""
     from mts.pipeline.records import TrialRecord, run_trial
     from mts.sim.scenarios import eligible_trials
 
-    cfg = evaluation_config(cfg)
-    methods = run.build(cfg, device)
+    setting = setting or evaluation_setting(cfg)
+    methods = run.build(cfg, setting, device)
     record = TrialRecord()
-    for trial in eligible_trials(cfg, cfg.trials.seed, Counter(), cfg.bench.trials):
+    for trial in eligible_trials(cfg, setting, cfg.trials.seed, Counter(), cfg.bench.trials):
         with trial.scene:
-            record.extend(run_trial(cfg, trial, methods))
+            record.extend(run_trial(cfg, setting, trial, methods))
     timings = pd.DataFrame(record.timings)
     section = section or f"servo-{device}"
     for (method, stage), ms in timings.groupby(["method", "stage"]).ms:
@@ -125,7 +125,7 @@ def render_rate(cfg: RootConfig) -> float:
     from mts.sim.scenarios import eligible_trials
 
     servo = data_servo(cfg)
-    (trial,) = eligible_trials(cfg, cfg.trials.seed, Counter(), 1)
+    (trial,) = eligible_trials(cfg, data_setting(cfg), cfg.trials.seed, Counter(), 1)
     with trial.scene as scene:
         records = run_episode(scene.render, servo, scene.layout.start, cfg.controller, cfg.camera).records
         poses = [p for rec in records for p in array_poses(rec.pose, servo.source.offsets)]
@@ -153,16 +153,15 @@ def scene_configs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfig
     return {name: validate_config(compose_config(overrides, "scene", name)) for name in cfg.bench.scenes}
 
 
-def other_scenes(cfg: RootConfig, scenes: dict[str, RootConfig], limit: float, run: RunMethods,
-                 results: Results, recipe: str) -> None:
+def other_scenes(scenes: dict[str, RootConfig], limit: float, run: RunMethods, results: Results,
+                 recipe: str) -> None:
     """Each of bench.scenes beside the run's: its render rate (measured right after the run's
     render limit) and every method's servo rate on it, with the run's models."""
     for name, scfg in scenes.items():
-        here = replace(cfg, scene=scfg.scene, segmentation=scfg.segmentation)
-        rate = render_rate(here)
+        rate = render_rate(scfg)
         results.add("render", f"scene {name}: renders per second", rate, "renders/s")
         results.add("render", f"scene {name}: render time over the run's scene", limit / rate, "x")
-        servo_rate(here, run, results, "cpu", recipe, section=f"servo-cpu-{name}")
+        servo_rate(scfg, run, results, "cpu", recipe, section=f"servo-cpu-{name}")
 
 
 def recipe_overrides(name: str, overrides: list[str], cache: Path) -> list[str]:
@@ -237,7 +236,7 @@ def headline_table(frame: pd.DataFrame, labels: dict[str, str]) -> str:
 
 
 def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
-    from mts.experiments.bench_datagen import datagen_throughput, executor_configs
+    from mts.experiments.bench_datagen import datagen_throughput
     from mts.experiments.bench_training import training_speed
     from mts.pipeline.evaluation import resolve_device
     from mts.pipeline.training import resolve_dataset
@@ -254,17 +253,18 @@ def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
         runs = {}
         for name, rcfg in built.items():
             # bench.methods, trained (if not the pipeline's) and timed one after the other
-            run = runs[name] = run_methods(replace(rcfg, evaluation=replace(rcfg.evaluation,
-                                                                            methods=list(rcfg.bench.methods))), {})
+            run = runs[name] = run_methods(rcfg, {}, key="bench.methods")
             servo_rate(rcfg, run, results, "cpu", name)
             for checkpoint in dict.fromkeys(run.checkpoints.values()):
                 precast_gain(checkpoint, results, name)
-            if resolve_device("auto") == "cuda":
-                servo_rate(replace(rcfg, renderer=replace(rcfg.renderer, backend="egl")), run, results, "cuda", name)
+            if resolve_device("auto") == "cuda":  # the same trials, drawn by pybullet's EGL plugin
+                setting = evaluation_setting(rcfg)
+                servo_rate(rcfg, run, results, "cuda", name,
+                           setting=replace(setting, renderer=replace(setting.renderer, backend="egl")))
         first = next(iter(built.values()))
         limit = render_limit(first, results)
-        other_scenes(first, scene_configs(cfg, overrides), limit, runs[next(iter(built))], results, next(iter(built)))
-        datagen_throughput(first, limit, results, executor_configs(cfg, overrides))
+        other_scenes(scene_configs(cfg, overrides), limit, runs[next(iter(built))], results, next(iter(built)))
+        datagen_throughput(cfg, overrides, limit, results)
         training_speed(first, resolve_dataset(first)[0], precision, results)
 
     frame = pd.DataFrame(results.rows)

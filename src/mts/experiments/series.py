@@ -22,8 +22,8 @@ import pandas as pd
 from mts.config.schema import RootConfig
 from mts.core.files import write_csv, write_text
 from mts.config.methods import methods_record
-from mts.pipeline.evaluation import (checkpoint_run_configs, evaluate_trials, evaluation_config, forbidden_seeds,
-                                    resolve_device)
+from mts.config.setting import evaluation_setting
+from mts.pipeline.evaluation import checkpoint_run_configs, evaluate_trials, forbidden_seeds, resolve_device
 from mts.pipeline.methods import RunMethods, prepared_record, run_methods
 
 log = logging.getLogger(__name__)
@@ -33,14 +33,13 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     stages: dict = {}
     methods = run_methods(cfg, stages)
     device = resolve_device(cfg.evaluation.device)
-    built = methods.build(evaluation_config(cfg), device)  # a factory that fails, fails here, before any trial
+    built = methods.build(cfg, evaluation_setting(cfg), device)  # a factory that fails, fails here, before any trial
     run_configs = checkpoint_run_configs(methods.checkpoints)
     forbidden = forbidden_seeds(run_configs, Path(cfg.paths.cache_dir))
 
     log.info("stage evaluate: %s, %d trials from seed %d, start offset %s m, methods %s", cfg.evaluation.series,
              cfg.trials.n_trials, cfg.trials.seed, list(cfg.evaluation.start_offset),
              ", ".join(s.name for s in methods.specs))
-    cfg = evaluation_config(cfg)
     t0 = time.perf_counter()
     skipped: Counter = Counter()
     record = evaluate_trials(cfg, methods, built, device, forbidden, skipped, out_dir)

@@ -22,7 +22,8 @@ from mts.config.schema import RootConfig
 from mts.config.methods import methods_record
 from mts.core.files import write_csv, write_text
 from mts.core.resources import open_fds, resident_mb
-from mts.pipeline.evaluation import checkpoint_run_configs, evaluation_config, forbidden_seeds, resolve_device
+from mts.config.setting import evaluation_setting
+from mts.pipeline.evaluation import checkpoint_run_configs, forbidden_seeds, resolve_device
 from mts.pipeline.methods import run_methods
 from mts.pipeline.records import run_trial
 from mts.sim.scenarios import eligible_trials
@@ -50,8 +51,8 @@ def episode_row(episode: int, record) -> dict:
 def run_soak(cfg: RootConfig, out_dir: Path) -> float:
     run = run_methods(cfg, {})
     forbidden = forbidden_seeds(checkpoint_run_configs(run.checkpoints), Path(cfg.paths.cache_dir))
-    cfg = evaluation_config(cfg)
-    methods = run.build(cfg, resolve_device(cfg.evaluation.device))
+    setting = evaluation_setting(cfg)
+    methods = run.build(cfg, setting, resolve_device(cfg.evaluation.device))
     write_text(methods_record(run.specs, run.reference), out_dir / "methods.yaml")
     episodes = cfg.soak.episodes
     log.info("stage soak: %d episodes of %s in one process, scenes from seed %d",
@@ -60,9 +61,9 @@ def run_soak(cfg: RootConfig, out_dir: Path) -> float:
     skipped: Counter = Counter()
     bar = tqdm(total=episodes, desc="soak", unit="episode", disable=not cfg.progress, dynamic_ncols=True)
     try:
-        for trial in eligible_trials(cfg, cfg.trials.seed, skipped, episodes, forbidden):
+        for trial in eligible_trials(cfg, setting, cfg.trials.seed, skipped, episodes, forbidden):
             with trial.scene:
-                record = run_trial(cfg, trial, methods)
+                record = run_trial(cfg, setting, trial, methods)
             row = episode_row(trial.index, record)
             row.update(rss_mb=resident_mb(), open_fds=open_fds(), pybullet_clients=live_clients())
             rows.append(row)

@@ -24,6 +24,7 @@ from tqdm import tqdm
 
 from mts.analysis.run_methods import RunMethodNames, from_settings
 from mts.config.schema import RootConfig
+from mts.config.setting import evaluation_setting
 from mts.control.episode import StepRecord, observe_at
 from mts.control.methods import array_source
 from mts.core.errors import UserError
@@ -52,13 +53,14 @@ def probe_run(cfg: RootConfig, run_dir: Path, predict, names: RunMethodNames) ->
     reference's end poses."""
     trials = pd.read_csv(run_dir / "trials.csv")
     paths = pd.read_csv(run_dir / "trajectories.csv")
-    source = array_source(cfg)
+    setting = evaluation_setting(cfg)
+    source = array_source(cfg, setting.segmentation)
     at_deep, ray = [], []
     for trial in tqdm(sorted(trials.trial.unique()), desc="probed trials", unit="trial", disable=not cfg.progress):
         rows = trials[trials.trial == trial].set_index("method")
         deep = paths[(paths.trial == trial) & (paths.method == names.studied)].sort_values("step")
         base_end = paths[(paths.trial == trial) & (paths.method == names.reference)].sort_values("step").iloc[-1]
-        with scene_for_seed(cfg, int(rows.scene_seed.iloc[0])) as scene:
+        with scene_for_seed(setting, int(rows.scene_seed.iloc[0])) as scene:
             for row in deep.itertuples():
                 _, grad = _observed(cfg, scene, source, pose_of(row))
                 at_deep.append({"trial": trial, "step": row.step, "fruit_size": row.fruit_size,
@@ -79,7 +81,6 @@ def main(argv: list[str]) -> int:
 
     from mts.config.schema import validate_config
     from mts.models.predictor import CnnPredictor
-    from mts.pipeline.evaluation import evaluation_config
 
     if len(argv) != 1:
         print(__doc__.strip().splitlines()[-1].strip(), file=sys.stderr)
@@ -88,7 +89,7 @@ def main(argv: list[str]) -> int:
     try:
         if not ((run_dir / ".hydra" / "config.yaml").exists() and (run_dir / "settings.json").exists()):
             raise UserError(f"{run_dir} is not a series run folder (needs .hydra/config.yaml and settings.json)")
-        cfg = evaluation_config(validate_config(OmegaConf.load(run_dir / ".hydra" / "config.yaml")))
+        cfg = validate_config(OmegaConf.load(run_dir / ".hydra" / "config.yaml"))
         settings = json.loads((run_dir / "settings.json").read_text())
         names = from_settings(settings)
         if names.studied not in settings["models"]:

@@ -19,6 +19,7 @@ import numpy as np
 from tqdm import tqdm
 
 from mts.config.schema import RootConfig
+from mts.config.setting import data_setting
 from mts.control.episode import StepRecord, observe_at, run_episode
 from mts.control.methods import array_source, data_servo
 from mts.control.stopping import FRUIT_LOST
@@ -62,8 +63,9 @@ def record_candidate(cfg: RootConfig, seed: int, work: Path) -> dict:
         return json.loads(done.read_text())
     shutil.rmtree(folder, ignore_errors=True)  # a seed cut off half-way starts over
     folder.mkdir(parents=True)
-    with scene_for_seed(cfg, seed) as scene:
-        reason, occlusion = eligibility(cfg, scene, FruitSegmenter(cfg.segmentation))
+    setting = data_setting(cfg)
+    with scene_for_seed(setting, seed) as scene:
+        reason, occlusion = eligibility(cfg, scene, FruitSegmenter(setting.segmentation))
         summary = {"seed": seed, "reason": reason, "start_occlusion": occlusion, "steps": 0}
         if reason is None:
             result = run_episode(scene.render, data_servo(cfg), scene.layout.start, cfg.controller, cfg.camera,
@@ -103,7 +105,7 @@ def views_beyond_best(cfg: RootConfig, scene, best: Pose) -> list[StepRecord]:
     dataset.beyond_best_view along its optical axis. 3DMTS never goes there, so without these
     views a CNN never sees the gradient point back (docs/overshoot.md). Views that lose the
     fruit are left out."""
-    source = array_source(cfg)
+    source = array_source(cfg, cfg.segmentation)
     records = []
     for offset in cfg.dataset.beyond_best_view:
         pose = best.moved(np.array([0.0, 0.0, offset]), np.zeros(3))

@@ -10,13 +10,13 @@ from __future__ import annotations
 import json
 import logging
 from collections import Counter
-from dataclasses import replace
 from pathlib import Path
 
 import cv2
 from tqdm import tqdm
 
 from mts.config.schema import RootConfig
+from mts.config.setting import evaluation_setting
 from mts.control.episode import Method
 from mts.core.errors import UserError
 from mts.core.files import write_bytes
@@ -59,22 +59,13 @@ def resolve_device(choice: str) -> str:
     return choice
 
 
-def evaluation_config(cfg: RootConfig) -> RootConfig:
-    """The trials' scene and segmentation: the evaluation's own where it names them (the training
-    data keeps the run's), starting where evaluation.start_offset says (Series 2)."""
-    evaluation = cfg.evaluation
-    scene = evaluation.scene if evaluation.scene is not None else cfg.scene
-    segmentation = evaluation.segmentation if evaluation.segmentation is not None else cfg.segmentation
-    return replace(cfg, scene=replace(scene, start_offset=list(evaluation.start_offset)), segmentation=segmentation)
-
-
 def evaluate_trial(cfg: RootConfig, methods: list[Method], trial: Trial, out_dir: Path) -> TrialRecord:
     """Every method from the trial's start; writes the start image and closes the trial's scene."""
     with trial.scene as scene:
         ok, png = cv2.imencode(".png", cv2.cvtColor(scene.render(scene.layout.start), cv2.COLOR_RGB2BGR))
         (out_dir / "start_images").mkdir(exist_ok=True)
         write_bytes(png.tobytes(), out_dir / "start_images" / f"trial_{trial.index:02d}.png")
-        return run_trial(cfg, trial, methods)
+        return run_trial(cfg, evaluation_setting(cfg), trial, methods)
 
 
 _worker: tuple[RootConfig, list[Method]] | None = None  # a trial worker's config and methods, set up once
@@ -89,12 +80,12 @@ def _start_trial_worker(cfg: RootConfig, methods: RunMethods, device: str, threa
     # workers records the same bytes.
     if threads is not None:
         torch.set_num_threads(threads)
-    _worker = cfg, methods.build(cfg, device)
+    _worker = cfg, methods.build(cfg, evaluation_setting(cfg), device)
 
 
 def _trial_job(spec: TrialSpec, out_dir: Path) -> TrialRecord:
     cfg, methods = _worker
-    return evaluate_trial(cfg, methods, spec.build(cfg), out_dir)
+    return evaluate_trial(cfg, methods, spec.build(evaluation_setting(cfg)), out_dir)
 
 
 def evaluate_trials(cfg: RootConfig, methods: RunMethods, built: list[Method], device: str, forbidden: set[int],
@@ -114,7 +105,7 @@ def evaluate_trials(cfg: RootConfig, methods: RunMethods, built: list[Method], d
             if pool.inline:
                 return _evaluate_here(cfg, built, forbidden, skipped, out_dir, record, bar)
             futures, pending = [], set()
-            for spec in eligible_specs(cfg, cfg.trials.seed, skipped, n_trials, forbidden):
+            for spec in eligible_specs(cfg, evaluation_setting(cfg), cfg.trials.seed, skipped, n_trials, forbidden):
                 if len(pending) >= pool.workers:  # at most pool.workers trials in flight
                     finished, pending = pool.wait_any(pending)
                     bar.update(len(finished))
@@ -132,7 +123,8 @@ def evaluate_trials(cfg: RootConfig, methods: RunMethods, built: list[Method], d
 
 def _evaluate_here(cfg: RootConfig, built: list[Method], forbidden: set[int], skipped: Counter, out_dir: Path,
                    record: TrialRecord, bar: tqdm) -> TrialRecord:
-    for trial in eligible_trials(cfg, cfg.trials.seed, skipped, cfg.trials.n_trials, forbidden):
+    for trial in eligible_trials(cfg, evaluation_setting(cfg), cfg.trials.seed, skipped, cfg.trials.n_trials,
+                                 forbidden):
         record.extend(evaluate_trial(cfg, built, trial, out_dir))
         bar.update(1)
     return record

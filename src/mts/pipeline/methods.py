@@ -13,6 +13,7 @@ from typing import Any
 from mts.config.checks import importable, locate
 from mts.config.methods import MethodSpec, load_methods, running_search_path
 from mts.config.schema import RootConfig
+from mts.config.setting import Setting
 from mts.control.episode import Method
 from mts.control.methods import MethodContext, build_method
 from mts.control.methods import array_source
@@ -29,7 +30,7 @@ def cnn_method(context: MethodContext, name: str, label: str, grad_window: int, 
     from mts.models.predictor import CnnPredictor
 
     predictor = CnnPredictor(context.checkpoint, context.device)
-    return Method(name, label, CnnSource(predictor, FruitSegmenter(context.cfg.segmentation)), grad_window)
+    return Method(name, label, CnnSource(predictor, FruitSegmenter(context.segmentation)), grad_window)
 
 
 def full_cnn_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
@@ -51,9 +52,10 @@ class RunMethods:
     checkpoints: dict[str, Path]
     prepared: dict[str, Any] = field(default_factory=dict)  # name -> its `prepare` callable's result
 
-    def build(self, cfg: RootConfig, device: str) -> list[Method]:
-        """The methods for this process (each worker builds its own)."""
-        return [build_method(s, MethodContext(cfg, self.checkpoints.get(s.name), device, self.prepared.get(s.name)))
+    def build(self, cfg: RootConfig, setting: Setting, device: str) -> list[Method]:
+        """The methods for this process, to run in `setting` (each worker builds its own)."""
+        return [build_method(s, MethodContext(cfg, setting.segmentation, self.checkpoints.get(s.name), device,
+                                              self.prepared.get(s.name)))
                 for s in self.specs]
 
     @property
@@ -92,9 +94,10 @@ def prepared_record(value: Any) -> Any:
     return value.record() if hasattr(value, "record") else str(value)
 
 
-def run_methods(cfg: RootConfig, stages: dict, folders: list[Path] | None = None) -> RunMethods:
-    """`evaluation.methods` resolved and every learned method's checkpoint ready."""
-    specs = load_methods(cfg, folders or running_search_path())
+def run_methods(cfg: RootConfig, stages: dict, folders: list[Path] | None = None,
+                key: str = "evaluation.methods") -> RunMethods:
+    """The methods at `key` of the run's config resolved and every learned method's checkpoint ready."""
+    specs = load_methods(cfg, folders or running_search_path(), key)
     for spec in specs:  # a misspelt factory fails now, not after a training
         for key in ("_target_", "prepare"):
             if spec.node.get(key) is not None:
@@ -120,6 +123,6 @@ def hybrid_method(context: MethodContext, name: str, label: str, grad_window: in
 
     calibration = context.prepared
     predict = calibration.estimator(CnnPredictor(context.checkpoint, context.device), context.device)
-    source = HybridSource(predict, calibration.threshold, array_source(context.cfg),
-                          FruitSegmenter(context.cfg.segmentation))
+    source = HybridSource(predict, calibration.threshold, array_source(context.cfg, context.segmentation),
+                          FruitSegmenter(context.segmentation))
     return Method(name, label, source, grad_window)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from mts.config.schema import RootConfig
+from mts.config.setting import Setting
 from mts.control.episode import EpisodeResult, Method, run_methods
 from mts.control.stopping import WRONG_FRUIT
 from mts.paper_numbers import CLEAR_OCCLUSION
@@ -26,11 +27,11 @@ class TrialRecord:
         self.measures += other.measures
 
 
-def run_trial(cfg: RootConfig, trial: Trial, methods: list[Method]) -> TrialRecord:
-    """Every method from the trial's start in its scene, and the rows they make."""
+def run_trial(cfg: RootConfig, setting: Setting, trial: Trial, methods: list[Method]) -> TrialRecord:
+    """Every method from the trial's start in its scene (of `setting`), and the rows they make."""
     scene = trial.scene
     record = TrialRecord()
-    segmenter = FruitSegmenter(cfg.segmentation)
+    segmenter = FruitSegmenter(setting.segmentation)
     results = run_methods(scene.render, methods, scene.layout.start, cfg.controller, cfg.camera)
     for method, result in zip(methods, results):
         if not method.segments:

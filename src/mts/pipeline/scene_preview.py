@@ -12,6 +12,7 @@ import numpy as np
 
 from mts.analysis.plotting import save_figure
 from mts.config.schema import RootConfig
+from mts.config.setting import data_setting
 from mts.core.files import write_text
 from mts.geometry import Pose, array_poses, camera_array_offsets, look_along
 from mts.sim.scenarios import scene_for_seed
@@ -41,8 +42,9 @@ def scene_preview(cfg: RootConfig, seed: int, out_dir: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    wide = replace(cfg, camera=replace(cfg.camera, image_size=OVERVIEW_SIZE))
-    with scene_for_seed(wide, seed) as scene:
+    setting = data_setting(cfg)
+    # The overview picture alone is drawn larger; the start views are the run's camera's.
+    with scene_for_seed(replace(setting, camera=replace(setting.camera, image_size=OVERVIEW_SIZE)), seed) as scene:
         start = scene.layout.start
         poses = array_poses(start, camera_array_offsets(cfg.camera.radius, cfg.camera.angle_step_deg))
         target = np.array([scene.layout.columns["fruit_x"], scene.layout.columns["fruit_y"],
@@ -53,7 +55,7 @@ def scene_preview(cfg: RootConfig, seed: int, out_dir: Path) -> list[Path]:
             cv2.circle(overview, (int(round(u)), int(round(v))), 4, (40, 90, 255), -1)
         occlusion = scene.occlusion(start)
         columns = scene.layout.columns
-    with scene_for_seed(cfg, seed) as scene:
+    with scene_for_seed(setting, seed) as scene:
         views = [_outline(*scene.render_with_mask(pose)) for pose in poses]
     fig = plt.figure(figsize=(12, 6), constrained_layout=True)
     grid = fig.add_gridspec(3, 6)

@@ -21,6 +21,7 @@ import pandas as pd
 
 from mts.analysis.run_methods import RunMethodNames, read_run_methods
 from mts.config.schema import RootConfig
+from mts.config.setting import evaluation_setting
 from mts.core.errors import UserError
 from mts.core.files import atomic_path
 from mts.geometry import Pose, quaternion_xyzw_to_matrix
@@ -63,13 +64,14 @@ def trial_frames(cfg: RootConfig, trials: pd.DataFrame, trajectories: pd.DataFra
     rows = trials[trials.trial == trial]
     if rows.empty:
         raise UserError(f"evaluation.videos: trial {trial} is not in this run (trials {sorted(set(trials.trial))})")
-    segmenter = FruitSegmenter(cfg.segmentation)
+    setting = evaluation_setting(cfg)
+    segmenter = FruitSegmenter(setting.segmentation)
     methods = [m for m in names.names if m in set(rows.method)]
     paths = {m: trajectories[(trajectories.trial == trial) & (trajectories.method == m)].sort_values("step")
              for m in methods}
     reasons = dict(zip(rows.method, rows.stop_reason))
     frames = []
-    with scene_for_seed(cfg, int(rows.scene_seed.iloc[0])) as scene:
+    with scene_for_seed(setting, int(rows.scene_seed.iloc[0])) as scene:
         for k in range(max(len(p) for p in paths.values())):
             views = []
             for m in methods:
@@ -103,7 +105,6 @@ def main(argv: list[str]) -> int:
     from omegaconf import OmegaConf
 
     from mts.config.schema import validate_config
-    from mts.pipeline.evaluation import evaluation_config
 
     if not argv:
         print(__doc__.strip().splitlines()[-1].strip(), file=sys.stderr)
@@ -113,7 +114,7 @@ def main(argv: list[str]) -> int:
         config_file = run_dir / ".hydra" / "config.yaml"
         if not (config_file.exists() and (run_dir / "trajectories.csv").exists()):
             raise UserError(f"{run_dir} is not a series run folder (needs .hydra/config.yaml and trajectories.csv)")
-        cfg = evaluation_config(validate_config(OmegaConf.load(config_file)))
+        cfg = validate_config(OmegaConf.load(config_file))
         ids = [int(a) for a in argv[1:]] or list(cfg.evaluation.videos)
         for path in write_videos(cfg, run_dir, ids):
             print(path)

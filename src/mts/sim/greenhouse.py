@@ -90,7 +90,7 @@ def floor_texture(seed: int, size: tuple[int, int] = (256, 256)) -> np.ndarray:
 
 @dataclass
 class GreenhouseScene(GreenhouseConfig):
-    def draw(self, seed: int) -> SceneLayout:
+    def draw(self, seed: int, start_offset: tuple[float, float]) -> SceneLayout:
         """The plant, the neighbours, the light and the start of one scene. The draw order is
         fixed and the start offset is drawn last, so a seed gives the same plant whatever the
         start-offset range."""
@@ -166,7 +166,7 @@ class GreenhouseScene(GreenhouseConfig):
         direction = [-np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth), np.sin(elevation)]
         columns.update({"light_azimuth": azimuth, "light_elevation": elevation, "light_diffuse": diffuse,
                         "light_ambient": ambient})
-        start_delta = rng.uniform(self.start_offset[0], self.start_offset[1], size=3)
+        start_delta = rng.uniform(start_offset[0], start_offset[1], size=3)
         return SceneLayout(seed=seed, start=start_pose(self.start_position, start_delta), bodies=tuple(bodies),
                            columns=columns, light={"lightDirection": [float(v) for v in direction],
                                                    "lightDiffuseCoeff": diffuse, "lightAmbientCoeff": ambient})

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Iterator
 
 from mts.config.schema import RootConfig
+from mts.config.setting import Setting
 from mts.core.errors import UserError
 from mts.sim.scene import Scene, draw_layout
 from mts.vision.segmentation import FruitSegmenter
@@ -34,12 +35,12 @@ class TrialSpec:
     seed: int
     start_occlusion: float
 
-    def build(self, cfg: RootConfig) -> Trial:
-        return Trial(index=self.index, scene=scene_for_seed(cfg, self.seed), start_occlusion=self.start_occlusion)
+    def build(self, setting: Setting) -> Trial:
+        return Trial(index=self.index, scene=scene_for_seed(setting, self.seed), start_occlusion=self.start_occlusion)
 
 
-def scene_for_seed(cfg: RootConfig, seed: int) -> Scene:
-    return Scene(cfg.scene, cfg.camera, cfg.renderer, draw_layout(cfg.scene, seed))
+def scene_for_seed(setting: Setting, seed: int) -> Scene:
+    return Scene(setting, draw_layout(setting, seed))
 
 
 def eligibility(cfg: RootConfig, scene: Scene, segmenter: FruitSegmenter) -> tuple[str | None, float]:
@@ -53,16 +54,16 @@ def eligibility(cfg: RootConfig, scene: Scene, segmenter: FruitSegmenter) -> tup
     return None, occlusion
 
 
-def eligible_trials(cfg: RootConfig, first_seed: int, skipped: Counter, count: int,
+def eligible_trials(cfg: RootConfig, setting: Setting, first_seed: int, skipped: Counter, count: int,
                     forbidden: frozenset[int] | set[int] = frozenset()) -> Iterator[Trial]:
-    """The first `count` scenes with seeds first_seed, first_seed + 1, ... whose start is partly
-    occluded.
+    """The first `count` scenes of `setting` with seeds first_seed, first_seed + 1, ... whose start
+    is partly occluded (the bounds: cfg.trials).
 
     Ineligible seeds are counted in `skipped` by reason. The caller closes each trial's scene.
     Raises RuntimeError on a seed in `forbidden` (the training data's), and after
     trials.max_candidates seeds, so a bad calibration cannot spin forever.
     """
-    segmenter = FruitSegmenter(cfg.segmentation)
+    segmenter = FruitSegmenter(setting.segmentation)
     index = 0
     for seed in range(first_seed, first_seed + cfg.trials.max_candidates):
         if index == count:
@@ -70,7 +71,7 @@ def eligible_trials(cfg: RootConfig, first_seed: int, skipped: Counter, count: i
         if seed in forbidden:
             raise SeedCollision(f"evaluation scene seed {seed} was used to make the training data; "
                                 "choose trials.seed outside the dataset's seeds")
-        scene = scene_for_seed(cfg, seed)
+        scene = scene_for_seed(setting, seed)
         reason, occlusion = eligibility(cfg, scene, segmenter)
         if reason is None:
             yield Trial(index=index, scene=scene, start_occlusion=occlusion)
@@ -83,11 +84,11 @@ def eligible_trials(cfg: RootConfig, first_seed: int, skipped: Counter, count: i
         f"(skipped: {dict(skipped)}); raise trials.max_candidates or check the scene sizes")
 
 
-def eligible_specs(cfg: RootConfig, first_seed: int, skipped: Counter, count: int,
+def eligible_specs(cfg: RootConfig, setting: Setting, first_seed: int, skipped: Counter, count: int,
                    forbidden: set[int]) -> list[TrialSpec]:
     """`eligible_trials` as specs for other processes, their scenes closed."""
     specs = []
-    for trial in eligible_trials(cfg, first_seed, skipped, count, forbidden):
+    for trial in eligible_trials(cfg, setting, first_seed, skipped, count, forbidden):
         specs.append(TrialSpec(trial.index, trial.scene.layout.seed, trial.start_occlusion))
         trial.scene.close()
     return specs

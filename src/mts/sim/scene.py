@@ -1,9 +1,10 @@
 """The simulated scene of one seed, rendered by pybullet.
 
 The scene protocol: `scene._target_` names a dataclass (a `SceneBase` with its own keys and
-`check(key)`) whose `draw(seed)` returns the `SceneLayout`: everything random about that scene,
-drawn from the seed through an explicit numpy Generator, as the bodies to build, the light and
-the start pose. A user's crop is a YAML file and such a class; nothing in `mts` lists scenes.
+`check(key)`) whose `draw(seed, start_offset)` returns the `SceneLayout`: everything random about
+that scene, drawn from the seed through an explicit numpy Generator, as the bodies to build, the
+light and the start pose (offset in each coordinate uniformly within `start_offset`, the range of
+the stage that asks: the data's scene.start_offset, the trials' evaluation.start_offset). A user's crop is a YAML file and such a class; nothing in `mts` lists scenes.
 
 The camera images come from one world that does nothing else. Ground truth ("how many target
 pixels at this pose, with and without the occluders") comes from two worlds of its own, so that
@@ -17,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from mts.config.schema import CameraConfig, RendererConfig, SceneBase
+from mts.config.setting import Setting
 from mts.geometry import Pose
 from mts.sim.world import Body, World
 
@@ -35,18 +36,18 @@ class SceneLayout:
     light: dict[str, Any] = field(default_factory=dict)
 
 
-def draw_layout(cfg: SceneBase, seed: int) -> SceneLayout:
-    """The layout the scene's class draws from a seed."""
-    return cfg.draw(seed)  # type: ignore[attr-defined]
+def draw_layout(setting: Setting, seed: int) -> SceneLayout:
+    """The layout the setting's scene class draws from a seed, with the setting's start offsets."""
+    return setting.scene.draw(seed, setting.start_offset)  # type: ignore[attr-defined]
 
 
 class Scene:
     """The observation world of one layout, and its ground-truth worlds (built when first asked)."""
 
-    def __init__(self, scene: SceneBase, camera: CameraConfig, renderer: RendererConfig,
-                 layout: SceneLayout) -> None:
-        self.cfg, self.camera, self.layout = scene, camera, layout
-        self._make = lambda with_occluders: World(camera, renderer, layout.bodies, layout.light, with_occluders)
+    def __init__(self, setting: Setting, layout: SceneLayout) -> None:
+        self.camera, self.layout = setting.camera, layout
+        self._make = lambda with_occluders: World(setting.camera, setting.renderer, layout.bodies, layout.light,
+                                                  with_occluders)
         self._observed = self._make(True)
         self._truth: dict[bool, World] = {}
 

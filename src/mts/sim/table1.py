@@ -46,10 +46,10 @@ def leaf_body(leaf: LeafConfig, rng: np.random.Generator) -> tuple[Body, float]:
 
 @dataclass
 class Table1Scene(SceneConfig):
-    def draw(self, seed: int) -> SceneLayout:
-        return self.draw_from(np.random.default_rng(seed), seed)
+    def draw(self, seed: int, start_offset: tuple[float, float]) -> SceneLayout:
+        return self.draw_from(np.random.default_rng(seed), seed, start_offset)
 
-    def draw_from(self, rng: np.random.Generator, seed: int) -> SceneLayout:
+    def draw_from(self, rng: np.random.Generator, seed: int, start_offset: tuple[float, float]) -> SceneLayout:
         """The leaf pose and the start pose of one scene (paper Table 1 ranges).
 
         The draw order is fixed and the start offset is always drawn, so a scene seed gives the
@@ -57,7 +57,7 @@ class Table1Scene(SceneConfig):
         """
         fruit = self.fruit
         leaf, angle = leaf_body(self.leaf, rng)
-        start_delta = rng.uniform(self.start_offset[0], self.start_offset[1], size=3)
+        start_delta = rng.uniform(start_offset[0], start_offset[1], size=3)
         leaf_position = leaf.position
         centre = np.asarray(fruit.position, dtype=float)
         bodies = fruit_bodies(centre, fruit.width, fruit.height, fruit.lobes, fruit.lobe_depth, fruit.color,
@@ -78,9 +78,9 @@ class Table1Plus(Table1PlusConfig, Table1Scene):
     """Table 1 with more in it: its scene for the seed (the same draws first), then more occluding
     leaves, neighbouring fruit like the target, and a light of its own."""
 
-    def draw(self, seed: int) -> SceneLayout:
+    def draw(self, seed: int, start_offset: tuple[float, float]) -> SceneLayout:
         rng = np.random.default_rng(seed)
-        base = self.draw_from(rng, seed)
+        base = self.draw_from(rng, seed, start_offset)
         bodies, columns = list(base.bodies), dict(base.columns)
         for i, leaf_cfg in enumerate(self.extra_leaves, start=2):
             leaf, angle = leaf_body(leaf_cfg, rng)

@@ -1,0 +1,41 @@
+"""Where a stage's scenes happen: the scene file, the range its start offsets are drawn from, the
+fruit's segmentation, and the camera and renderer that draw it.
+
+The data and the evaluation read these at different keys of the same recorded config (the
+evaluation's own scene, segmentation and start offset where it names them), so neither changes
+the run's config to run somewhere else: each stage is handed its `Setting`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from mts.config.world import CameraConfig, RendererConfig, SceneBase, SegmentationConfig
+
+if TYPE_CHECKING:
+    from mts.config.schema import RootConfig
+
+
+@dataclass(frozen=True)
+class Setting:
+    scene: SceneBase
+    start_offset: tuple[float, float]  # m, the uniform range of each start coordinate's offset
+    segmentation: SegmentationConfig
+    camera: CameraConfig
+    renderer: RendererConfig
+
+
+def data_setting(cfg: RootConfig) -> Setting:
+    """The training data's: the run's scene, starting where scene.start_offset says."""
+    return Setting(cfg.scene, tuple(cfg.scene.start_offset), cfg.segmentation, cfg.camera, cfg.renderer)
+
+
+def evaluation_setting(cfg: RootConfig) -> Setting:
+    """The trials': evaluation.scene and evaluation.segmentation where set (else the run's),
+    starting where evaluation.start_offset says (Series 2: +-5 cm)."""
+    evaluation = cfg.evaluation
+    return Setting(evaluation.scene if evaluation.scene is not None else cfg.scene,
+                   tuple(evaluation.start_offset),
+                   evaluation.segmentation if evaluation.segmentation is not None else cfg.segmentation,
+                   cfg.camera, cfg.renderer)
