@@ -6,7 +6,7 @@ import lightning as L
 import torch
 from torch import nn
 
-from mts.models.data import TARGETS
+from mts.models.targets import TARGETS
 
 
 def r2_name(target: str) -> str:

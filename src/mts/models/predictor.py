@@ -13,7 +13,7 @@ import torch
 
 from mts.core.errors import UserError
 from mts.models.checkpoint import load_regressor
-from mts.models.data import TARGET_SCALES, TARGETS
+from mts.models.targets import TARGET_SCALES, TARGETS
 from mts.models.network import normalise
 
 
