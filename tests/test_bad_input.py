@@ -1,6 +1,11 @@
 """The bad-input matrix: every row is a command a user might type, the exit status it must end
 with, a fragment of its one-line message, and the check that it wrote nothing to the outputs and
-changed no cache entry."""
+changed no cache entry.
+
+A bad config value is refused by one check, `mts.cli.callbacks.exit_on_config_error`, which
+Hydra calls before it creates the run folder. Every such row goes through that check in this
+process (its one line and status 2); the rows of CONFIG_ON_THE_COMMAND_LINE, one for each place
+a value is checked, run the whole command line, folder and cache checks included."""
 
 import contextlib
 import hashlib
@@ -13,13 +18,24 @@ from pathlib import Path
 
 import pytest
 import torch
+from hydra import compose, initialize_config_dir
 
 from conftest import TINY_DATA, TINY_TRAIN, compose_config
+from mts.config.files import CONF_DIR
 
 USER_METHODS = Path(__file__).parent / "user_method" / "conf"  # a learned method with no model, a misspelt one
 
-CONFIG = [  # (overrides, key the message names); all exit with status 2
-    (["camera.radius=wide"], "camera.radius"),  # wrong types
+CONFIG_ON_THE_COMMAND_LINE = [  # (overrides, key the message names); all exit with status 2
+    (["camera.radius=wide"], "camera.radius"),  # a wrong type
+    (["controller.w1=0.6"], "controller.w2"),  # across keys: w1 + w2 != 1
+    (["task=paper", "paper_series=[paper]"], "paper_series"),  # the paper runs series, never itself
+    (["executor=ray", "executor.address=127.0.0.1:9"], "executor.address"),  # nothing listens there
+    (["evaluation.methods=[3dmts,nope]"], "evaluation.methods='nope'"),  # method files
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,misspelt]"],
+     "method.misspelt._target_"),  # a user's method folder
+]
+
+CONFIG = [  # (overrides, key the message names); all refused with status 2, checked in this process
     (["trials.n_trials=abc"], "trials.n_trials"),
     (["progress=maybe"], "progress"),
     (["+scene.fruit.colour=[1,0,0]"], "scene.fruit.colour"),  # unknown keys
@@ -38,7 +54,6 @@ CONFIG = [  # (overrides, key the message names); all exit with status 2
     (["renderer.backend=vulkan"], "renderer.backend"),
     (["segmentation.kernel=4"], "segmentation.kernel"),
     (["segmentation.low_hue=[10,0]"], "segmentation.low_hue"),
-    (["controller.w1=0.6"], "controller.w2"),  # w1 + w2 != 1
     (["controller.max_steps=0"], "controller.max_steps"),
     (["controller.max_steps=12"], "controller.max_steps"),  # shorter than the sampling rule's trajectories
     (["evaluation.videos=[5]"], "evaluation.videos"),  # a trial the run does not have
@@ -57,19 +72,14 @@ CONFIG = [  # (overrides, key the message names); all exit with status 2
     (["evaluation.series=series3"], "evaluation.series"),
     (["bench.trials=0"], "bench.trials"),
     (["bench.recipes=[paper,quick]"], "bench.recipes"),
-    (["task=paper", "paper_series=[paper]"], "paper_series"),  # the paper runs series, never itself
-    (["executor=ray", "executor.address=127.0.0.1:9"], "executor.address"),  # nothing listens there
     (["executor=ray", "executor.cpus_per_task=0"], "executor.cpus_per_task"),
     (["soak.episodes=20"], "soak.episodes"),  # fewer than its warm-up and window
     (["~logger.csv"], "logger"),
     (["+callbacks.extra=5"], "callbacks.extra"),
     (["train.dataset_dir=/nonexistent/dataset"], "train.dataset_dir"),
-    (["evaluation.methods=[3dmts,nope]"], "evaluation.methods='nope'"),  # method files
     (["evaluation.methods=[3dmts,deep_3dmts,3dmts]"], "evaluation.methods"),
     (["evaluation.reference=deep"], "evaluation.reference"),
     ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,untrained]"], "method.untrained"),
-    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,misspelt]"],
-     "method.misspelt._target_"),
 ]
 
 COMPOSITION = [  # Hydra's own errors, in one line too: (overrides, fragment)
@@ -150,12 +160,29 @@ def files(cache, tmp_path_factory):
     return made
 
 
-@pytest.mark.parametrize("overrides, key", CONFIG, ids=[" ".join(o) for o, _ in CONFIG])
+@pytest.mark.parametrize("overrides, key", CONFIG_ON_THE_COMMAND_LINE,
+                         ids=[" ".join(o) for o, _ in CONFIG_ON_THE_COMMAND_LINE])
 def test_a_bad_value_is_refused_in_one_line(tmp_path, cache, overrides, key):
     before = _snapshot(cache)
     result = _cli(tmp_path, ["+experiment=smoke", f"paths.cache_dir={cache}", *overrides])
     _assert_refused(result, 2, key, tmp_path, cache, before)
     assert result.stderr.strip().splitlines()[-1].startswith("mts: config error:")
+
+
+@pytest.mark.parametrize("overrides, key", CONFIG, ids=[" ".join(o) for o, _ in CONFIG])
+def test_every_bad_value_is_refused_by_the_check_before_the_run(tmp_path, capsys, overrides, key):
+    """The check the command line runs before Hydra makes the run folder, on the config it composes."""
+    from mts.cli.callbacks import exit_on_config_error
+
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=["+experiment=smoke", f"paths.cache_dir={tmp_path}/cache",
+                                                       *overrides], return_hydra_config=True)
+    with pytest.raises(SystemExit) as stopped:
+        exit_on_config_error(cfg, "hydra.run.dir")
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert stopped.value.code == 2 and len(lines) == 1, lines
+    assert lines[0].startswith("mts: config error:") and key in lines[0], lines
+    assert not any(tmp_path.iterdir())  # the check writes nothing
 
 
 @pytest.mark.parametrize("overrides, fragment", COMPOSITION, ids=[" ".join(o) for o, _ in COMPOSITION])
