@@ -1,6 +1,14 @@
 from __future__ import annotations
 
+import os
 from pathlib import Path
+
+# The suite runs in two test processes (pytest-xdist), each training or rendering beside the
+# other. OpenMP threads that spin while they wait took the cores from the other process: a torch
+# training step ran 10x slower with a second one beside it, and 1.45x with waiting threads that
+# sleep. Set before torch is imported here and inherited by every command line and worker the
+# tests start; it changes how threads wait, not what they compute.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import pytest
 from hydra import compose, initialize_config_dir

@@ -3,6 +3,7 @@
 import importlib.util
 
 import pandas as pd
+import pytest
 from omegaconf import OmegaConf
 
 from conftest import compose_raw
@@ -11,17 +12,28 @@ from mts.config.schema import validate_config
 from mts.experiments.run import run
 
 
-def test_bench_produces_every_figure(tmp_path):
+# The default run times the paper's two methods, one recipe and the local pool; the whole of
+# bench_smoke (both recipes, the hybrid and deep_3dmts_full with their own trainings, data
+# generation on Ray beside the local pool) takes several times as long and runs with -m slow.
+NARROWED = ["bench.recipes=[fast]", "bench.methods=[3dmts,deep_3dmts]", "bench.executors=[]"]
+
+
+@pytest.mark.xdist_group("ray")  # the whole bench's data generation on a local Ray cluster, one at a time
+@pytest.mark.parametrize("narrowed", [pytest.param(NARROWED, id="paper_methods_one_recipe"),
+                                      pytest.param([], id="bench_smoke", marks=pytest.mark.slow)])
+def test_bench_produces_every_figure(tmp_path, narrowed):
     out = tmp_path / "run"
-    overrides = ["+experiment=bench_smoke", f"paths.cache_dir={tmp_path}/cache"]
+    overrides = ["+experiment=bench_smoke", f"paths.cache_dir={tmp_path}/cache", *narrowed]
     run(compose_raw(overrides), out, overrides)
+    asked = validate_config(compose_raw(overrides)).bench
+    recipes = list(asked.recipes)
     bench = pd.read_csv(out / "bench.csv")
-    assert list(dict.fromkeys(bench.recipe)) == ["all", "paper", "fast"]
-    for recipe in ("paper", "fast"):  # each recipe has its own pipeline and servo figures
+    assert list(dict.fromkeys(bench.recipe)) == ["all", *recipes]
+    for recipe in recipes:  # each recipe has its own pipeline and servo figures
         own = set(bench[bench.recipe == recipe].metric)
         assert {"deep_3dmts servo rate (median step)", "dataset", "train", "evaluate", "total"} <= own, recipe
     assert not (tmp_path / "cache").exists()  # the pipelines ran in empty caches of their own
-    for recipe in ("paper", "fast"):  # each pipeline is a series run with its own record
+    for recipe in recipes:  # each pipeline is a series run with its own record
         record = OmegaConf.load(out / "pipelines" / recipe / ".hydra" / "config.yaml")
         assert record.task == "series" and (out / "pipelines" / recipe / "trials.csv").stat().st_size > 0
     numbers = bench[bench.section != "machine"]
@@ -42,13 +54,13 @@ def test_bench_produces_every_figure(tmp_path):
         assert "pre-cast over autocast per call" in metrics
     machine = set(bench[bench.section == "machine"].metric)
     assert {"cpu", "cores (available)", "torch", "pybullet", "precision", "allocator"} <= machine
-    if importlib.util.find_spec("ray") is not None:  # the extra: data generation on Ray beside the local pool
+    if "ray" in asked.executors and importlib.util.find_spec("ray") is not None:  # the extra, beside the local pool
         assert {"executor ray, 2 workers: views rendered per second",
                 "executor ray, 2 workers over the local pool's"} <= metrics
     assert "## servo-cpu" in (out / "bench.md").read_text() and "## servo-cpu-greenhouse" in (out / "bench.md").read_text()
     summary = (out / "bench_summary.md").read_text()
     assert "Deep-3DMTS servo rate" in summary and "table3_series2 from an empty cache: total" in summary
-    assert "| paper recipe | fast recipe |" in summary
+    assert f"| {' | '.join(f'{r} recipe' for r in recipes)} |" in summary
 
 
 def test_each_recipe_is_the_command_line_with_its_recipe(tmp_path):

@@ -18,6 +18,8 @@ from conftest import TINY_DATA, compose_config
 from fault_campaign import group_left
 from test_datagen import _assert_same_dataset
 
+pytestmark = pytest.mark.xdist_group("ray")  # one local Ray cluster at a time on this machine
+
 pytest.importorskip("ray")
 
 RAY = ["executor=ray", "dataset.workers=0"]

@@ -11,6 +11,10 @@ from conftest import compose_config, compose_raw
 from mts.analysis.table3 import build_table3, table3_criteria, vs_paper_markdown
 from mts.core.errors import UserError
 
+# The smoke run's trials run on a local Ray cluster too (one at a time, test_ray.py's group), and
+# its cache serves the module's other pipeline tests, which so run in the same test process.
+pytestmark = pytest.mark.xdist_group("ray")
+
 
 def _row(trial, method, steps, start, final, end):
     return {"trial": trial, "method": method, "steps": steps, "stop_reason": "gradient_converged", "start_size": start,
@@ -123,7 +127,7 @@ def test_paper_experiment_reports_both_series(tmp_path, smoke_cache):
                  "dataset.n_trajectories=3", "dataset.samples_per_trajectory=6", "dataset.n_early=2",
                  "dataset.n_middle=1", "dataset.n_last=2", "model.input_size=64", "train.epochs=1",
                  "train.batch_size=4", "trials.n_trials=2", "evaluation.examples=[0,1]", "controller.max_steps=60",
-                 "progress=false"]
+                 "evaluation.videos=[]", "progress=false"]  # the smoke test draws the videos
     out = tmp_path / "paper"
     run(compose_raw(overrides), out, overrides)
     report = (out / "report.md").read_text()
