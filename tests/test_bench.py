@@ -18,7 +18,7 @@ from mts.experiments.run import run
 NARROWED = ["bench.recipes=[fast]", "bench.methods=[3dmts,deep_3dmts]", "bench.executors=[]"]
 
 
-@pytest.mark.xdist_group("ray")  # the whole bench's data generation on a local Ray cluster, one at a time
+@pytest.mark.xdist_group("ray")  # bench_smoke's data generation on a local Ray cluster, one at a time
 @pytest.mark.parametrize("narrowed", [pytest.param(NARROWED, id="paper_methods_one_recipe"),
                                       pytest.param([], id="bench_smoke", marks=pytest.mark.slow)])
 def test_bench_produces_every_figure(tmp_path, narrowed):

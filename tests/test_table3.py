@@ -127,7 +127,7 @@ def test_paper_experiment_reports_both_series(tmp_path, smoke_cache):
                  "dataset.n_trajectories=3", "dataset.samples_per_trajectory=6", "dataset.n_early=2",
                  "dataset.n_middle=1", "dataset.n_last=2", "model.input_size=64", "train.epochs=1",
                  "train.batch_size=4", "trials.n_trials=2", "evaluation.examples=[0,1]", "controller.max_steps=60",
-                 "evaluation.videos=[]", "progress=false"]  # the smoke test draws the videos
+                 "evaluation.videos=[]", "evaluation.workers=2", "progress=false"]  # the smoke test draws the videos
     out = tmp_path / "paper"
     run(compose_raw(overrides), out, overrides)
     report = (out / "report.md").read_text()
@@ -135,6 +135,13 @@ def test_paper_experiment_reports_both_series(tmp_path, smoke_cache):
     for name in ("table3_series1/fig4_series1.png", "table3_series2/fig5_series2.png", "fig3_loss.png"):
         assert (out / name).stat().st_size > 0, name
     assert len(pd.read_csv(out / "table3_series1" / "trials.csv")) == 4  # the override reached both series
+    # The trials start where their series' evaluation.start_offset says (the data's is 0 in both),
+    # whichever of the two workers ran them.
+    start = np.array(compose_config(["+experiment=table3_series2"]).scene.start_position)
+    for series, reach in (("series1", 0.0), ("series2", 0.05)):
+        steps = pd.read_csv(out / f"table3_{series}" / "trajectories.csv")
+        offsets = steps[steps.step == 0][["x", "y", "z"]].to_numpy() - start
+        assert np.abs(offsets).max() <= reach + 1e-9 and (reach == 0.0 or np.abs(offsets).max() > 0.01), series
     from mts.experiments.record import rerun
 
     again = tmp_path / "series1_again"  # a sub-run reruns alone from the record in its folder

@@ -99,9 +99,9 @@ def run_methods(cfg: RootConfig, stages: dict, folders: list[Path] | None = None
     """The methods at `key` of the run's config resolved and every learned method's checkpoint ready."""
     specs = load_methods(cfg, folders or running_search_path(), key)
     for spec in specs:  # a misspelt factory fails now, not after a training
-        for key in ("_target_", "prepare"):
-            if spec.node.get(key) is not None:
-                _importable(spec, key)
+        for hook in ("_target_", "prepare"):
+            if spec.node.get(hook) is not None:
+                _importable(spec, hook)
     checkpoints = {s.name: resolve_checkpoint(cfg, s, stages) for s in specs if s.learned}
     prepared = {}
     for spec in specs:
