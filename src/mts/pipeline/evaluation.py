@@ -16,7 +16,7 @@ import cv2
 from tqdm import tqdm
 
 from mts.config.schema import RootConfig
-from mts.config.setting import evaluation_setting
+from mts.config.setting import Setting, evaluation_setting
 from mts.control.episode import Method
 from mts.core.errors import UserError
 from mts.core.files import write_bytes
@@ -59,16 +59,17 @@ def resolve_device(choice: str) -> str:
     return choice
 
 
-def evaluate_trial(cfg: RootConfig, methods: list[Method], trial: Trial, out_dir: Path) -> TrialRecord:
+def evaluate_trial(cfg: RootConfig, setting: Setting, methods: list[Method], trial: Trial,
+                   out_dir: Path) -> TrialRecord:
     """Every method from the trial's start; writes the start image and closes the trial's scene."""
     with trial.scene as scene:
         ok, png = cv2.imencode(".png", cv2.cvtColor(scene.render(scene.layout.start), cv2.COLOR_RGB2BGR))
         (out_dir / "start_images").mkdir(exist_ok=True)
         write_bytes(png.tobytes(), out_dir / "start_images" / f"trial_{trial.index:02d}.png")
-        return run_trial(cfg, evaluation_setting(cfg), trial, methods)
+        return run_trial(cfg, setting, trial, methods)
 
 
-_worker: tuple[RootConfig, list[Method]] | None = None  # a trial worker's config and methods, set up once
+_worker: tuple[RootConfig, Setting, list[Method]] | None = None  # a trial worker's, set up once
 
 
 def _start_trial_worker(cfg: RootConfig, methods: RunMethods, device: str, threads: int | None) -> None:
@@ -80,12 +81,13 @@ def _start_trial_worker(cfg: RootConfig, methods: RunMethods, device: str, threa
     # workers records the same bytes.
     if threads is not None:
         torch.set_num_threads(threads)
-    _worker = cfg, methods.build(cfg, evaluation_setting(cfg), device)
+    setting = evaluation_setting(cfg)
+    _worker = cfg, setting, methods.build(cfg, setting, device)
 
 
 def _trial_job(spec: TrialSpec, out_dir: Path) -> TrialRecord:
-    cfg, methods = _worker
-    return evaluate_trial(cfg, methods, spec.build(evaluation_setting(cfg)), out_dir)
+    cfg, setting, methods = _worker
+    return evaluate_trial(cfg, setting, methods, spec.build(setting), out_dir)
 
 
 def evaluate_trials(cfg: RootConfig, methods: RunMethods, built: list[Method], device: str, forbidden: set[int],
@@ -123,8 +125,8 @@ def evaluate_trials(cfg: RootConfig, methods: RunMethods, built: list[Method], d
 
 def _evaluate_here(cfg: RootConfig, built: list[Method], forbidden: set[int], skipped: Counter, out_dir: Path,
                    record: TrialRecord, bar: tqdm) -> TrialRecord:
-    for trial in eligible_trials(cfg, evaluation_setting(cfg), cfg.trials.seed, skipped, cfg.trials.n_trials,
-                                 forbidden):
-        record.extend(evaluate_trial(cfg, built, trial, out_dir))
+    setting = evaluation_setting(cfg)
+    for trial in eligible_trials(cfg, setting, cfg.trials.seed, skipped, cfg.trials.n_trials, forbidden):
+        record.extend(evaluate_trial(cfg, setting, built, trial, out_dir))
         bar.update(1)
     return record

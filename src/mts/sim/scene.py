@@ -4,7 +4,8 @@ The scene protocol: `scene._target_` names a dataclass (a `SceneBase` with its o
 `check(key)`) whose `draw(seed, start_offset)` returns the `SceneLayout`: everything random about
 that scene, drawn from the seed through an explicit numpy Generator, as the bodies to build, the
 light and the start pose (offset in each coordinate uniformly within `start_offset`, the range
-of the stage that asks: the data's scene.start_offset, the trials' evaluation.start_offset). A user's crop is a YAML file and such a class; nothing in `mts` lists scenes.
+of the stage that asks: the data's scene.start_offset, the trials' evaluation.start_offset). A
+user's crop is a YAML file and such a class; nothing in `mts` lists scenes.
 
 The camera images come from one world that does nothing else. Ground truth ("how many target
 pixels at this pose, with and without the occluders") comes from two worlds of its own, so that
