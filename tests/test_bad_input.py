@@ -20,6 +20,7 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
+from command_line import run_command_line
 from conftest import TINY_DATA, TINY_TRAIN, compose_config
 from mts.config.files import CONF_DIR
 
@@ -242,7 +243,9 @@ def test_a_read_only_outputs_folder_is_refused(tmp_path, cache):
     _assert_refused(result, 2, "hydra.run.dir", tmp_path, cache, before)
 
 
-FILE_ROWS = [  # (experiment, override template, status, fragment)
+# (experiment, override template, status, fragment): each runs the command line in this process
+# (tests/command_line.py), the refusal being the subject, not the process.
+FILE_ROWS = [
     ("finetune", "train.dataset_dir={empty_folder}", 2, "train.dataset_dir"),
     ("finetune", "train.dataset_dir={truncated_png}", 1, "cannot read image"),
     ("finetune", "train.dataset_dir={edited_csv}", 3, "edited_csv: samples.csv has"),
@@ -263,7 +266,7 @@ def test_a_file_that_is_not_what_it_claims_is_refused(tmp_path, cache, files, ex
     before = _snapshot(cache)
     args = [f"+experiment={experiment}", *TINY_DATA, *TINY_TRAIN, "trials.n_trials=1", "evaluation.examples=[0]",
             f"paths.cache_dir={cache}", *template.format(**files).split()]
-    _assert_refused(_cli(tmp_path, args), status, fragment, tmp_path, cache, before)
+    _assert_refused(run_command_line(tmp_path, args), status, fragment, tmp_path, cache, before)
 
 
 def test_a_full_disk_is_reported_in_one_line_and_resumes(tmp_path, cache):

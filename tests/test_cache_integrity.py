@@ -3,11 +3,10 @@ truncated or edited file is an error naming the file and the rebuild, never a si
 
 import json
 import shutil
-import subprocess
-import sys
 
 import pytest
 
+from command_line import run_command_line
 from conftest import TINY_DATA, TINY_TRAIN, compose_config
 from mts.core.errors import CacheDamaged
 from mts.pipeline import dataset as dataset_stage
@@ -55,8 +54,7 @@ def test_a_damaged_dataset_is_refused_naming_the_file(cache, damage, name):
 def test_the_command_line_reports_a_damaged_entry_in_one_line(cache, tmp_path):
     entry = cache / "datasets" / dataset_fingerprint(_cfg(cache))
     _edit_csv(entry / "samples.csv")
-    result = subprocess.run([sys.executable, "-m", "mts.experiments", *DATAGEN, f"paths.cache_dir={cache}",
-                             f"hydra.run.dir={tmp_path}/run"], capture_output=True, text=True)
+    result = run_command_line(tmp_path, [*DATAGEN, f"paths.cache_dir={cache}", f"hydra.run.dir={tmp_path}/run"])
     assert result.returncode == 3
     message = result.stderr.strip().splitlines()[-1]
     assert message.startswith("mts: cache entry") and "samples.csv" in message

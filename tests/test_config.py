@@ -1,19 +1,14 @@
 """Bad input: one clear line naming the key, a non-zero exit, and nothing written."""
 
-import subprocess
-import sys
-
 import pytest
 
+from command_line import run_command_line
 from conftest import REPO, compose_config
 from mts.config.schema import ConfigError
 
 
 def _cli(tmp_path, *overrides):
-    return subprocess.run(
-        [sys.executable, "-m", "mts.experiments", *overrides],
-        cwd=tmp_path, capture_output=True, text=True, timeout=120,
-    )
+    return run_command_line(tmp_path, list(overrides))
 
 
 @pytest.mark.parametrize("override, key", [

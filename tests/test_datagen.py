@@ -12,6 +12,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from command_line import run_command_line
 from conftest import TINY_DATA as TINY_DATASET
 from conftest import compose_config
 from mts.pipeline.dataset import dataset_fingerprint, ensure_dataset
@@ -123,8 +124,7 @@ def test_split_by_trajectory_keeps_trajectories_whole(tmp_path):
     ("dataset.workers=-1", "dataset.workers"),
 ])
 def test_bad_dataset_values_fail_before_simulating(tmp_path, override, key):
-    result = subprocess.run([sys.executable, "-m", "mts.experiments", *TINY_DATA, override,
-                             f"paths.cache_dir={tmp_path}/cache"], cwd=tmp_path, capture_output=True, text=True)
+    result = run_command_line(tmp_path, [*TINY_DATA, override, f"paths.cache_dir={tmp_path}/cache"])
     assert result.returncode == 2
     message = result.stderr.strip()
     assert "\n" not in message and key in message, message
@@ -134,8 +134,7 @@ def test_bad_dataset_values_fail_before_simulating(tmp_path, override, key):
 def test_unwritable_cache_folder_fails_before_simulating(tmp_path):
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
-    result = subprocess.run([sys.executable, "-m", "mts.experiments", *TINY_DATA,
-                             f"paths.cache_dir={blocker}/cache"], cwd=tmp_path, capture_output=True, text=True)
+    result = run_command_line(tmp_path, [*TINY_DATA, f"paths.cache_dir={blocker}/cache"])
     assert result.returncode == 2 and "paths.cache_dir" in result.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
 

@@ -1,8 +1,6 @@
 """The ResNet18 regressor and its Lightning training, on the tiny real dataset."""
 
 import json
-import subprocess
-import sys
 
 import lightning as L
 import pandas as pd
@@ -10,6 +8,7 @@ import pytest
 import torch
 from torchvision.models import resnet18
 
+from command_line import run_command_line
 from conftest import TINY_DATA, TINY_TRAIN, compose_config
 from mts.experiments.finetune import run_finetune
 from mts.models.checkpoint import load_regressor
@@ -146,9 +145,8 @@ def test_batches_equal_the_uint8_images_shifted_then_normalised(tiny_dataset, ji
     ("model.pretrained=true", "model.pretrained"),
 ])
 def test_bad_training_values_fail_before_training(tmp_path, override, key):
-    result = subprocess.run([sys.executable, "-m", "mts.experiments", "+experiment=finetune", override,
-                             f"paths.cache_dir={tmp_path}/cache", f"model.weights_path={tmp_path}/none.pth"],
-                            cwd=tmp_path, capture_output=True, text=True)
+    result = run_command_line(tmp_path, ["+experiment=finetune", override, f"paths.cache_dir={tmp_path}/cache",
+                                         f"model.weights_path={tmp_path}/none.pth"])
     assert result.returncode == 2
     message = result.stderr.strip()
     assert "\n" not in message and key in message, message

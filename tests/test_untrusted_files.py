@@ -2,12 +2,11 @@
 checkpoint of this network is refused in one line."""
 
 import os
-import subprocess
-import sys
 
 import pytest
 import torch
 
+from command_line import run_command_line
 from mts.core.errors import UserError
 from mts.models.checkpoint import load_regressor
 
@@ -33,10 +32,9 @@ def test_a_checkpoint_with_a_pickle_payload_is_refused_without_running_it(tmp_pa
 def test_a_file_that_is_not_a_checkpoint_fails_in_one_line(tmp_path, content):
     bad = tmp_path / "model.ckpt"
     bad.write_bytes(content)
-    result = subprocess.run([sys.executable, "-m", "mts.experiments", "+experiment=table3_series1",
-                             f"evaluation.checkpoint={bad}", f"paths.cache_dir={tmp_path}/cache",
-                             f"hydra.run.dir={tmp_path}/run", "progress=false"],
-                            capture_output=True, text=True, timeout=300)
+    result = run_command_line(tmp_path, ["+experiment=table3_series1", f"evaluation.checkpoint={bad}",
+                                         f"paths.cache_dir={tmp_path}/cache", f"hydra.run.dir={tmp_path}/run",
+                                         "progress=false"])
     assert result.returncode == 1
     assert "Traceback" not in result.stderr
     assert result.stderr.strip().splitlines()[-1].startswith(f"mts: {bad} is not a Deep-3DMTS checkpoint")

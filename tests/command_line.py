@@ -1,0 +1,72 @@
+"""The command line run in this test process: `python -m mts.experiments ARGS`'s `main()`, from a
+folder, with its exit status and what it printed to stderr.
+
+For rows whose subject is a message and a status (a bad file, a bad value), not a process: the
+imports, several seconds a command, are paid once per test process instead of once per row. What
+the run sets up for itself is put back afterwards (Hydra's global state and log handlers, the
+SIGTERM handler, torch's thread count, the working folder), so the next test starts as before.
+Rows about processes (signals, resource limits, sweeps' workers) run the real command line."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import logging
+import os
+import signal
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+
+@dataclass
+class Finished:
+    returncode: int
+    stderr: str
+
+
+@contextlib.contextmanager
+def _put_back_what_a_run_sets():
+    import torch
+    from hydra.core.global_hydra import GlobalHydra
+
+    root = logging.getLogger()
+    handlers, level = list(root.handlers), root.level
+    loggers = {name: (lg.level, list(lg.handlers), lg.propagate)
+               for name, lg in logging.Logger.manager.loggerDict.items() if isinstance(lg, logging.Logger)}
+    sigterm, threads, cwd, argv = signal.getsignal(signal.SIGTERM), torch.get_num_threads(), os.getcwd(), sys.argv
+    environ = dict(os.environ)
+    try:
+        yield
+    finally:
+        GlobalHydra.instance().clear()
+        for handler in root.handlers:
+            if handler not in handlers:
+                handler.close()
+        root.handlers[:], root.level = handlers, level
+        for name, (lvl, hs, propagate) in loggers.items():
+            lg = logging.getLogger(name)
+            lg.level, lg.handlers[:], lg.propagate = lvl, hs, propagate
+        signal.signal(signal.SIGTERM, sigterm)
+        torch.set_num_threads(threads)
+        os.chdir(cwd)
+        sys.argv = argv
+        os.environ.clear()
+        os.environ.update(environ)
+
+
+def run_command_line(cwd: Path, args: list[str]) -> Finished:
+    """`python -m mts.experiments *args` from `cwd`, in this process."""
+    from mts.experiments.__main__ import main
+
+    err = io.StringIO()
+    with _put_back_what_a_run_sets():
+        os.chdir(cwd)
+        sys.argv = ["mts.experiments", *args]
+        try:
+            with contextlib.redirect_stderr(err):
+                main()
+            code = 0
+        except SystemExit as stopped:
+            code = stopped.code if isinstance(stopped.code, int) else 1
+    return Finished(code, err.getvalue())
