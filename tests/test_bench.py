@@ -18,9 +18,10 @@ from mts.experiments.run import run
 NARROWED = ["bench.recipes=[fast]", "bench.methods=[3dmts,deep_3dmts]", "bench.executors=[]"]
 
 
-@pytest.mark.xdist_group("ray")  # bench_smoke's data generation on a local Ray cluster, one at a time
-@pytest.mark.parametrize("narrowed", [pytest.param(NARROWED, id="paper_methods_one_recipe"),
-                                      pytest.param([], id="bench_smoke", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("narrowed", [
+    pytest.param(NARROWED, id="paper_methods_one_recipe"),
+    # bench_smoke's data generation on a local Ray cluster: one cluster at a time, with test_ray.py
+    pytest.param([], id="bench_smoke", marks=[pytest.mark.slow, pytest.mark.xdist_group("ray")])])
 def test_bench_produces_every_figure(tmp_path, narrowed):
     out = tmp_path / "run"
     overrides = ["+experiment=bench_smoke", f"paths.cache_dir={tmp_path}/cache", *narrowed]

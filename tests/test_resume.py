@@ -1,6 +1,9 @@
 """A training killed with SIGKILL in the middle of an epoch and rerun ends exactly where an
-uninterrupted training does: the same weights, the same metrics.csv bytes."""
+uninterrupted training does: the same weights, the same metrics.csv bytes. The killed training
+is a command line; the uninterrupted one and the rerun train in this process (the same stage,
+without paying the imports twice more)."""
 
+import logging
 import os
 import signal
 import subprocess
@@ -9,15 +12,24 @@ import time
 
 import torch
 
-from conftest import TINY_TRAIN
+from conftest import TINY_TRAIN, compose_config
+from mts.pipeline.training import ensure_model
 
 EPOCHS = 6
 
 
+def _overrides(tiny_dataset, cache):
+    return ["+experiment=finetune", *TINY_TRAIN, f"train.epochs={EPOCHS}", "train.jitter_px=2",
+            "train.lr_decay_epoch=3", "progress=false", f"train.dataset_dir={tiny_dataset}", f"paths.cache_dir={cache}"]
+
+
 def _finetune(tiny_dataset, cache):
-    return [sys.executable, "-m", "mts.experiments", "+experiment=finetune", *TINY_TRAIN, f"train.epochs={EPOCHS}",
-            "train.jitter_px=2", "train.lr_decay_epoch=3", "progress=false", f"train.dataset_dir={tiny_dataset}",
-            f"paths.cache_dir={cache}", f"hydra.run.dir={cache}/run_{time.time_ns()}"]
+    return [sys.executable, "-m", "mts.experiments", *_overrides(tiny_dataset, cache),
+            f"hydra.run.dir={cache}/run_{time.time_ns()}"]
+
+
+def _train_here(tiny_dataset, cache):
+    return ensure_model(compose_config(_overrides(tiny_dataset, cache)))
 
 
 def _model(cache):
@@ -29,9 +41,9 @@ def _weights(path):
     return torch.load(path, map_location="cpu", weights_only=True)["state_dict"]
 
 
-def test_killed_training_resumes_to_the_uninterrupted_result(tiny_dataset, tmp_path):
+def test_killed_training_resumes_to_the_uninterrupted_result(tiny_dataset, tmp_path, caplog, capfd):
     whole = tmp_path / "whole"
-    subprocess.run(_finetune(tiny_dataset, whole), cwd=tmp_path, check=True, capture_output=True)
+    _train_here(tiny_dataset, whole)
 
     cut = tmp_path / "cut"
     proc = subprocess.Popen(_finetune(tiny_dataset, cut), cwd=tmp_path, stdout=subprocess.DEVNULL,
@@ -49,10 +61,11 @@ def test_killed_training_resumes_to_the_uninterrupted_result(tiny_dataset, tmp_p
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     assert metrics is not None and not any(p.name[0] != "." for p in (cut / "models").iterdir())
-    done = subprocess.run(_finetune(tiny_dataset, cut), cwd=tmp_path, capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr[-2000:]
-    # In-process training logs through Hydra to stdout; CPU bf16 training runs in a child that logs to stderr.
-    assert "resuming training" in done.stdout + done.stderr
+    with caplog.at_level(logging.INFO, logger="mts"):
+        _, hit = _train_here(tiny_dataset, cut)
+    assert not hit
+    # CPU bf16 training runs in a child process (mimalloc), which logs to the stderr it inherits.
+    assert "resuming training" in caplog.text + capfd.readouterr().err
 
     a, b = _model(whole), _model(cut)
     assert (a / "csv" / "metrics.csv").read_bytes() == (b / "csv" / "metrics.csv").read_bytes()
