@@ -5,7 +5,9 @@ changed no cache entry.
 A bad config value is refused by one check, `mts.cli.callbacks.exit_on_config_error`, which
 Hydra calls before it creates the run folder. Every such row goes through that check in this
 process (its one line and status 2); the rows of CONFIG_ON_THE_COMMAND_LINE, one for each place
-a value is checked, run the whole command line, folder and cache checks included."""
+a value is checked, run the whole command line, folder and cache checks included, in this
+process too (tests/command_line.py). The unknown experiment and the full disk (a resource limit
+of its own) run as new processes, as a user types them."""
 
 import contextlib
 import hashlib
@@ -165,7 +167,7 @@ def files(cache, tmp_path_factory):
                          ids=[" ".join(o) for o, _ in CONFIG_ON_THE_COMMAND_LINE])
 def test_a_bad_value_is_refused_in_one_line(tmp_path, cache, overrides, key):
     before = _snapshot(cache)
-    result = _cli(tmp_path, ["+experiment=smoke", f"paths.cache_dir={cache}", *overrides])
+    result = run_command_line(tmp_path, ["+experiment=smoke", f"paths.cache_dir={cache}", *overrides])
     _assert_refused(result, 2, key, tmp_path, cache, before)
     assert result.stderr.strip().splitlines()[-1].startswith("mts: config error:")
 
@@ -189,12 +191,12 @@ def test_every_bad_value_is_refused_by_the_check_before_the_run(tmp_path, capsys
 @pytest.mark.parametrize("overrides, fragment", COMPOSITION, ids=[" ".join(o) for o, _ in COMPOSITION])
 def test_hydras_own_errors_are_one_line_too(tmp_path, cache, overrides, fragment):
     before = _snapshot(cache)
-    _assert_refused(_cli(tmp_path, ["+experiment=smoke", f"paths.cache_dir={cache}", *overrides]), 2, fragment,
-                    tmp_path, cache, before)
+    _assert_refused(run_command_line(tmp_path, ["+experiment=smoke", f"paths.cache_dir={cache}", *overrides]), 2,
+                    fragment, tmp_path, cache, before)
 
 
 def test_a_ray_cluster_that_nothing_answers_for_is_refused_before_the_sweep(tmp_path, cache):
-    result = _cli(tmp_path, ["-m", "+experiment=smoke", f"paths.cache_dir={cache}", "hydra/launcher=ray",
+    result = run_command_line(tmp_path, ["-m", "+experiment=smoke", f"paths.cache_dir={cache}", "hydra/launcher=ray",
                              "hydra.launcher.address=127.0.0.1:9", "trials.n_trials=2,3"])
     _assert_refused(result, 2, "hydra.launcher.address='127.0.0.1:9'", tmp_path, cache, _snapshot(cache))
 
@@ -207,7 +209,7 @@ def test_an_unknown_experiment_lists_the_known_ones(tmp_path, cache):
 def test_a_cache_path_that_is_a_file_is_refused(tmp_path, cache):
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
-    result = _cli(tmp_path, ["+experiment=smoke", f"paths.cache_dir={blocker}/cache"])
+    result = run_command_line(tmp_path, ["+experiment=smoke", f"paths.cache_dir={blocker}/cache"])
     blocker.unlink()
     _assert_refused(result, 2, "paths.cache_dir", tmp_path, cache, _snapshot(cache))
 
@@ -238,7 +240,8 @@ def read_only_folder(folder: Path):
 def test_a_read_only_outputs_folder_is_refused(tmp_path, cache):
     before = _snapshot(cache)
     with read_only_folder(tmp_path / "outputs_ro") as outputs:
-        result = _cli(tmp_path, ["+experiment=smoke", f"paths.cache_dir={cache}", f"hydra.run.dir={outputs}/run"])
+        result = run_command_line(tmp_path, ["+experiment=smoke", f"paths.cache_dir={cache}",
+                                             f"hydra.run.dir={outputs}/run"])
         assert not any(outputs.iterdir())
     _assert_refused(result, 2, "hydra.run.dir", tmp_path, cache, before)
 

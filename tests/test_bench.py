@@ -12,10 +12,11 @@ from mts.config.schema import validate_config
 from mts.experiments.run import run
 
 
-# The default run times the paper's two methods, one recipe and the local pool; the whole of
-# bench_smoke (both recipes, the hybrid and deep_3dmts_full with their own trainings, data
-# generation on Ray beside the local pool) takes several times as long and runs with -m slow.
-NARROWED = ["bench.recipes=[fast]", "bench.methods=[3dmts,deep_3dmts]", "bench.executors=[]"]
+# The default run times the paper's two methods, one recipe, the run's scene and the local pool;
+# the whole of bench_smoke (both recipes, the hybrid and deep_3dmts_full with their own trainings,
+# the greenhouse beside the run's scene, data generation on Ray beside the local pool) takes
+# several times as long and runs with -m slow.
+NARROWED = ["bench.recipes=[fast]", "bench.methods=[3dmts,deep_3dmts]", "bench.scenes=[]", "bench.executors=[]"]
 
 
 @pytest.mark.parametrize("narrowed", [
@@ -47,7 +48,7 @@ def test_bench_produces_every_figure(tmp_path, narrowed):
                      "deep_3dmts servo rate (median step)", "3dmts servo rate (median step)",
                      "2 workers over serial", "1 worker(s): ratio to the render limit", "Lightning over bare",
                      "bare loop, system allocator (fresh process)", "dataset", "train", "evaluate", "total",
-                     "scene greenhouse: render time over the run's scene"):
+                     *(f"scene {name}: render time over the run's scene" for name in asked.scenes)):
         assert expected in metrics, expected
     if mimalloc_library() is not None:
         assert "mimalloc over system allocator" in metrics
@@ -58,7 +59,8 @@ def test_bench_produces_every_figure(tmp_path, narrowed):
     if "ray" in asked.executors and importlib.util.find_spec("ray") is not None:  # the extra, beside the local pool
         assert {"executor ray, 2 workers: views rendered per second",
                 "executor ray, 2 workers over the local pool's"} <= metrics
-    assert "## servo-cpu" in (out / "bench.md").read_text() and "## servo-cpu-greenhouse" in (out / "bench.md").read_text()
+    sections = {line for line in (out / "bench.md").read_text().splitlines() if line.startswith("## ")}
+    assert {"## servo-cpu", *(f"## servo-cpu-{name}" for name in asked.scenes)} <= sections
     summary = (out / "bench_summary.md").read_text()
     assert "Deep-3DMTS servo rate" in summary and "table3_series2 from an empty cache: total" in summary
     assert f"| {' | '.join(f'{r} recipe' for r in recipes)} |" in summary

@@ -15,7 +15,7 @@ def _start(cache, run_dir, *extra):
 
 def test_two_pipelines_on_one_empty_cache_build_each_entry_once(tmp_path):
     cache = tmp_path / "cache"
-    procs = [_start(cache, tmp_path / f"run{i}") for i in range(2)]
+    procs = [_start(cache, tmp_path / f"run{i}", "evaluation.videos=[]") for i in range(2)]  # the smoke test draws them
     logs = []
     for proc in procs:
         out, err = proc.communicate(timeout=600)

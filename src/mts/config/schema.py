@@ -75,9 +75,11 @@ class RootConfig:
         if self.task != "paper":
             return
         for name in self.paper_series:
-            if experiment_task(name) != "series":
-                series = [n for n in known if experiment_task(n) == "series"]
-                require(False, "paper_series", name, f"must name series experiments, among {', '.join(series)}")
+            task = experiment_task(name)
+            # Named by its task rather than by listing the series: that list composes every
+            # experiment file (about 13 s for the message alone).
+            require(task == "series", "paper_series", name,
+                    f"must name series experiments (task: series); {name} composes to task: {task}")
 
     def check(self) -> None:
         require(self.task in TASKS, "task", self.task, f"must be one of {', '.join(TASKS)}")
