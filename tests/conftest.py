@@ -50,3 +50,13 @@ def tiny_dataset(tmp_path_factory) -> Path:
     cache = tmp_path_factory.mktemp("tiny_cache")
     path, _ = ensure_dataset(compose_config([*TINY_DATA, f"paths.cache_dir={cache}"]))
     return path
+
+
+@pytest.fixture(scope="session")
+def tiny_model(tiny_dataset) -> Path:
+    """The Deep-3DMTS model trained on the tiny dataset (TINY_TRAIN), once per test session, in
+    the tiny dataset's cache. Tests that read it copy or link it into caches of their own."""
+    from mts.pipeline.training import ensure_model
+
+    path, _ = ensure_model(compose_config([*TINY_DATA, *TINY_TRAIN, f"paths.cache_dir={tiny_dataset.parent.parent}"]))
+    return path

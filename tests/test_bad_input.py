@@ -23,7 +23,7 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from command_line import run_command_line
-from conftest import TINY_DATA, TINY_TRAIN, compose_config
+from conftest import TINY_DATA, TINY_TRAIN
 from mts.config.files import CONF_DIR
 
 USER_METHODS = Path(__file__).parent / "user_method" / "conf"  # a learned method with no model, a misspelt one
@@ -115,13 +115,11 @@ def _assert_refused(result, status: int, fragment: str, cwd: Path, cache: Path, 
 
 
 @pytest.fixture(scope="module")
-def cache(tiny_dataset, tmp_path_factory):
-    """A cache holding the tiny dataset and a model trained on it."""
-    from mts.pipeline.training import ensure_model
-
+def cache(tiny_dataset, tiny_model, tmp_path_factory):
+    """A cache of its own holding copies of the tiny dataset and the model trained on it."""
     root = tmp_path_factory.mktemp("bad_input_cache")
     shutil.copytree(tiny_dataset, root / "datasets" / tiny_dataset.name)
-    ensure_model(compose_config([*TINY_DATA, *TINY_TRAIN, f"paths.cache_dir={root}"]))
+    shutil.copytree(tiny_model, root / "models" / tiny_model.name)
     return root
 
 

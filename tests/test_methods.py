@@ -22,11 +22,13 @@ USER = Path(__file__).parent / "user_method"
 FOLDERS = [CONF_DIR, USER / "conf"]
 
 
-def _tiny_cache(tmp_path, tiny_dataset):
-    """A cache of its own around the session's tiny dataset (models trained here stay here)."""
+def _tiny_cache(tmp_path, tiny_dataset, tiny_model):
+    """A cache of its own around the session's tiny dataset and Deep-3DMTS model, both read only
+    (models trained here stay here)."""
     cache = tmp_path / "cache"
-    (cache / "datasets").mkdir(parents=True)
-    os.symlink(tiny_dataset, cache / "datasets" / tiny_dataset.name)
+    for entry, group in ((tiny_dataset, "datasets"), (tiny_model, "models")):
+        (cache / group).mkdir(parents=True)
+        os.symlink(entry, cache / group / entry.name)
     return cache
 
 
@@ -86,8 +88,8 @@ def test_the_order_of_the_methods_changes_none_of_their_episodes():
     assert approach.records[-1].fruit_size > 3 * approach.records[0].fruit_size  # the fruit grows in the image
 
 
-def test_a_users_method_from_its_config_dir_runs_beside_the_papers_pair(tmp_path, tiny_dataset):
-    cache = _tiny_cache(tmp_path, tiny_dataset)
+def test_a_users_method_from_its_config_dir_runs_beside_the_papers_pair(tmp_path, tiny_dataset, tiny_model):
+    cache = _tiny_cache(tmp_path, tiny_dataset, tiny_model)
     out = tmp_path / "run"
     args = ["+experiment=table3_series1", *TINY_DATA, *TINY_TRAIN, "trials.n_trials=2", "evaluation.examples=[0,1]",
             f"paths.cache_dir={cache}", f"hydra.run.dir={out}",
@@ -164,7 +166,7 @@ def test_the_noise_floor_starts_1_mm_away_in_the_same_direction_every_time():
     assert floor.node["start_shift"] == 0.001 and floor.grad_window == 5
 
 
-def test_deep_3dmts_full_segments_nothing_inside_its_loop(tmp_path, tiny_dataset, monkeypatch):
+def test_deep_3dmts_full_segments_nothing_inside_its_loop(tmp_path, tiny_dataset, tiny_model, monkeypatch):
     """Its translation, orientation and stops come from a 6-output network; segmentation runs
     only afterwards, once per recorded view, for the metrics."""
     import json as json_module
@@ -175,7 +177,7 @@ def test_deep_3dmts_full_segments_nothing_inside_its_loop(tmp_path, tiny_dataset
     from mts.sim.scenarios import eligible_trials
     from mts.vision import segmentation
 
-    cache = _tiny_cache(tmp_path, tiny_dataset)
+    cache = _tiny_cache(tmp_path, tiny_dataset, tiny_model)
     cfg = compose_config([*TINY_DATA, *TINY_TRAIN, f"paths.cache_dir={cache}", "controller.max_steps=30",
                           "evaluation.methods=[3dmts,deep_3dmts_full]"])
     run = run_methods(cfg, {})
@@ -224,7 +226,7 @@ def test_the_series_figures_draw_a_trace_per_method(tmp_path):
         assert all(p.stat().st_size > 0 for p in drawn)
 
 
-def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_dataset):
+def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_dataset, tiny_model):
     """laplace_for fits on the network's training split; ensemble_for trains the recipe at its
     ensemble seeds (cached models) first; each records its threshold and rank correlation, and
     each built hybrid reports per step whether it fell back."""
@@ -232,7 +234,7 @@ def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_da
     from mts.pipeline.methods import prepared_record, run_methods
     from mts.sim.scenarios import scene_for_seed
 
-    cache = _tiny_cache(tmp_path, tiny_dataset)
+    cache = _tiny_cache(tmp_path, tiny_dataset, tiny_model)
     cfg = compose_config([*TINY_DATA, *TINY_TRAIN, f"paths.cache_dir={cache}",
                           "evaluation.methods=[3dmts,hybrid_laplace,hybrid]"])
     run = run_methods(cfg, {})
