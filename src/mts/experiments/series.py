@@ -33,7 +33,8 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     stages: dict = {}
     methods = run_methods(cfg, stages)
     device = resolve_device(cfg.evaluation.device)
-    built = methods.build(cfg, evaluation_setting(cfg), device)  # a factory that fails, fails here, before any trial
+    setting = evaluation_setting(cfg)
+    built = methods.build(cfg, setting, device)  # a factory that fails, fails here, before any trial
     run_configs = checkpoint_run_configs(methods.checkpoints)
     forbidden = forbidden_seeds(run_configs, Path(cfg.paths.cache_dir))
 
@@ -42,7 +43,7 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
              ", ".join(s.name for s in methods.specs))
     t0 = time.perf_counter()
     skipped: Counter = Counter()
-    record = evaluate_trials(cfg, methods, built, device, forbidden, skipped, out_dir)
+    record = evaluate_trials(cfg, setting, methods, built, device, forbidden, skipped, out_dir)
     stages["evaluate"] = {"seconds": time.perf_counter() - t0, "cache_hit": False}
 
     write_csv(pd.DataFrame(record.trials), out_dir / "trials.csv")

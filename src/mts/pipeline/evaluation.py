@@ -90,24 +90,25 @@ def _trial_job(spec: TrialSpec, out_dir: Path) -> TrialRecord:
     return evaluate_trial(cfg, setting, methods, spec.build(setting), out_dir)
 
 
-def evaluate_trials(cfg: RootConfig, methods: RunMethods, built: list[Method], device: str, forbidden: set[int],
-                    skipped: Counter, out_dir: Path) -> TrialRecord:
-    """Every eligible trial's rows, in trial order, run here (with `built`, the methods built in
-    this process) or by the executor's workers (each building its own)."""
+def evaluate_trials(cfg: RootConfig, setting: Setting, methods: RunMethods, built: list[Method], device: str,
+                    forbidden: set[int], skipped: Counter, out_dir: Path) -> TrialRecord:
+    """Every eligible trial of `setting` (the evaluation's), its rows in trial order, run here
+    (with `built`, the methods built in this process for it) or by the executor's workers (each
+    building its own setting and methods from `cfg`)."""
     n_trials = cfg.trials.n_trials
     bar = tqdm(total=n_trials, desc=f"{cfg.evaluation.series} trials", unit="trial", disable=not cfg.progress,
                dynamic_ncols=True)
     record = TrialRecord()
     try:
         if device == "cuda":  # one process on a GPU, which processes (or Ray tasks, asking for none) would share
-            return _evaluate_here(cfg, built, forbidden, skipped, out_dir, record, bar)
+            return _evaluate_here(cfg, setting, built, forbidden, skipped, out_dir, record, bar)
         requested = cfg.evaluation.workers
         threads = cfg.executor.threads_per_worker(requested, n_trials)
         with cfg.executor.pool(requested, n_trials, _start_trial_worker, (cfg, methods, device, threads)) as pool:
             if pool.inline:
-                return _evaluate_here(cfg, built, forbidden, skipped, out_dir, record, bar)
+                return _evaluate_here(cfg, setting, built, forbidden, skipped, out_dir, record, bar)
             futures, pending = [], set()
-            for spec in eligible_specs(cfg, evaluation_setting(cfg), cfg.trials.seed, skipped, n_trials, forbidden):
+            for spec in eligible_specs(cfg, setting, cfg.trials.seed, skipped, n_trials, forbidden):
                 if len(pending) >= pool.workers:  # at most pool.workers trials in flight
                     finished, pending = pool.wait_any(pending)
                     bar.update(len(finished))
@@ -123,9 +124,8 @@ def evaluate_trials(cfg: RootConfig, methods: RunMethods, built: list[Method], d
         bar.close()
 
 
-def _evaluate_here(cfg: RootConfig, built: list[Method], forbidden: set[int], skipped: Counter, out_dir: Path,
-                   record: TrialRecord, bar: tqdm) -> TrialRecord:
-    setting = evaluation_setting(cfg)
+def _evaluate_here(cfg: RootConfig, setting: Setting, built: list[Method], forbidden: set[int], skipped: Counter,
+                   out_dir: Path, record: TrialRecord, bar: tqdm) -> TrialRecord:
     for trial in eligible_trials(cfg, setting, cfg.trials.seed, skipped, cfg.trials.n_trials, forbidden):
         record.extend(evaluate_trial(cfg, setting, built, trial, out_dir))
         bar.update(1)
