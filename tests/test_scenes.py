@@ -148,6 +148,38 @@ def test_the_tracked_target_is_kept_when_a_neighbour_looks_bigger():
     assert ends["hsv_red_tracked"][0] > 0.9 and not ends["hsv_red_tracked"][1] and ends["hsv_red_tracked"][2] <= 0.05
 
 
+def test_randomized_data_is_drawn_in_the_greenhouse_and_keyed_by_it_alone():
+    """dataset=randomized draws the training data from the greenhouse with the tracked rule while
+    the run's scene (Table 1) stays the evaluation's; the data's key is that of a run whose own
+    scene is the greenhouse, and the run's scene is no part of it."""
+    from mts.control.methods import data_servo
+
+    cfg = compose_config(["+experiment=table3_series2", "dataset=randomized"])
+    data, trials = data_setting(cfg), evaluation_setting(cfg)
+    assert type(data.scene).__name__ == "GreenhouseScene" and type(trials.scene).__name__ == "Table1Scene"
+    assert type(data_servo(cfg).source.segmenter.cfg.target).__name__ == "TrackedBlob"
+    assert type(trials.segmentation.target).__name__ == "LargestBlob"
+    key = dataset_fingerprint(cfg)
+    assert key == dataset_fingerprint(compose_config(
+        ["+experiment=table3_series2", "scene=greenhouse", "segmentation=hsv_red_tracked",
+         f"dataset.n_trajectories={cfg.dataset.n_trajectories}"]))
+    assert dataset_fingerprint(compose_config(["+experiment=table3_series2", "dataset=randomized",
+                                               "scene.fruit.width=0.081"])) == key
+    assert dataset_fingerprint(compose_config(["+experiment=table3_series2", "dataset=randomized",
+                                               "dataset.scene.leaf_count=[6,10]"])) != key
+
+
+def test_a_data_trajectory_that_ends_on_another_fruit_is_skipped(tmp_path):
+    """Greenhouse seed 4 with the paper's rule: 3DMTS servoes to a neighbour (the test above), so
+    its views would teach the way to that fruit; the data leaves the seed out as wrong_fruit."""
+    from mts.pipeline.dataset_simulation import record_candidate, seed_folder
+
+    cfg = compose_config(["camera.image_size=128", "+scene@dataset.scene=greenhouse"])
+    summary = record_candidate(cfg, 4, tmp_path)
+    assert summary["reason"] == "wrong_fruit" and summary["steps"] > 0
+    assert not list(seed_folder(tmp_path, 4).glob("s*.png"))
+
+
 @pytest.mark.parametrize("variant", ["table1_offset10", "two_leaves", "big_leaf", "shifted_light", "neighbour",
                                      "greenhouse"])
 def test_an_ood_variant_changes_the_evaluation_alone(variant):

@@ -27,6 +27,10 @@ class DatasetConfig:
     # the optical axis from each trajectory's final pose, labelled with the array's gradient
     # measured there. [] = none (the paper's data).
     beyond_best_view: list[float] = field(default_factory=list)
+    # The scene and the segmentation the training data is drawn and servoed in; null: the run's
+    # (dataset=randomized: the greenhouse with the tracked target rule). The evaluation keeps its own.
+    scene: Any = None  # a scene node (built by validate_config) or None
+    segmentation: Any = None  # a segmentation node (built by validate_config) or None
 
     def shortest_trajectory(self) -> int:
         """Fewest recorded steps a trajectory needs for the sampling rule: 30 for the paper."""
@@ -55,6 +59,10 @@ class DatasetConfig:
         for offset in self.beyond_best_view:
             require(0 < offset <= 0.1, f"{key}.beyond_best_view", list(self.beyond_best_view),
                     "every displacement must lie in (0, 0.1] m")
+        if self.scene is not None:
+            self.scene.check(f"{key}.scene")
+        if self.segmentation is not None:
+            self.segmentation.check(f"{key}.segmentation")
 
 
 @dataclass

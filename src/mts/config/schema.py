@@ -127,11 +127,12 @@ def validate_config(cfg: DictConfig | dict) -> RootConfig:
         root.executor = typed_executor(root.executor)
         root.scene = typed_scene(root.scene)  # the typed views of the `_target_` nodes (the config is unchanged)
         root.segmentation.target = typed_target_rule(root.segmentation.target, "segmentation.target")
-        evaluation = root.evaluation
-        if evaluation.scene is not None:
-            evaluation.scene = typed_scene(evaluation.scene, "evaluation.scene")
-        if evaluation.segmentation is not None:
-            evaluation.segmentation = typed_segmentation(evaluation.segmentation, "evaluation.segmentation")
+        for name in ("dataset", "evaluation"):  # a stage's own scene and segmentation, where it names them
+            stage = getattr(root, name)
+            if stage.scene is not None:
+                stage.scene = typed_scene(stage.scene, f"{name}.scene")
+            if stage.segmentation is not None:
+                stage.segmentation = typed_segmentation(stage.segmentation, f"{name}.segmentation")
     except OmegaConfBaseException as err:
         key = getattr(err, "full_key", None) or "config"
         message = str(getattr(err, "msg", err)).splitlines()[0]

@@ -1,8 +1,8 @@
 """Where a stage's scenes happen: the scene file, the range its start offsets are drawn from, the
 fruit's segmentation, and the camera and renderer that draw it.
 
-The data and the evaluation read these at different keys of the same recorded config (the
-evaluation's own scene, segmentation and start offset where it names them), so neither changes
+The data and the evaluation read these at different keys of the same recorded config (each
+stage's own scene and segmentation where it names them, the evaluation's start offset), so neither changes
 the run's config to run somewhere else: each stage is handed its `Setting`.
 """
 
@@ -27,8 +27,13 @@ class Setting:
 
 
 def data_setting(cfg: RootConfig) -> Setting:
-    """The training data's: the run's scene, starting where scene.start_offset says."""
-    return Setting(cfg.scene, tuple(cfg.scene.start_offset), cfg.segmentation, cfg.camera, cfg.renderer)
+    """The training data's: dataset.scene and dataset.segmentation where set (else the run's),
+    starting where that scene's start_offset says."""
+    dataset = cfg.dataset
+    scene = dataset.scene if dataset.scene is not None else cfg.scene
+    return Setting(scene, tuple(scene.start_offset),
+                   dataset.segmentation if dataset.segmentation is not None else cfg.segmentation,
+                   cfg.camera, cfg.renderer)
 
 
 def evaluation_setting(cfg: RootConfig) -> Setting:

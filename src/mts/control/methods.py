@@ -18,6 +18,7 @@ from hydra.utils import instantiate
 from mts.config.checks import ConfigError
 from mts.config.methods import MethodSpec
 from mts.config.schema import RootConfig, SegmentationConfig
+from mts.config.setting import data_setting
 from mts.control.episode import Method
 from mts.control.sources import ArraySource
 from mts.geometry import camera_array_offsets, reference_index
@@ -54,8 +55,9 @@ def array_method(context: MethodContext, name: str, label: str, grad_window: int
 
 
 def data_servo(cfg: RootConfig) -> Method:
-    """The 3DMTS servo whose trajectories are the training data (its window: controller.grad_window)."""
-    return Method("dataset_servo", "3DMTS", array_source(cfg, cfg.segmentation), cfg.controller.grad_window)
+    """The 3DMTS servo whose trajectories are the training data (its window: controller.grad_window),
+    segmenting as the data's setting says."""
+    return Method("dataset_servo", "3DMTS", array_source(cfg, data_setting(cfg).segmentation), cfg.controller.grad_window)
 
 
 def build_method(spec: MethodSpec, context: MethodContext) -> Method:

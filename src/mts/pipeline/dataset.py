@@ -13,6 +13,7 @@ from pathlib import Path
 
 from mts.config.content import DATASET_GROUPS, DATASET_KEYS, content_of
 from mts.config.schema import RootConfig
+from mts.config.setting import data_setting
 from mts.core.cache import CacheEntry, fingerprint
 from mts.sim.table1 import Table1Scene
 from mts.vision.targets import LargestBlob
@@ -30,10 +31,18 @@ REBUILD = "python -m mts.experiments +experiment=datagen"
 def content_config(cfg: RootConfig) -> dict:
     """Every config value that changes the dataset's bytes (mts.config.content)."""
     content = {name: content_of(asdict(getattr(cfg, name)), name) for name in DATASET_GROUPS}
-    if type(cfg.scene) is Table1Scene:
+    # The data's own scene and segmentation (dataset.scene and dataset.segmentation, else the
+    # run's) are the content: a dataset drawn in the greenhouse has the key of a run whose scene
+    # is the greenhouse, and the run's scene, where the data is not drawn, is no part of it.
+    setting = data_setting(cfg)
+    content["scene"] = content_of(asdict(setting.scene), "scene")
+    content["segmentation"] = content_of(asdict(setting.segmentation), "segmentation")
+    for name in ("scene", "segmentation"):
+        del content["dataset"][name]
+    if type(setting.scene) is Table1Scene:
         # The paper's scene, the only one before scenes named their class: its datasets keep their keys.
         del content["scene"]["_target_"]
-    if type(cfg.segmentation.target) is LargestBlob:
+    if type(setting.segmentation.target) is LargestBlob:
         # The paper's rule, the only one before the rule was a component: its datasets keep their keys.
         del content["segmentation"]["target"]
     if not content["dataset"]["beyond_best_view"]:

@@ -22,10 +22,11 @@ from mts.config.schema import RootConfig
 from mts.config.setting import data_setting
 from mts.control.episode import StepRecord, observe_at, run_episode
 from mts.control.methods import array_source, data_servo
-from mts.control.stopping import FRUIT_LOST
+from mts.control.stopping import FRUIT_LOST, WRONG_FRUIT
 from mts.core.errors import UserError
 from mts.core.files import write_bytes, write_text
 from mts.geometry import Pose
+from mts.pipeline.records import ended_on_another_fruit
 from mts.sim.scenarios import eligibility, scene_for_seed
 from mts.vision.segmentation import FruitSegmenter
 
@@ -65,7 +66,8 @@ def record_candidate(cfg: RootConfig, seed: int, work: Path) -> dict:
     folder.mkdir(parents=True)
     setting = data_setting(cfg)
     with scene_for_seed(setting, seed) as scene:
-        reason, occlusion = eligibility(cfg, scene, FruitSegmenter(setting.segmentation))
+        segmenter = FruitSegmenter(setting.segmentation)
+        reason, occlusion = eligibility(cfg, scene, segmenter)
         summary = {"seed": seed, "reason": reason, "start_occlusion": occlusion, "steps": 0}
         if reason is None:
             result = run_episode(scene.render, data_servo(cfg), scene.layout.start, cfg.controller, cfg.camera,
@@ -74,6 +76,8 @@ def record_candidate(cfg: RootConfig, seed: int, work: Path) -> dict:
             summary.update(steps=result.steps, stop_reason=result.stop_reason)
             if result.stop_reason == FRUIT_LOST:
                 summary["reason"] = LOST_FRUIT
+            elif ended_on_another_fruit(scene, result, segmenter):  # its labels lead to that fruit
+                summary["reason"] = WRONG_FRUIT
             elif len(records) < min_records(cfg):
                 summary["reason"] = TOO_SHORT
             else:
@@ -105,7 +109,7 @@ def views_beyond_best(cfg: RootConfig, scene, best: Pose) -> list[StepRecord]:
     dataset.beyond_best_view along its optical axis. 3DMTS never goes there, so without these
     views a CNN never sees the gradient point back (docs/overshoot.md). Views that lose the
     fruit are left out."""
-    source = array_source(cfg, cfg.segmentation)
+    source = array_source(cfg, data_setting(cfg).segmentation)
     records = []
     for offset in cfg.dataset.beyond_best_view:
         pose = best.moved(np.array([0.0, 0.0, offset]), np.zeros(3))

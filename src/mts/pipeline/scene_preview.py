@@ -61,7 +61,7 @@ def scene_preview(cfg: RootConfig, seed: int, out_dir: Path) -> list[Path]:
     grid = fig.add_gridspec(3, 6)
     ax = fig.add_subplot(grid[:, :3])
     ax.imshow(overview)
-    ax.set_title(f"{type(cfg.scene).__name__}, seed {seed}: overview (blue: the nine start cameras)")
+    ax.set_title(f"{type(setting.scene).__name__}, seed {seed}: overview (blue: the nine start cameras)")
     ax.axis("off")
     for i, view in enumerate(views):
         ax = fig.add_subplot(grid[i // 3, 3 + i % 3])
@@ -72,7 +72,7 @@ def scene_preview(cfg: RootConfig, seed: int, out_dir: Path) -> list[Path]:
                  "occluded at the reference camera")
     paths = save_figure(fig, out_dir, "scene_preview")
     plt.close(fig)
-    record = {"seed": seed, "scene": cfg.scene._target_, "start_occlusion": occlusion,
+    record = {"seed": seed, "scene": setting.scene._target_, "start_occlusion": occlusion,
               "columns": {k: float(v) for k, v in columns.items()}}
     paths.append(write_text(json.dumps(record, indent=2) + "\n", out_dir / "scene.json"))
     return paths

@@ -11,3 +11,5 @@ val_fraction: 0.3
 split_by: sample          # sample (paper) or trajectory (whole trajectories on one side)
 workers: 0                # simulation processes, 0 = one per CPU core; any number gives the same bytes
 beyond_best_view: []      # m past each trajectory's end along the optical axis: extra samples (docs/overshoot.md)
+scene: null               # the scene the data is drawn in (a scene node, as dataset=randomized sets it); null = the run's
+segmentation: null        # the data servo's segmentation; null = the run's
