@@ -63,6 +63,15 @@ def test_a_method_file_whose_name_is_not_its_own_is_refused(tmp_path):
         load_methods(compose_config(["evaluation.methods=[3dmts,mine]"]), [CONF_DIR, tmp_path])
 
 
+def test_a_prepare_hook_needs_its_reader_for_the_trial_workers(tmp_path):
+    (tmp_path / "method").mkdir()
+    node = yaml.safe_load((CONF_DIR / "method" / "hybrid.yaml").read_text())
+    del node["read_prepared"]
+    (tmp_path / "method" / "hybrid.yaml").write_text(yaml.safe_dump({**node}))
+    with pytest.raises(ConfigError, match="method.hybrid.read_prepared=None is invalid: must name the callable"):
+        load_methods(compose_config(["evaluation.methods=[3dmts,hybrid]"]), [tmp_path, CONF_DIR])
+
+
 def test_the_order_of_the_methods_changes_none_of_their_episodes():
     """Each method's episode depends on the scene and the start alone, not on what ran before."""
     sys.path.insert(0, str(USER))
@@ -231,7 +240,7 @@ def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_da
     ensemble seeds (cached models) first; each records its threshold and rank correlation, and
     each built hybrid reports per step whether it fell back."""
     from mts.control.episode import run_episode
-    from mts.pipeline.methods import prepared_record, run_methods
+    from mts.pipeline.methods import RunMethods, prepared_record, run_methods
     from mts.sim.scenarios import scene_for_seed
 
     cache = _tiny_cache(tmp_path, tiny_dataset, tiny_model)
@@ -244,7 +253,16 @@ def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_da
         # at most the views above the 0.75-quantile: a quarter, give or take one view
         assert -1 <= record["spearman"] <= 1 and 0 <= record["validation_fallback"] <= 0.26
         assert record["quantile"] in (None, 0.75, 0.8, 0.85, 0.9, 0.95)
-    _, laplace, ensemble = run.build(cfg, data_setting(cfg), "cpu")
+    # A trial worker builds them from the run folder alone: what the run wrote there, read back.
+    (tmp_path / "run").mkdir()
+    run.write(tmp_path / "run")
+    back = RunMethods.read(tmp_path / "run")
+    assert (back.specs, back.reference, back.checkpoints) == (run.specs, run.reference, run.checkpoints)
+    assert back.prepared["hybrid"] == run.prepared["hybrid"]
+    assert prepared_record(back.prepared["hybrid_laplace"]) == prepared_record(run.prepared["hybrid_laplace"])
+    assert np.array_equal(back.prepared["hybrid_laplace"].laplace.covariance,
+                          run.prepared["hybrid_laplace"].laplace.covariance)
+    _, laplace, ensemble = back.build(cfg, data_setting(cfg), "cpu")
     # short episodes: the step limit is the episode's alone (the data servo's enters the dataset key)
     controller = OmegaConf.merge(cfg.controller, {"max_steps": 8})
     with scene_for_seed(data_setting(cfg), 5) as scene:

@@ -87,8 +87,8 @@ def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache):
     from omegaconf import OmegaConf
 
     drawn = (out / "videos" / "trial_01.gif").read_bytes()
-    (out / ".hydra").mkdir()  # where the command line's Hydra keeps the run's config
-    OmegaConf.save(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}"]), out / ".hydra" / "config.yaml")
+    assert OmegaConf.load(out / ".hydra" / "config.yaml") == compose_raw(["+experiment=smoke",
+                                                                          f"paths.cache_dir={smoke_cache}"])
     assert redraw_videos([str(out), "1"]) == 0  # redrawn from the run's files and the scene seed
     assert (out / "videos" / "trial_01.gif").read_bytes() == drawn
     assert redraw_videos([str(tmp_path / "nowhere")]) == 1 and redraw_videos([str(out), "7"]) == 1  # one line each

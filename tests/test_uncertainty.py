@@ -2,11 +2,13 @@
 fallback to the array on exactly the uncertain steps."""
 
 import numpy as np
+import pytest
 
 from conftest import compose_config
+from mts.core.errors import UserError
 from mts.models.laplace import fit_last_layer_laplace
-from mts.pipeline.uncertainty import (QUANTILES, cosine_error, ensemble_spread, risk_coverage,
-                                      threshold_by_rule)
+from mts.pipeline.uncertainty import (QUANTILES, EnsembleCalibration, cosine_error, ensemble_spread,
+                                      laplace_calibration, read_calibration, risk_coverage, threshold_by_rule)
 
 
 def test_laplace_uncertainty_grows_away_from_the_training_features():
@@ -21,6 +23,26 @@ def test_laplace_uncertainty_grows_away_from_the_training_features():
     precision = np.hstack([train, np.ones((400, 1))]).T @ np.hstack([train, np.ones((400, 1))]) + np.eye(6)
     expected = np.sqrt(phi @ np.linalg.inv(precision) @ phi.T)[0, 0]
     np.testing.assert_allclose(laplace.uncertainty(phi[0, :5]), expected, rtol=1e-10)
+
+
+def test_a_calibration_reads_back_as_it_was_written_and_nothing_else_does(tmp_path):
+    """What the trial workers read from the run folder: the same fit, exactly; a file that is not
+    one (an empty record, an array file holding pickled objects) is one line, unread."""
+    rng = np.random.default_rng(1)
+    laplace = laplace_calibration(rng.normal(size=(50, 4)), rng.normal(size=(20, 4)), rng.uniform(size=20), 0.05)
+    ensemble = EnsembleCalibration(float("inf"), None, 0.25, 0.0, ("/cache/models/a/best.ckpt",))
+    for name, fit in (("laplace", laplace), ("ensemble", ensemble)):
+        fit.write(tmp_path / name)
+        back = read_calibration(tmp_path / name)
+        assert back.record() == fit.record() and type(back) is type(fit)
+    assert read_calibration(tmp_path / "ensemble") == ensemble
+    assert np.array_equal(read_calibration(tmp_path / "laplace").laplace.covariance, laplace.laplace.covariance)
+    np.save(tmp_path / "objects.npy", np.array([{"code": 1}], dtype=object), allow_pickle=True)
+    (tmp_path / "laplace.npz").write_bytes((tmp_path / "objects.npy").read_bytes())
+    (tmp_path / "ensemble.json").write_text("{}")
+    for name in ("laplace", "ensemble"):
+        with pytest.raises(UserError, match="not a calibration written by the run"):
+            read_calibration(tmp_path / name)
 
 
 def test_the_threshold_sits_where_the_errors_above_it_pass_the_tolerance():

@@ -60,9 +60,15 @@ class MethodSpec:
         """A callable (dotted path) run once before any trial, its result handed to the factory."""
         return self.node.get("prepare")
 
+    @property
+    def read_prepared(self) -> str | None:
+        """A callable (dotted path) that reads the `prepare` result back from the run folder, where
+        the run wrote it with the result's `write(path)`: how trial workers get it."""
+        return self.node.get("read_prepared")
+
     def own_keys(self) -> dict[str, Any]:
         """The keys the factory receives besides the context."""
-        return {k: v for k, v in self.node.items() if k not in ("_target_", "prepare")}
+        return {k: v for k, v in self.node.items() if k not in ("_target_", "prepare", "read_prepared")}
 
 
 def search_path(config_sources: Iterable[Any] | None = None) -> list[Path]:
@@ -134,6 +140,9 @@ def read_method(name: str, folders: list[Path], run_config: Any) -> MethodSpec:
     require(isinstance(window, int) and not isinstance(window, bool) and window >= 1, f"{key}.grad_window", window,
             "must be an integer >= 1")
     spec = MethodSpec(spec_node["name"], spec_node["label"], window, spec_node, str(path))
+    require((spec.prepare is None) == (spec.read_prepared is None), f"{key}.read_prepared", spec.read_prepared,
+            "must name the callable that reads the prepare result back (trial workers get it from the run "
+            "folder), exactly where `prepare` is set")
     if spec.learned:
         for own in ("checkpoint", "recipe"):
             require(own in spec_node, key, sorted(spec_node), "a learned method needs both keys checkpoint and recipe")
@@ -177,7 +186,21 @@ def load_methods(run_config: Any, folders: list[Path], key: str = "evaluation.me
     return specs
 
 
-def methods_record(specs: list[MethodSpec], reference: str) -> str:
-    """`methods.yaml` of a run: the methods as they ran, in order, and the reference."""
-    return yaml.safe_dump({"reference": reference,
-                           "methods": [{"file": s.file, **s.node} for s in specs]}, sort_keys=False)
+def methods_record(specs: list[MethodSpec], reference: str, checkpoints: dict[str, Path] | None = None) -> str:
+    """`methods.yaml` of a run: the methods as they ran, in order, the reference and, where given,
+    each learned method's checkpoint as the run resolved it."""
+    record: dict[str, Any] = {"reference": reference, "methods": [{"file": s.file, **s.node} for s in specs]}
+    if checkpoints is not None:
+        record["checkpoints"] = {name: str(path) for name, path in checkpoints.items()}
+    return yaml.safe_dump(record, sort_keys=False)
+
+
+def read_methods_record(text: str, where: str) -> tuple[list[MethodSpec], str, dict[str, Path]]:
+    """(the specs, the reference, the checkpoints) of a `methods.yaml`, or a one-line error."""
+    try:
+        record = yaml.safe_load(text)
+        specs = [MethodSpec(m["name"], m["label"], m["grad_window"], {k: v for k, v in m.items() if k != "file"},
+                            m["file"]) for m in record["methods"]]
+        return specs, record["reference"], {n: Path(p) for n, p in (record.get("checkpoints") or {}).items()}
+    except (yaml.YAMLError, TypeError, KeyError) as err:
+        raise ConfigError(f"{where}: not a methods record ({type(err).__name__}: {err})") from None

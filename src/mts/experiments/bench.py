@@ -174,11 +174,11 @@ def recipe_overrides(name: str, overrides: list[str], cache: Path) -> list[str]:
 
 def pipeline_stages(name: str, overrides: list[str], work_dir: Path, run_dir: Path, results: Results) -> RootConfig:
     """Run table3_series2 with recipe `name` from an empty cache in `work_dir`, in `run_dir`,
-    which records its config as it ran (mts.experiments.record); record its stage times and
+    which records its config as it ran (mts.config.record); record its stage times and
     return its config (pointing at that cache, which holds its dataset and model)."""
     from mts.config.schema import validate_config
     from mts.experiments.compose import compose_overrides
-    from mts.experiments.record import write_record
+    from mts.config.record import write_record
     from mts.experiments.series import run_series
 
     series = recipe_overrides(name, overrides, work_dir / "cache")

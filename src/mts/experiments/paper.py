@@ -15,7 +15,7 @@ from omegaconf import DictConfig
 
 from mts.config.schema import validate_config
 from mts.experiments.compose import changed_overrides, compose_overrides
-from mts.experiments.record import write_record
+from mts.config.record import write_record
 
 log = logging.getLogger(__name__)
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
+from mts.config.record import RECORD, write_record
 from mts.config.schema import validate_config
 
 log = logging.getLogger("mts")
@@ -26,6 +27,10 @@ RUNNERS = {  # task -> (module, function(RootConfig, out_dir) -> float)
 def run(cfg: DictConfig, out_dir: Path, overrides: list[str] = ()) -> float:
     root = validate_config(cfg)
     out_dir.mkdir(parents=True, exist_ok=True)
+    if not (out_dir / RECORD / "config.yaml").exists():
+        # Hydra records a command line's run and write_record a sub-run; a run started from Python
+        # (a test, a notebook) is recorded here, so every run folder holds what its workers read.
+        write_record(cfg, list(overrides), out_dir)
     log.info("task %s -> %s", root.task, out_dir)
     if root.task == "paper":  # composes one config per series from the command line's overrides
         from mts.experiments.paper import run_paper

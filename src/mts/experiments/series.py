@@ -21,7 +21,6 @@ import pandas as pd
 
 from mts.config.schema import RootConfig
 from mts.core.files import write_csv, write_text
-from mts.config.methods import methods_record
 from mts.config.setting import evaluation_setting
 from mts.pipeline.evaluation import checkpoint_run_configs, evaluate_trials, forbidden_seeds, resolve_device
 from mts.pipeline.methods import RunMethods, prepared_record, run_methods
@@ -43,14 +42,14 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
              ", ".join(s.name for s in methods.specs))
     t0 = time.perf_counter()
     skipped: Counter = Counter()
-    record = evaluate_trials(cfg, setting, methods, built, device, forbidden, skipped, out_dir)
+    methods.write(out_dir)  # beside the record, what the trial workers read
+    record = evaluate_trials(cfg, setting, built, device, forbidden, skipped, out_dir)
     stages["evaluate"] = {"seconds": time.perf_counter() - t0, "cache_hit": False}
 
     write_csv(pd.DataFrame(record.trials), out_dir / "trials.csv")
     write_csv(record.trajectories, out_dir / "trajectories.csv")
     write_csv(record.timings, out_dir / "timings.csv")
     write_csv(record.measures, out_dir / "trial_measures.csv")
-    write_text(methods_record(methods.specs, methods.reference), out_dir / "methods.yaml")
     models = {}
     for name, checkpoint in methods.checkpoints.items():
         run_config = run_configs[name]

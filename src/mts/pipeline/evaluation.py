@@ -15,7 +15,8 @@ from pathlib import Path
 import cv2
 from tqdm import tqdm
 
-from mts.config.schema import RootConfig
+from mts.config.record import read_record
+from mts.config.schema import RootConfig, validate_config
 from mts.config.setting import Setting, evaluation_setting
 from mts.control.episode import Method
 from mts.core.errors import UserError
@@ -72,7 +73,9 @@ def evaluate_trial(cfg: RootConfig, setting: Setting, methods: list[Method], tri
 _worker: tuple[RootConfig, Setting, list[Method]] | None = None  # a trial worker's, set up once
 
 
-def _start_trial_worker(cfg: RootConfig, methods: RunMethods, device: str, threads: int | None) -> None:
+def _start_trial_worker(run_dir: Path, device: str, threads: int | None) -> None:
+    """A worker's config and methods, from the run folder alone: the record (.hydra/config.yaml)
+    and what the run wrote beside it before any trial (RunMethods.write)."""
     import torch
 
     global _worker
@@ -81,8 +84,9 @@ def _start_trial_worker(cfg: RootConfig, methods: RunMethods, device: str, threa
     # workers records the same bytes.
     if threads is not None:
         torch.set_num_threads(threads)
+    cfg = validate_config(read_record(run_dir)[0])
     setting = evaluation_setting(cfg)
-    _worker = cfg, setting, methods.build(cfg, setting, device)
+    _worker = cfg, setting, RunMethods.read(run_dir).build(cfg, setting, device)
 
 
 def _trial_job(spec: TrialSpec, out_dir: Path) -> TrialRecord:
@@ -90,11 +94,12 @@ def _trial_job(spec: TrialSpec, out_dir: Path) -> TrialRecord:
     return evaluate_trial(cfg, setting, methods, spec.build(setting), out_dir)
 
 
-def evaluate_trials(cfg: RootConfig, setting: Setting, methods: RunMethods, built: list[Method], device: str,
+def evaluate_trials(cfg: RootConfig, setting: Setting, built: list[Method], device: str,
                     forbidden: set[int], skipped: Counter, out_dir: Path) -> TrialRecord:
     """Every eligible trial of `setting` (the evaluation's), its rows in trial order, run here
     (with `built`, the methods built in this process for it) or by the executor's workers (each
-    building its own setting and methods from `cfg`)."""
+    building its own setting and methods from the run folder `out_dir`: its record and methods,
+    written before; a job carries the folder and a trial's seed, nothing else)."""
     n_trials = cfg.trials.n_trials
     bar = tqdm(total=n_trials, desc=f"{cfg.evaluation.series} trials", unit="trial", disable=not cfg.progress,
                dynamic_ncols=True)
@@ -104,7 +109,7 @@ def evaluate_trials(cfg: RootConfig, setting: Setting, methods: RunMethods, buil
             return _evaluate_here(cfg, setting, built, forbidden, skipped, out_dir, record, bar)
         requested = cfg.evaluation.workers
         threads = cfg.executor.threads_per_worker(requested, n_trials)
-        with cfg.executor.pool(requested, n_trials, _start_trial_worker, (cfg, methods, device, threads)) as pool:
+        with cfg.executor.pool(requested, n_trials, _start_trial_worker, (out_dir, device, threads)) as pool:
             if pool.inline:
                 return _evaluate_here(cfg, setting, built, forbidden, skipped, out_dir, record, bar)
             futures, pending = [], set()

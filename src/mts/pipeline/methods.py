@@ -10,17 +10,22 @@ from pathlib import Path
 from typing import Any
 
 
-from mts.config.checks import importable, locate
-from mts.config.methods import MethodSpec, load_methods, running_search_path
+from mts.config.checks import ConfigError, importable, locate
+from mts.config.methods import MethodSpec, load_methods, methods_record, read_methods_record, running_search_path
 from mts.config.schema import RootConfig
 from mts.config.setting import Setting
 from mts.control.episode import Method
 from mts.control.methods import MethodContext, build_method
 from mts.control.methods import array_source
 from mts.control.sources import CnnFullSource, CnnSource, HybridSource
+from mts.core.errors import UserError
+from mts.core.files import write_text
 from mts.vision.segmentation import FruitSegmenter
 
 log = logging.getLogger(__name__)
+
+METHODS_FILE = "methods.yaml"  # in the run folder: the methods as they ran (RunMethods.write)
+PREPARED = "prepared"  # in the run folder: each method's `prepare` result, as its `write` wrote it
 
 
 def cnn_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
@@ -62,6 +67,28 @@ class RunMethods:
     def compared(self) -> list[MethodSpec]:
         return [s for s in self.specs if s.name != self.reference]
 
+    def write(self, run_dir: Path) -> None:
+        """methods.yaml (the method files as they ran and each learned method's checkpoint) and
+        each `prepare` result under prepared/: beside the run's record, all a trial worker reads."""
+        write_text(methods_record(self.specs, self.reference, self.checkpoints), run_dir / METHODS_FILE)
+        for spec in self.specs:
+            if spec.name in self.prepared:
+                (run_dir / PREPARED).mkdir(exist_ok=True)
+                self.prepared[spec.name].write(run_dir / PREPARED / spec.name)
+
+    @classmethod
+    def read(cls, run_dir: Path) -> "RunMethods":
+        """The methods a run wrote (`write`), as a trial worker builds them: nothing is resolved,
+        trained or fitted again."""
+        path = run_dir / METHODS_FILE
+        try:
+            text = path.read_text()
+        except OSError as err:
+            raise UserError(f"{path}: the run's methods are not there ({type(err).__name__})") from None
+        specs, reference, checkpoints = read_methods_record(text, str(path))
+        prepared = {s.name: locate(s.read_prepared)(run_dir / PREPARED / s.name) for s in specs if s.read_prepared}
+        return cls(specs, reference, checkpoints, prepared)
+
 
 def recipe_config(cfg: RootConfig, spec: MethodSpec) -> RootConfig:
     """The config a learned method's recipe trains with: the run's, with the model keys its file
@@ -99,7 +126,7 @@ def run_methods(cfg: RootConfig, stages: dict, folders: list[Path] | None = None
     """The methods at `key` of the run's config resolved and every learned method's checkpoint ready."""
     specs = load_methods(cfg, folders or running_search_path(), key)
     for spec in specs:  # a misspelt factory fails now, not after a training
-        for hook in ("_target_", "prepare"):
+        for hook in ("_target_", "prepare", "read_prepared"):
             if spec.node.get(hook) is not None:
                 _importable(spec, hook)
     checkpoints = {s.name: resolve_checkpoint(cfg, s, stages) for s in specs if s.learned}
@@ -108,6 +135,9 @@ def run_methods(cfg: RootConfig, stages: dict, folders: list[Path] | None = None
         if spec.prepare is not None:
             t0 = time.perf_counter()
             prepared[spec.name] = locate(spec.prepare)(cfg, spec, checkpoints.get(spec.name))
+            if not callable(getattr(prepared[spec.name], "write", None)):
+                raise ConfigError(f"method.{spec.name}.prepare={spec.prepare!r} is invalid: its result has no "
+                                  "write(path), so the run folder cannot hand it to the trial workers")
             log.info("method %s: prepared by %s in %.0f s: %s", spec.name, spec.prepare, time.perf_counter() - t0,
                      prepared_record(prepared[spec.name]))
     return RunMethods(specs, cfg.evaluation.reference, checkpoints, prepared)

@@ -23,6 +23,7 @@ writes uncertainty.csv (per validation view: the error and each uncertainty), un
 
 from __future__ import annotations
 
+import io
 import json
 import sys
 import time
@@ -33,6 +34,7 @@ import numpy as np
 import pandas as pd
 
 from mts.core.errors import UserError
+from mts.core.files import write_bytes, write_text
 
 QUANTILES = (0.75, 0.80, 0.85, 0.90, 0.95)
 
@@ -52,10 +54,24 @@ class Calibration:
         return {"estimator": type(self).__name__, "threshold": self.threshold, "quantile": self.quantile,
                 "spearman": self.spearman, "validation_fallback": self.validation_fallback}
 
+    def write(self, path: Path) -> None:
+        """`path`.json (and the estimator's arrays in `path`.npz): what trial workers read back
+        (read_calibration) from the run folder, so they get the fit without refitting it."""
+        write_text(json.dumps({**self.record(), **self._own()}, indent=2) + "\n", path.with_suffix(".json"))
+
+    def _own(self) -> dict:
+        return {}
+
 
 @dataclass(frozen=True)
 class LaplaceCalibration(Calibration):
     laplace: object = None  # mts.models.laplace.LastLayerLaplace
+
+    def write(self, path: Path) -> None:
+        super().write(path)
+        buffer = io.BytesIO()
+        np.savez(buffer, covariance=self.laplace.covariance)
+        write_bytes(buffer.getvalue(), path.with_suffix(".npz"))
 
     def estimator(self, predictor, device: str):
         def predict(rgb):
@@ -69,6 +85,9 @@ class LaplaceCalibration(Calibration):
 class EnsembleCalibration(Calibration):
     members: tuple[str, ...] = ()  # the other members' checkpoints (same recipe, other training seeds)
 
+    def _own(self) -> dict:
+        return {"members": list(self.members)}
+
     def estimator(self, predictor, device: str):
         from mts.models.predictor import CnnPredictor
 
@@ -80,6 +99,24 @@ class EnsembleCalibration(Calibration):
             spread = ensemble_spread([out[None, :3], *(member(rgb)[0][None, :3] for member in others)])
             return out, float(spread[0]), {**stages, "uncertainty": time.perf_counter() - t0}
         return predict
+
+
+def read_calibration(path: Path) -> Calibration:
+    """A calibration that `Calibration.write` wrote at `path` (the method files' `read_prepared`).
+    Data only: JSON and arrays, no pickles; anything else is a one-line error."""
+    from mts.models.laplace import LastLayerLaplace
+
+    try:
+        fields = json.loads(path.with_suffix(".json").read_text())
+        common = {k: fields[k] for k in ("threshold", "quantile", "spearman", "validation_fallback")}
+        if fields["estimator"] == "EnsembleCalibration":
+            return EnsembleCalibration(**common, members=tuple(str(m) for m in fields["members"]))
+        if fields["estimator"] == "LaplaceCalibration":
+            with np.load(path.with_suffix(".npz"), allow_pickle=False) as arrays:
+                return LaplaceCalibration(**common, laplace=LastLayerLaplace(arrays["covariance"]))
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise UserError(f"{path}: not a calibration written by the run ({type(err).__name__}: {err})") from None
+    raise UserError(f"{path}: not a calibration written by the run (estimator {fields['estimator']!r})")
 
 
 def split_outputs(checkpoint: Path, dataset_dir: Path, split: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -6,6 +6,7 @@
 # error_tolerance; mts.pipeline.uncertainty), the step is the 3DMTS array's instead.
 _target_: mts.pipeline.methods.hybrid_method
 prepare: mts.pipeline.uncertainty.ensemble_for   # trains the members if needed, calibrates, before any trial
+read_prepared: mts.pipeline.uncertainty.read_calibration   # trial workers read the fit from the run folder
 name: hybrid
 label: Hybrid (ensemble)
 grad_window: 3

@@ -4,6 +4,7 @@
 # threshold rule never fires there; kept as the measured alternative.
 _target_: mts.pipeline.methods.hybrid_method
 prepare: mts.pipeline.uncertainty.laplace_for   # fits and calibrates once, before any trial
+read_prepared: mts.pipeline.uncertainty.read_calibration   # trial workers read the fit from the run folder
 name: hybrid_laplace
 label: Hybrid (Laplace)
 grad_window: 3
