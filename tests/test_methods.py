@@ -72,6 +72,16 @@ def test_a_prepare_hook_needs_its_reader_for_the_trial_workers(tmp_path):
         load_methods(compose_config(["evaluation.methods=[3dmts,hybrid]"]), [tmp_path, CONF_DIR])
 
 
+def test_a_method_file_may_not_use_the_key_its_record_keeps_the_path_under(tmp_path):
+    """methods.yaml keeps each file's path as `file`; a method's own `file` key would be lost to
+    the trial workers, which build from that record."""
+    (tmp_path / "method").mkdir()
+    node = yaml.safe_load((CONF_DIR / "method" / "3dmts.yaml").read_text())
+    (tmp_path / "method" / "3dmts.yaml").write_text(yaml.safe_dump({**node, "file": "weights.bin"}))
+    with pytest.raises(ConfigError, match="method.3dmts.file='weights.bin' is invalid: is reserved"):
+        load_methods(compose_config(["evaluation.methods=[3dmts,deep_3dmts]"]), [tmp_path, CONF_DIR])
+
+
 def test_the_order_of_the_methods_changes_none_of_their_episodes():
     """Each method's episode depends on the scene and the start alone, not on what ran before."""
     sys.path.insert(0, str(USER))

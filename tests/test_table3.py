@@ -2,6 +2,7 @@
 
 import importlib.util
 import json
+import shutil
 
 import numpy as np
 import pandas as pd
@@ -93,10 +94,20 @@ def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache):
     assert (out / "videos" / "trial_01.gif").read_bytes() == drawn
     assert redraw_videos([str(tmp_path / "nowhere")]) == 1 and redraw_videos([str(out), "7"]) == 1  # one line each
     # a second run reuses both caches and only evaluates; its trials run in two worker
-    # processes, which must not change a byte of what they record
+    # processes, which must not change a byte of what they record. Its folder holds an earlier
+    # run's record, and its cache path comes from a resolver that only this process has: the
+    # workers build from the run's own record, as the run resolved it
     again = tmp_path / "again"
-    run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}", "evaluation.workers=2",
-                     "evaluation.videos=[]"]), again)
+    shutil.copytree(out / ".hydra", again / ".hydra")
+    second = compose_raw(["+experiment=smoke", "paths.cache_dir=${driver_only_cache:}", "evaluation.workers=2",
+                          "evaluation.videos=[]"])
+    OmegaConf.register_new_resolver("driver_only_cache", lambda: str(smoke_cache))
+    try:
+        run(second, again)
+    finally:
+        OmegaConf.clear_resolver("driver_only_cache")
+    assert OmegaConf.load(again / ".hydra" / "config.yaml") == second
+    assert OmegaConf.load(again / ".hydra" / "resolved.yaml").paths.cache_dir == str(smoke_cache)
     assert not (again / "videos").exists()  # and, compared below, the same trajectories without videos
     stages = json.loads((again / "stages.json").read_text())
     assert stages["dataset"]["cache_hit"] and stages["train"]["cache_hit"]

@@ -37,12 +37,19 @@ def test_a_calibration_reads_back_as_it_was_written_and_nothing_else_does(tmp_pa
         assert back.record() == fit.record() and type(back) is type(fit)
     assert read_calibration(tmp_path / "ensemble") == ensemble
     assert np.array_equal(read_calibration(tmp_path / "laplace").laplace.covariance, laplace.laplace.covariance)
+    good_npz, good_json = (tmp_path / "laplace.npz").read_bytes(), (tmp_path / "ensemble.json").read_text()
     np.save(tmp_path / "objects.npy", np.array([{"code": 1}], dtype=object), allow_pickle=True)
-    (tmp_path / "laplace.npz").write_bytes((tmp_path / "objects.npy").read_bytes())
-    (tmp_path / "ensemble.json").write_text("{}")
-    for name in ("laplace", "ensemble"):
+    damaged = [("laplace.npz", (tmp_path / "objects.npy").read_bytes()),  # pickled objects
+               ("laplace.npz", good_npz[:40]), ("laplace.npz", b""),  # a cut-off archive, an empty file
+               ("ensemble.json", "{}"), ("ensemble.json", good_json.replace('"threshold": Infinity',
+                                                                            '"threshold": "high"'))]
+    for name, content in damaged:
+        for other, text in (("laplace.npz", good_npz), ("ensemble.json", good_json)):  # one damage at a time
+            (tmp_path / other).write_bytes(text if isinstance(text, bytes) else text.encode())
+        target = tmp_path / name
+        target.write_bytes(content if isinstance(content, bytes) else content.encode())
         with pytest.raises(UserError, match="not a calibration written by the run"):
-            read_calibration(tmp_path / name)
+            read_calibration(target.with_suffix(""))
 
 
 def test_the_threshold_sits_where_the_errors_above_it_pass_the_tolerance():

@@ -133,6 +133,8 @@ def read_method(name: str, folders: list[Path], run_config: Any) -> MethodSpec:
         require(key in node, f"method file {path}", sorted(node), f"must have the key {key}")
     spec_node = _resolve(node, run_config, f"method file {path}")
     key = f"method.{name}"
+    require("file" not in spec_node, f"{key}.file", spec_node.get("file"),
+            "is reserved: methods.yaml records the method file's path under it; name the key otherwise")
     require(spec_node["name"] == name, f"{key}.name", spec_node["name"], f"must be the file's name, {name}")
     require(isinstance(spec_node["label"], str) and spec_node["label"] != "", f"{key}.label", spec_node["label"],
             "must be a non-empty string")

@@ -2,8 +2,10 @@
 `.hydra/overrides.yaml` (the command line's overrides that composed it). Hydra writes them for
 the run it starts; `write_record` writes them for a sub-run composed inside a run (each series
 of `+experiment=paper`, each recipe's pipeline of `+experiment=bench`). A record is all a rerun
-(`python -m mts.experiments.record`) or a remote trial worker needs, with the run's
-`methods.yaml` and `prepared/` (mts.pipeline.methods)."""
+(`python -m mts.experiments.record`) needs. `.hydra/resolved.yaml` is the same config with its
+interpolations resolved by the run's own process (`${now:}`, `${hydra:}` and `${oc.env:}` take
+its values once): with the run's `methods.yaml` and `prepared/` (mts.pipeline.methods), all a
+trial worker, local or remote, builds from."""
 
 from __future__ import annotations
 
@@ -16,14 +18,38 @@ from mts.core.errors import UserError
 from mts.core.files import write_text
 
 RECORD = ".hydra"
+RESOLVED = "resolved.yaml"  # in RECORD, beside Hydra's config.yaml and overrides.yaml
 
 
 def write_record(cfg: DictConfig, overrides: list[str], folder: Path) -> None:
-    """Record a sub-run's config as Hydra records a run's: unresolved, without the hydra node."""
+    """Record a sub-run's config as Hydra records a run's: unresolved, without the hydra node;
+    and its resolved copy (write_resolved)."""
     (folder / RECORD).mkdir(parents=True, exist_ok=True)
-    plain = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"]) if "hydra" in cfg else cfg
-    write_text(OmegaConf.to_yaml(plain), folder / RECORD / "config.yaml")
+    write_text(OmegaConf.to_yaml(_without_hydra(cfg)), folder / RECORD / "config.yaml")
     write_text(yaml.safe_dump(list(overrides), default_flow_style=False), folder / RECORD / "overrides.yaml")
+    write_resolved(cfg, folder)
+
+
+def write_resolved(cfg: DictConfig, folder: Path) -> None:
+    """`.hydra/resolved.yaml`: the recorded config as this process resolves it."""
+    (folder / RECORD).mkdir(parents=True, exist_ok=True)
+    write_text(OmegaConf.to_yaml(_without_hydra(cfg), resolve=True), folder / RECORD / RESOLVED)
+
+
+def read_resolved(folder: Path) -> DictConfig:
+    """The config a run's trial workers build from (write_resolved), or a one-line error."""
+    path = folder / RECORD / RESOLVED
+    try:
+        cfg = OmegaConf.load(path)
+    except (OSError, yaml.YAMLError, ValueError) as err:
+        raise UserError(f"{path}: not the run's resolved config ({str(err).splitlines()[0]})") from None
+    if not isinstance(cfg, DictConfig):
+        raise UserError(f"{path}: not the run's resolved config (a mapping of config keys)")
+    return cfg
+
+
+def _without_hydra(cfg: DictConfig) -> DictConfig:
+    return OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"]) if "hydra" in cfg else cfg
 
 
 def read_record(folder: Path) -> tuple[DictConfig, list[str]]:

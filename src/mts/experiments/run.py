@@ -9,7 +9,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from mts.config.record import RECORD, write_record
+from mts.config.record import RECORD, write_record, write_resolved
 from mts.config.schema import validate_config
 
 log = logging.getLogger("mts")
@@ -24,13 +24,23 @@ RUNNERS = {  # task -> (module, function(RootConfig, out_dir) -> float)
 }
 
 
+def _recorded_by_hydra(out_dir: Path) -> bool:
+    """Whether Hydra wrote this very run's record (.hydra/config.yaml in out_dir)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return False
+    hydra = HydraConfig.get()
+    return hydra.output_subdir == RECORD and Path(hydra.runtime.output_dir).resolve() == out_dir.resolve()
+
+
 def run(cfg: DictConfig, out_dir: Path, overrides: list[str] = ()) -> float:
     root = validate_config(cfg)
     out_dir.mkdir(parents=True, exist_ok=True)
-    if not (out_dir / RECORD / "config.yaml").exists():
-        # Hydra records a command line's run and write_record a sub-run; a run started from Python
-        # (a test, a notebook) is recorded here, so every run folder holds what its workers read.
-        write_record(cfg, list(overrides), out_dir)
+    if _recorded_by_hydra(out_dir):
+        write_resolved(cfg, out_dir)
+    else:  # a run started from Python (a test, a notebook, a rerun), or with hydra.output_subdir=null:
+        write_record(cfg, list(overrides), out_dir)  # always its own, never an earlier run's record
     log.info("task %s -> %s", root.task, out_dir)
     if root.task == "paper":  # composes one config per series from the command line's overrides
         from mts.experiments.paper import run_paper

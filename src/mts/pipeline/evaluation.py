@@ -15,7 +15,7 @@ from pathlib import Path
 import cv2
 from tqdm import tqdm
 
-from mts.config.record import read_record
+from mts.config.record import read_resolved
 from mts.config.schema import RootConfig, validate_config
 from mts.config.setting import Setting, evaluation_setting
 from mts.control.episode import Method
@@ -74,8 +74,8 @@ _worker: tuple[RootConfig, Setting, list[Method]] | None = None  # a trial worke
 
 
 def _start_trial_worker(run_dir: Path, device: str, threads: int | None) -> None:
-    """A worker's config and methods, from the run folder alone: the record (.hydra/config.yaml)
-    and what the run wrote beside it before any trial (RunMethods.write)."""
+    """A worker's config and methods, from the run folder alone: the record as the run resolved
+    it (.hydra/resolved.yaml) and what the run wrote beside it before any trial (RunMethods.write)."""
     import torch
 
     global _worker
@@ -84,7 +84,7 @@ def _start_trial_worker(run_dir: Path, device: str, threads: int | None) -> None
     # workers records the same bytes.
     if threads is not None:
         torch.set_num_threads(threads)
-    cfg = validate_config(read_record(run_dir)[0])
+    cfg = validate_config(read_resolved(run_dir))
     setting = evaluation_setting(cfg)
     _worker = cfg, setting, RunMethods.read(run_dir).build(cfg, setting, device)
 

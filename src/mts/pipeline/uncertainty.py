@@ -27,6 +27,7 @@ import io
 import json
 import sys
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -106,17 +107,29 @@ def read_calibration(path: Path) -> Calibration:
     Data only: JSON and arrays, no pickles; anything else is a one-line error."""
     from mts.models.laplace import LastLayerLaplace
 
+    def bad(why: str) -> UserError:
+        return UserError(f"{path}: not a calibration written by the run ({why})")
+
     try:
         fields = json.loads(path.with_suffix(".json").read_text())
         common = {k: fields[k] for k in ("threshold", "quantile", "spearman", "validation_fallback")}
+        for key, value in common.items():  # a wrong type would fail only inside a trial
+            if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                    or value is None and key in ("quantile", "spearman")):
+                raise bad(f"{key} is {value!r}, not a number")
         if fields["estimator"] == "EnsembleCalibration":
-            return EnsembleCalibration(**common, members=tuple(str(m) for m in fields["members"]))
+            if not all(isinstance(m, str) for m in fields["members"]):
+                raise bad("members must be checkpoint paths")
+            return EnsembleCalibration(**common, members=tuple(fields["members"]))
         if fields["estimator"] == "LaplaceCalibration":
             with np.load(path.with_suffix(".npz"), allow_pickle=False) as arrays:
-                return LaplaceCalibration(**common, laplace=LastLayerLaplace(arrays["covariance"]))
-    except (OSError, ValueError, KeyError, TypeError) as err:
-        raise UserError(f"{path}: not a calibration written by the run ({type(err).__name__}: {err})") from None
-    raise UserError(f"{path}: not a calibration written by the run (estimator {fields['estimator']!r})")
+                covariance = arrays["covariance"]
+            if covariance.ndim != 2 or covariance.shape[0] != covariance.shape[1] or covariance.dtype.kind != "f":
+                raise bad(f"covariance is {covariance.dtype} {covariance.shape}, not a square float matrix")
+            return LaplaceCalibration(**common, laplace=LastLayerLaplace(covariance))
+    except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile) as err:
+        raise bad(f"{type(err).__name__}: {err}") from None
+    raise bad(f"estimator {fields['estimator']!r}")
 
 
 def split_outputs(checkpoint: Path, dataset_dir: Path, split: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
