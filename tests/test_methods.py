@@ -245,6 +245,28 @@ def test_the_series_figures_draw_a_trace_per_method(tmp_path):
         assert all(p.stat().st_size > 0 for p in drawn)
 
 
+def test_a_run_of_the_reference_alone_is_reported_against_itself(tmp_path):
+    """One method (evaluation.methods=[deep_3dmts], its own reference): Table 3 pairs it with
+    itself, every Δ zero, and the series figures draw its paths."""
+    from mts.analysis.run_methods import RunMethodNames
+    from mts.analysis.series_figures import fig5_series2, fig6_variation
+    from mts.analysis.table3 import per_trial
+
+    names = RunMethodNames(["deep_3dmts"], {"deep_3dmts": "Deep-3DMTS"}, "deep_3dmts")
+    assert names.compared == ["deep_3dmts"] and names.studied == "deep_3dmts"
+    trials = pd.DataFrame([{"trial": t, "method": "deep_3dmts", "steps": 10 + t, "final_x": 0.1 * t, "final_y": 0.5,
+                            "final_z": 0.6, "fruit_x": 0.0, "fruit_y": 0.6, "fruit_z": 0.7, "start_size": 0.02,
+                            "final_size": 0.3 + 0.01 * t} for t in (0, 1)])
+    paths = pd.DataFrame([{"trial": t, "method": "deep_3dmts", "step": s, "x": 0.01 * s, "y": 0.5, "z": 0.6,
+                           "fruit_size": 0.01 * s} for t in (0, 1) for s in range(11 + t)])
+    trials.to_csv(tmp_path / "trials.csv", index=False)
+    paths.to_csv(tmp_path / "trajectories.csv", index=False)
+    metrics = per_trial(trials, names.studied, names.reference)
+    assert (metrics[["steps_delta", "final_position_delta_mm", "final_size_delta_pp"]] == 0).all().all()
+    for drawn in (fig5_series2(tmp_path, names), fig6_variation(tmp_path, names)):
+        assert all(p.stat().st_size > 0 for p in drawn)
+
+
 def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_dataset, tiny_model):
     """laplace_for fits on the network's training split; ensemble_for trains the recipe at its
     ensemble seeds (cached models) first; each records its threshold and rank correlation, and

@@ -17,14 +17,14 @@ class RunMethodNames:
 
     @property
     def compared(self) -> list[str]:
-        """Every method but the reference, in order."""
-        return [n for n in self.names if n != self.reference]
+        """Every method but the reference, in order. A run of the reference alone (a new model's
+        trials next to a baseline run elsewhere) compares it with itself, every Δ zero, so its
+        Table 3, figures and summary keep their shape."""
+        return [n for n in self.names if n != self.reference] or [self.reference]
 
     @property
     def studied(self) -> str:
         """The first compared method: the paper's Deep-3DMTS in the default runs."""
-        if not self.compared:
-            raise UserError("the run compared no method with its reference")
         return self.compared[0]
 
 

@@ -28,8 +28,8 @@ def _styles(names: RunMethodNames) -> dict[str, object]:
 
 
 def _drawn(names: RunMethodNames) -> list[str]:
-    """The compared methods, then the reference (the order of the legends)."""
-    return [*names.compared, names.reference]
+    """The compared methods, then the reference (the order of the legends), each once."""
+    return list(dict.fromkeys([*names.compared, names.reference]))
 
 
 def _path(trajectories: pd.DataFrame, trial: int, method: str) -> pd.DataFrame:
