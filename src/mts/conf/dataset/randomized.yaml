@@ -5,7 +5,7 @@
 # on the same trials. n_trajectories: from the training-set study at the fast recipe (docs/scenes.md).
 defaults:
   - paper
-  - /scene@scene: greenhouse
+  - /scene@scene: table1_and_greenhouse
   - /segmentation@segmentation: hsv_red_tracked
   - _self_
 n_trajectories: 110

@@ -1,0 +1,39 @@
+"""A mixture of scenes: training data drawn from more than one scene distribution (for example
+the paper's Table 1 and the greenhouse, dataset=randomized)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from mts.config.mixture import SceneMixtureConfig
+from mts.config.world import SceneBase
+from mts.sim.scene import SceneLayout
+
+# The member choice gets its own stream of the seed: drawn from the seed's own stream, it would be
+# the member's first number too (a Table 1 leaf's height would depend on which member was chosen).
+CHOICE_STREAM = 1
+
+
+@dataclass
+class SceneMixture(SceneMixtureConfig):
+    @cached_property
+    def _scenes(self) -> dict[str, SceneBase]:
+        return self.built_members("scene")  # checked with the config's own key before any draw
+
+    def member_for(self, seed: int) -> str:
+        names = list(self._scenes)
+        weights = np.array([self.weights[name] for name in names], dtype=float)
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(CHOICE_STREAM,)))
+        return names[int(rng.choice(len(names), p=weights / weights.sum()))]
+
+    def draw(self, seed: int, start_offset: tuple[float, float]) -> SceneLayout:
+        """The chosen member's scene for the seed, exactly as that member alone would draw it,
+        with the member's index (in the order of the names) as a trial-table column."""
+        name = self.member_for(seed)
+        layout = self._scenes[name].draw(seed, start_offset)  # type: ignore[attr-defined]
+        columns = {**layout.columns, "scene_member": float(list(self._scenes).index(name))}
+        return SceneLayout(seed=layout.seed, start=layout.start, bodies=layout.bodies, columns=columns,
+                           light=layout.light)
