@@ -50,7 +50,9 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["scene=greenhouse", "scene.neighbours.distance=[0.02,0.18]"], "scene.neighbours.distance"),  # inside the target
     (["scene=greenhouse", "scene.light.diffuse=[0.2,1.5]"], "scene.light.diffuse"),
     (["scene=greenhouse", "scene.leaf_count=[12,6]"], "scene.leaf_count"),
-    (["dataset=randomized", "dataset.scene.leaf_count=[12,6]"], "dataset.scene.leaf_count"),  # the data's own scene
+    (["dataset=randomized", "dataset.scene.members.greenhouse.leaf_count=[12,6]"],  # the data's own scene
+     "dataset.scene.members.greenhouse.leaf_count"),
+    (["scene=table1_and_greenhouse", "scene.weights.table1=0"], "scene.weights.table1"),  # a mixture's weights
     (["camera.image_size=16"], "camera.image_size"),
     (["camera.far=0.001"], "camera.far"),  # contradicts camera.near
     (["camera.layout=ring"], "camera.layout"),

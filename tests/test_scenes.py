@@ -5,6 +5,7 @@ import json
 import os
 import subprocess
 import sys
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -148,25 +149,55 @@ def test_the_tracked_target_is_kept_when_a_neighbour_looks_bigger():
     assert ends["hsv_red_tracked"][0] > 0.9 and not ends["hsv_red_tracked"][1] and ends["hsv_red_tracked"][2] <= 0.05
 
 
-def test_randomized_data_is_drawn_in_the_greenhouse_and_keyed_by_it_alone():
-    """dataset=randomized draws the training data from the greenhouse with the tracked rule while
-    the run's scene (Table 1) stays the evaluation's; the data's key is that of a run whose own
-    scene is the greenhouse, and the run's scene is no part of it."""
+def test_randomized_data_is_drawn_in_table1_and_the_greenhouse_and_keyed_by_them_alone():
+    """dataset=randomized draws the training data from the mixture of Table 1 and the greenhouse
+    with the tracked rule while the run's scene (Table 1) stays the evaluation's; the data's key is
+    that of a run whose own scene is the mixture, and the run's scene is no part of it."""
     from mts.control.methods import data_servo
 
     cfg = compose_config(["+experiment=table3_series2", "dataset=randomized"])
     data, trials = data_setting(cfg), evaluation_setting(cfg)
-    assert type(data.scene).__name__ == "GreenhouseScene" and type(trials.scene).__name__ == "Table1Scene"
+    assert type(data.scene).__name__ == "SceneMixture" and type(trials.scene).__name__ == "Table1Scene"
     assert type(data_servo(cfg).source.segmenter.cfg.target).__name__ == "TrackedBlob"
     assert type(trials.segmentation.target).__name__ == "LargestBlob"
     key = dataset_fingerprint(cfg)
     assert key == dataset_fingerprint(compose_config(
-        ["+experiment=table3_series2", "scene=greenhouse", "segmentation=hsv_red_tracked",
+        ["+experiment=table3_series2", "scene=table1_and_greenhouse", "segmentation=hsv_red_tracked",
          f"dataset.n_trajectories={cfg.dataset.n_trajectories}"]))
     assert dataset_fingerprint(compose_config(["+experiment=table3_series2", "dataset=randomized",
                                                "scene.fruit.width=0.081"])) == key
-    assert dataset_fingerprint(compose_config(["+experiment=table3_series2", "dataset=randomized",
-                                               "dataset.scene.leaf_count=[6,10]"])) != key
+    for changed in ("dataset.scene.members.greenhouse.leaf_count=[6,10]", "dataset.scene.weights.table1=2"):
+        assert dataset_fingerprint(compose_config(["+experiment=table3_series2", "dataset=randomized",
+                                                   changed])) != key
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    return a is b if a is None else np.array_equal(a, b)
+
+
+def test_a_mixture_member_draws_the_scene_it_gives_alone():
+    """Each seed's scene is its chosen member's own scene for that seed, body for body; both
+    members are chosen near their weights; a weight of 3:1 shifts the choice."""
+    from collections import Counter
+
+    mixture = compose_config(["scene=table1_and_greenhouse"]).scene
+    alone = {"table1": compose_config().scene, "greenhouse": compose_config(["scene=greenhouse"]).scene}
+    seeds = range(100000, 100008)
+    chosen = {seed: mixture.member_for(seed) for seed in seeds}
+    assert set(chosen.values()) == {"table1", "greenhouse"}
+    for seed, name in chosen.items():
+        mixed, own = mixture.draw(seed, (-0.05, 0.05)), alone[name].draw(seed, (-0.05, 0.05))
+        assert mixed.columns == {**own.columns, "scene_member": float(sorted(alone).index(name))}
+        assert mixed.light == own.light and len(mixed.bodies) == len(own.bodies)
+        assert all(_same(getattr(a, f.name), getattr(b, f.name)) for a, b in zip(mixed.bodies, own.bodies)
+                   for f in fields(a))
+        np.testing.assert_array_equal(mixed.start.position, own.start.position)
+    counts = Counter(mixture.member_for(seed) for seed in range(2000))
+    assert 900 < counts["table1"] < 1100
+    weighted = compose_config(["scene=table1_and_greenhouse", "scene.weights.table1=3"]).scene
+    assert 1400 < Counter(weighted.member_for(seed) for seed in range(2000))["table1"] < 1600
 
 
 def test_a_data_trajectory_that_ends_on_another_fruit_is_skipped(tmp_path):
