@@ -28,7 +28,7 @@ class DatasetConfig:
     # measured there. [] = none (the paper's data).
     beyond_best_view: list[float] = field(default_factory=list)
     # The scene and the segmentation the training data is drawn and servoed in; null: the run's
-    # (dataset=randomized: the greenhouse with the tracked target rule). The evaluation keeps its own.
+    # (dataset=randomized: Table 1 and the greenhouse, with the tracked target rule). The evaluation keeps its own.
     scene: Any = None  # a scene node (built by validate_config) or None
     segmentation: Any = None  # a segmentation node (built by validate_config) or None
 
