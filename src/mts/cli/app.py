@@ -23,6 +23,7 @@ from typing import Callable, NoReturn
 from omegaconf import DictConfig
 
 from mts.config.files import CONF_DIR, available_experiments, split_override
+from mts.config.record import RECORD_ONLY
 from mts.core.cpus import share_with_parallel_jobs
 from mts.core.errors import UserError, user_error_of
 from mts.core.files import write_text
@@ -181,9 +182,10 @@ def run_job(run: Run, cfg: DictConfig, out_dir: Path, overrides: list[str], mult
 
 
 def remove_if_empty(out_dir: Path) -> None:
-    """A single run that failed on bad input leaves no run folder behind when it holds only what
-    Hydra put there (its config copy and the log), nor the empty folders above it."""
-    if not out_dir.is_dir() or not {p.name for p in out_dir.iterdir()} <= {".hydra", "mts.log"}:
+    """A single run that failed on bad input leaves no run folder behind when it holds only its
+    record (Hydra's config copy, the log, the methods it would have run), nor the empty folders
+    above it."""
+    if not out_dir.is_dir() or not {p.name for p in out_dir.iterdir()} <= RECORD_ONLY:
         return
     shutil.rmtree(out_dir, ignore_errors=True)
     cwd = Path.cwd().resolve()

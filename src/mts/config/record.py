@@ -19,6 +19,11 @@ from mts.core.files import write_text
 
 RECORD = ".hydra"
 RESOLVED = "resolved.yaml"  # in RECORD, beside Hydra's config.yaml and overrides.yaml
+METHODS_FILE = "methods.yaml"  # in the run folder: the methods as they ran (mts.pipeline.methods.RunMethods.write)
+PREPARED = "prepared"  # in the run folder: each method's `prepare` result, as its `write` wrote it
+LOG_FILE = "mts.log"  # Hydra's job log (hydra.job.name: mts, conf/config.yaml)
+# A run folder that holds no more than these has recorded what would run and produced nothing.
+RECORD_ONLY = frozenset({RECORD, LOG_FILE, METHODS_FILE, PREPARED})
 
 
 def write_record(cfg: DictConfig, overrides: list[str], folder: Path) -> None:

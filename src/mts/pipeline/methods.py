@@ -12,6 +12,7 @@ from typing import Any
 
 from mts.config.checks import ConfigError, importable, locate
 from mts.config.methods import MethodSpec, load_methods, methods_record, read_methods_record, running_search_path
+from mts.config.record import METHODS_FILE, PREPARED
 from mts.config.schema import RootConfig
 from mts.config.setting import Setting
 from mts.control.episode import Method
@@ -24,8 +25,6 @@ from mts.vision.segmentation import FruitSegmenter
 
 log = logging.getLogger(__name__)
 
-METHODS_FILE = "methods.yaml"  # in the run folder: the methods as they ran (RunMethods.write)
-PREPARED = "prepared"  # in the run folder: each method's `prepare` result, as its `write` wrote it
 
 
 def cnn_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
