@@ -8,7 +8,8 @@ from conftest import compose_config
 from mts.core.errors import UserError
 from mts.models.laplace import fit_last_layer_laplace
 from mts.pipeline.uncertainty import (QUANTILES, EnsembleCalibration, cosine_error, ensemble_spread,
-                                      laplace_calibration, read_calibration, risk_coverage, threshold_by_rule)
+                                      laplace_calibration, read_calibration, threshold_by_rule)
+from mts.pipeline.uncertainty_study import risk_coverage
 
 
 def test_laplace_uncertainty_grows_away_from_the_training_features():
