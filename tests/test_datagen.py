@@ -77,6 +77,20 @@ def test_two_workers_give_the_serial_bytes(reference, tmp_path):
     _assert_same_dataset(reference, path)
 
 
+@pytest.mark.parametrize("extra", [[], ["scene=greenhouse", "segmentation=hsv_red_tracked"],
+                                   ["dataset=randomized", "executor=ray"]], ids=["table1", "greenhouse", "mixture-ray"])
+def test_a_data_worker_builds_the_drivers_config_from_the_work_folder_alone(tmp_path, extra, monkeypatch):
+    """What a seed's task carries is the work folder and the seed: the worker's config, read from
+    the folder's record, is the driver's, value for value."""
+    from mts.pipeline import dataset_simulation as simulation
+
+    monkeypatch.setattr(simulation, "_worker", None)  # this process's, put back after the test
+    cfg = _config(tmp_path, *extra)
+    simulation.write_data_record(cfg, tmp_path)
+    simulation._start_data_worker(tmp_path)
+    assert simulation._worker == cfg
+
+
 def _datagen_cli(cache: Path) -> subprocess.Popen:
     overrides = [*TINY_DATA, f"paths.cache_dir={cache}", f"hydra.run.dir={cache}/run_{time.time_ns()}"]
     return subprocess.Popen([sys.executable, "-m", "mts.experiments", *overrides],

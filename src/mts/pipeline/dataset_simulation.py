@@ -11,14 +11,16 @@ from __future__ import annotations
 import json
 import shutil
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from functools import partial
 from pathlib import Path
 
 import cv2
 import numpy as np
+from omegaconf import OmegaConf
 from tqdm import tqdm
 
-from mts.config.schema import RootConfig
+from mts.config.schema import RootConfig, validate_config
 from mts.config.setting import data_setting
 from mts.control.episode import StepRecord, observe_at, run_episode
 from mts.control.methods import array_source, data_servo
@@ -119,8 +121,30 @@ def views_beyond_best(cfg: RootConfig, scene, best: Pose) -> list[StepRecord]:
     return records
 
 
-def _record_job(args: tuple[RootConfig, int, Path]) -> dict:
-    return record_candidate(*args)
+DATA_RECORD = "config.yaml"  # in the work folder: the config this build runs, all a seed's task builds from
+
+
+def write_data_record(cfg: RootConfig, work: Path) -> None:
+    """The build's config, as validated, in its work folder: what each worker, local or remote,
+    reads once (a job carries the folder and a seed, nothing else)."""
+    write_text(OmegaConf.to_yaml(OmegaConf.create(asdict(cfg))), work / DATA_RECORD)
+
+
+_worker: RootConfig | None = None  # a data worker's config, read once from the work folder
+
+
+def _start_data_worker(work: Path) -> None:
+    global _worker
+    path = work / DATA_RECORD
+    try:
+        record = OmegaConf.load(path)
+    except (OSError, ValueError) as err:
+        raise UserError(f"{path}: not the data build's config ({str(err).splitlines()[0]})") from None
+    _worker = validate_config(record)
+
+
+def _record_job(seed: int, work: Path) -> dict:
+    return record_candidate(_worker, seed, work)
 
 
 class SeedSelector:
@@ -171,11 +195,14 @@ def simulate(cfg: RootConfig, work: Path) -> SeedSelector:
                disable=not cfg.progress, dynamic_ncols=True)
     selector = SeedSelector(cfg, bar)
     try:
-        with cfg.executor.pool(cfg.dataset.workers, cfg.trials.max_candidates) as pool:
+        write_data_record(cfg, work)
+        with cfg.executor.pool(cfg.dataset.workers, cfg.trials.max_candidates, _start_data_worker, (work,)) as pool:
             pending = set()
             while not selector.done:
                 while len(pending) < pool.workers:
-                    pending.add(pool.submit(_record_job, (cfg, selector.take_seed(), work)))
+                    seed = selector.take_seed()
+                    pending.add(pool.submit(partial(record_candidate, cfg), seed, work) if pool.inline
+                                else pool.submit(_record_job, seed, work))
                 finished, pending = pool.wait_any(pending)
                 for future in finished:
                     selector.add(future.result())
