@@ -58,10 +58,18 @@ def test_a_killed_ray_worker_has_its_seed_run_again_and_the_bytes_hold(tiny_data
     assert killed is not None, "no Ray worker was seen running a seed"
     assert proc.returncode == 0, err[-2000:]
     _assert_same_dataset(tiny_dataset, cache / "datasets" / tiny_dataset.name)
-    assert not [p for p in _ray_workers_busy()], "the local cluster outlived its run"
+    assert _ray_processes() == [], "the local cluster outlived its run"
 
 
-def test_sigterm_stops_a_ray_run_in_one_line_and_its_cluster_with_it(tiny_dataset, tmp_path):
+def _ray_processes() -> list[str]:
+    """Processes of a local Ray cluster: its GCS, raylet and workers."""
+    out = subprocess.run(["ps", "-eo", "stat=,args="], capture_output=True, text=True).stdout
+    return [line for line in out.splitlines()
+            if not line.startswith("Z") and any(name in line for name in ("gcs_server", "raylet", "ray::"))]
+
+
+@pytest.mark.parametrize("to_group", [False, True], ids=["command-line", "process-group"])
+def test_sigterm_stops_a_ray_run_in_one_line_and_its_cluster_with_it(tiny_dataset, tmp_path, to_group):
     cache = tmp_path / "cache"
     proc = subprocess.Popen([sys.executable, "-m", "mts.experiments", "+experiment=datagen", *TINY_DATA, *RAY,
                              "executor.num_cpus=2", f"paths.cache_dir={cache}", f"hydra.run.dir={tmp_path / 'run'}"],
@@ -70,12 +78,16 @@ def test_sigterm_stops_a_ray_run_in_one_line_and_its_cluster_with_it(tiny_datase
     while not _ray_workers_busy() and proc.poll() is None and time.time() < deadline:
         time.sleep(0.05)
     assert proc.poll() is None, "the run ended before a seed was running"
-    os.kill(proc.pid, signal.SIGTERM)  # to the command line, as `kill PID` and Kubernetes send it
+    if to_group:  # to every process of the job, as SLURM stops a job step
+        os.killpg(proc.pid, signal.SIGTERM)
+    else:  # to the command line, as `kill PID` and Kubernetes send it
+        os.kill(proc.pid, signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     lines = err.strip().splitlines()
     assert proc.returncode == 143 and "Traceback" not in err, err[-2000:]
     assert lines[-1].startswith("mts: terminated (SIGTERM)")
-    assert group_left(proc.pid) == 0  # the local cluster's processes (raylet, GCS, workers) too
+    assert group_left(proc.pid) == 0
+    assert _ray_processes() == []  # the local cluster (in a session of its own) went with the run
     assert not (cache / "datasets" / tiny_dataset.name).exists()
 
 

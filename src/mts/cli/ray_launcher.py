@@ -22,7 +22,7 @@ from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig, open_dict
 
 from mts.core.errors import UserError
-from mts.pipeline.executors import connect_ray, stops_raised
+from mts.pipeline.executors import connected_ray, stops_raised
 
 log = logging.getLogger(__name__)
 
@@ -52,22 +52,24 @@ def launch_on_ray(launcher, job_overrides: Sequence[Sequence[str]], initial_job_
     assert config is not None and task_function is not None and hydra_context is not None
     configure_log(config.hydra.hydra_logging, config.hydra.verbose)
     try:  # the node's values were checked before the sweep began (RayLauncher.check_node)
-        ray, started = connect_ray(launcher.address, launcher.num_cpus, "hydra.launcher.address")
+        with connected_ray(launcher.address, launcher.num_cpus, "hydra.launcher.address") as ray:
+            return _launch(ray, launcher, config, job_overrides, initial_job_idx)
     except UserError as err:
         exit_with(err)
+
+
+def _launch(ray, launcher, config: DictConfig, job_overrides: Sequence[Sequence[str]],
+            initial_job_idx: int) -> Sequence[JobReturn]:
     sweep_dir = Path(str(config.hydra.sweep.dir))
     sweep_dir.mkdir(parents=True, exist_ok=True)
     log.info("Ray (%s) is launching %d jobs of %d CPUs each, sweep output dir: %s",
-             "a local cluster" if started else launcher.address, len(job_overrides), launcher.cpus_per_job, sweep_dir)
+             launcher.address or "a local cluster", len(job_overrides), launcher.cpus_per_job, sweep_dir)
     for idx, overrides in enumerate(job_overrides):
         log.info("\t#%d : %s", idx, " ".join(filter_overrides(overrides)))
     job = ray.remote(num_cpus=launcher.cpus_per_job, max_calls=1)(_execute_job)
     state = Singleton.get_state()
-    try:
-        refs = [job.remote(initial_job_idx + idx, overrides, hydra_context, config, task_function, state, os.getcwd())
-                for idx, overrides in enumerate(job_overrides)]
-        with stops_raised():
-            return ray.get(refs)
-    finally:
-        if started:
-            ray.shutdown()
+    refs = [job.remote(initial_job_idx + idx, overrides, launcher.hydra_context, config, launcher.task_function,
+                       state, os.getcwd())
+            for idx, overrides in enumerate(job_overrides)]
+    with stops_raised():
+        return ray.get(refs)

@@ -23,6 +23,7 @@ from mts.config.executor import ExecutorBase
 from mts.core.cpus import available_cpus, worker_count
 from mts.core.errors import UserError
 from mts.core.pools import spawn_pool
+from mts.pipeline.ray_head import local_head
 
 
 class _LocalFutures:
@@ -100,8 +101,7 @@ class RayTasks(ExecutorBase):
     @contextlib.contextmanager
     def pool(self, requested: int, jobs: int, initializer: Callable | None = None,
              initargs: tuple = ()) -> Iterator["RayPool"]:
-        ray, started = connect_ray(self.address, self.num_cpus)
-        try:
+        with connected_ray(self.address, self.num_cpus) as ray:
             room = int(ray.cluster_resources().get("CPU", 1)) // self.cpus_per_task
             workers = max(1, min(requested or room, jobs))
             pool = RayPool(ray, workers, self.cpus_per_task, self.max_retries, initializer, initargs)
@@ -109,40 +109,48 @@ class RayTasks(ExecutorBase):
                 yield pool
             finally:
                 pool.cancel_pending()
-        finally:
-            if started:
-                ray.shutdown()  # the local cluster's processes go with the pool
 
 
-def connect_ray(address: str | None, num_cpus: int | None, key: str = "executor.address"):
-    """(the ray module, whether this call started the cluster). A missing package or an address
-    nothing answers on is one line, before any work. `address` null always starts a local
-    cluster (never one that RAY_ADDRESS or an earlier `ray start` left), and the command line's
-    SIGTERM handler survives `ray.init`, which installs its own."""
+@contextlib.contextmanager
+def connected_ray(address: str | None, num_cpus: int | None, key: str = "executor.address") -> Iterator[Any]:
+    """The ray module, connected for the block: to the cluster this process already works for (a
+    job of hydra/launcher=ray), to `address` (which stays connected for the run's later stages),
+    or, with `address` null, to a local cluster of `num_cpus` CPUs (null = this job's share of the
+    machine) started for the block and stopped after it (mts.pipeline.ray_head), never one that
+    RAY_ADDRESS or an earlier `ray start` left. A missing package or an address nothing answers
+    on is one line, before any work."""
     try:
         import ray
     except ImportError:
         raise UserError("executor=ray and hydra/launcher=ray need Ray: pip install -e '.[ray]'") from None
     if ray.is_initialized():
-        return ray, False
-    if address not in (None, "auto"):
-        answering(address, key)
-    options = dict(include_dashboard=False, logging_level="warning", log_to_driver=True)
+        yield ray
+        return
+    if address is not None:
+        if address != "auto":
+            answering(address, key)
+        _connect(ray, address, key, f"{key}={address!r}: no Ray cluster answers there")
+        yield ray
+        return
+    with local_head(num_cpus or available_cpus()) as (head, temp_dir):
+        _connect(ray, head, key, "executor=ray: the local Ray cluster did not start",
+                 _node_ip_address="127.0.0.1", _temp_dir=str(temp_dir))
+        try:
+            yield ray
+        finally:
+            ray.shutdown()
+
+
+def _connect(ray, address: str, key: str, failure: str, **local: str) -> None:
+    """ray.init, with the command line's SIGTERM handler kept (ray.init installs its own)."""
     on_sigterm = signal.getsignal(signal.SIGTERM)
     try:
-        if address is None:
-            ray.init(address="local", num_cpus=num_cpus or available_cpus(), **options)
-        else:
-            ray.init(address=address, **options)
+        ray.init(address=address, include_dashboard=False, logging_level="warning", log_to_driver=True, **local)
     except (ConnectionError, RuntimeError, ValueError) as err:
-        reason = str(err).splitlines()[0] if str(err) else type(err).__name__
-        if address is None:
-            raise UserError(f"executor=ray: the local Ray cluster did not start ({reason})") from None
-        raise UserError(f"{key}={address!r}: no Ray cluster answers there ({reason})") from None
+        raise UserError(f"{failure} ({str(err).splitlines()[0] if str(err) else type(err).__name__})") from None
     finally:
         if on_sigterm is not None and threading.current_thread() is threading.main_thread():
             signal.signal(signal.SIGTERM, on_sigterm)
-    return ray, address is None
 
 
 def answering(address: str, key: str, timeout_s: float = 5.0) -> None:
