@@ -169,7 +169,7 @@ class BenchConfig:
     recipes: list[str]  # fine-tuning recipes (conf/recipe/) whose pipelines and servo rates are compared
     methods: list[str]  # method files whose servo steps are timed side by side (the reference must be one)
     scenes: list[str]  # scene files (conf/scene/) whose render and servo rates are measured beside the run's
-    executors: list[str]  # executor files (conf/executor/) whose data generation is timed beside the local pool's
+    executors: list[str]  # executor files (conf/executor/) whose data generation is timed between two local-pool runs
 
     def check(self, key: str) -> None:
         for name in ("trials", "render_repeats", "datagen_trajectories", "train_batches"):

@@ -1,5 +1,5 @@
 """The bench's data-generation rows: views per second of the local pool, serial and at 2 workers,
-and of each of bench.executors at 2 workers beside it (every overhead included).
+and of each of bench.executors at 2 workers between two local runs (every overhead included).
 
 Each timed data generation is a run of its own, composed from the bench's command line with its
 size, workers, executor and an empty cache set on it, so its config is the one that ran."""
@@ -32,7 +32,8 @@ def datagen_run(overrides: list[str], trajectories: int, workers: int, cache: st
 
 def datagen_throughput(cfg: RootConfig, overrides: list[str], limit: float, results) -> None:
     """Views rendered per second by data generation (every overhead included): the local pool
-    serial and at 2 workers, then each of bench.executors at 2 workers beside it."""
+    serial and at 2 workers, then each of bench.executors at 2 workers between two runs of the
+    local pool at 2 workers."""
     from mts.pipeline.dataset import ensure_dataset
 
     def rate_of(workers: int, executor: str | None = None) -> tuple[float, dict]:
@@ -52,12 +53,17 @@ def datagen_throughput(cfg: RootConfig, overrides: list[str], limit: float, resu
         results.add("datagen", f"{workers} worker(s): ratio to the render limit", rate / limit, "x")
         results.add("datagen", f"{workers} worker(s): samples per second", extra["samples_per_s"], "samples/s")
     results.add("datagen", "2 workers over serial", local[2] / local[1], "x")
+    before = local[2]
     for name in cfg.bench.executors:
         try:
             rate, _ = rate_of(2, name)
         except UserError as err:  # the executor's extra is not installed: say so, measure the rest
             log.warning("bench: executor %s not timed: %s", name, err)
             continue
+        # The local pool again right after: the ratio is to the mean of the runs on either side,
+        # so that a machine whose speed drifts during the bench (by up to 1.6x) does not skew it.
+        after, _ = rate_of(2)
         results.add("datagen", f"executor {name}, 2 workers: views rendered per second", rate, "views/s")
-        results.add("datagen", f"executor {name}, 2 workers over the local pool's", rate / local[2], "x")
+        results.add("datagen", f"executor {name}, 2 workers over the local pool's", rate / ((before + after) / 2), "x")
+        before = after
 
