@@ -72,3 +72,36 @@ def test_killed_training_resumes_to_the_uninterrupted_result(tiny_dataset, tmp_p
     for name in ("last", "best"):
         wa, wb = _weights(a / "checkpoints" / f"{name}.ckpt"), _weights(b / "checkpoints" / f"{name}.ckpt")
         assert wa.keys() == wb.keys() and all(torch.equal(wa[k], wb[k]) for k in wa), name
+
+
+def test_ctrl_c_in_a_training_in_this_process_is_a_keyboard_interrupt(tiny_dataset, tmp_path):
+    """Lightning's fit turns a KeyboardInterrupt into a silent exit(1); the command line's
+    one line and status 130 need Ctrl-C to come out of the training stage as itself."""
+    import threading
+
+    cache = tmp_path / "cache"
+
+    def ctrl_c_once_training_runs():
+        deadline = time.time() + 300
+        while time.time() < deadline:
+            if list((cache / "models").glob(".*.partial/checkpoints/last.ckpt")) if (cache / "models").exists() else []:
+                os.kill(os.getpid(), signal.SIGINT)
+                return
+            time.sleep(0.01)
+
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)  # as in a terminal
+    try:
+        sender = threading.Thread(target=ctrl_c_once_training_runs, daemon=True)
+        sender.start()
+        try:
+            _train_here(tiny_dataset, cache)
+        except KeyboardInterrupt:
+            interrupted = True
+        else:
+            interrupted = False
+        sender.join(timeout=10)
+        assert interrupted, "the training finished before Ctrl-C came, or Ctrl-C did not come out of it"
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        assert not any(p.name[0] != "." for p in (cache / "models").iterdir())  # nothing published
+    finally:
+        signal.signal(signal.SIGINT, before)
