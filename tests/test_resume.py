@@ -8,8 +8,10 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 
+import pytest
 import torch
 
 from conftest import TINY_TRAIN, compose_config
@@ -77,14 +79,12 @@ def test_killed_training_resumes_to_the_uninterrupted_result(tiny_dataset, tmp_p
 def test_ctrl_c_in_a_training_in_this_process_is_a_keyboard_interrupt(tiny_dataset, tmp_path):
     """Lightning's fit turns a KeyboardInterrupt into a silent exit(1); the command line's
     one line and status 130 need Ctrl-C to come out of the training stage as itself."""
-    import threading
-
     cache = tmp_path / "cache"
 
     def ctrl_c_once_training_runs():
         deadline = time.time() + 300
         while time.time() < deadline:
-            if list((cache / "models").glob(".*.partial/checkpoints/last.ckpt")) if (cache / "models").exists() else []:
+            if any(cache.glob("models/.*.partial/checkpoints/last.ckpt")):
                 os.kill(os.getpid(), signal.SIGINT)
                 return
             time.sleep(0.01)
@@ -93,14 +93,9 @@ def test_ctrl_c_in_a_training_in_this_process_is_a_keyboard_interrupt(tiny_datas
     try:
         sender = threading.Thread(target=ctrl_c_once_training_runs, daemon=True)
         sender.start()
-        try:
+        with pytest.raises(KeyboardInterrupt):  # not SystemExit, and not a finished training
             _train_here(tiny_dataset, cache)
-        except KeyboardInterrupt:
-            interrupted = True
-        else:
-            interrupted = False
         sender.join(timeout=10)
-        assert interrupted, "the training finished before Ctrl-C came, or Ctrl-C did not come out of it"
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
         assert not any(p.name[0] != "." for p in (cache / "models").iterdir())  # nothing published
     finally:
