@@ -4,7 +4,7 @@ folder, with its exit status and what it printed to stderr.
 For rows whose subject is a message and a status (a bad file, a bad value), not a process: the
 imports, several seconds a command, are paid once per test process instead of once per row. What
 the run sets up for itself is put back afterwards (Hydra's global state and log handlers, the
-SIGTERM handler, torch's thread count, the working folder), so the next test starts as before.
+Ctrl-C and SIGTERM handlers, torch's thread count, the working folder), so the next test starts as before.
 Rows about processes (signals, resource limits, sweeps' workers) run the real command line."""
 
 from __future__ import annotations
@@ -34,7 +34,8 @@ def _put_back_what_a_run_sets():
     handlers, level = list(root.handlers), root.level
     loggers = {name: (lg.level, list(lg.handlers), lg.propagate)
                for name, lg in logging.Logger.manager.loggerDict.items() if isinstance(lg, logging.Logger)}
-    sigterm, threads, cwd, argv = signal.getsignal(signal.SIGTERM), torch.get_num_threads(), os.getcwd(), sys.argv
+    stops = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
+    threads, cwd, argv = torch.get_num_threads(), os.getcwd(), sys.argv
     environ = dict(os.environ)
     try:
         yield
@@ -47,7 +48,8 @@ def _put_back_what_a_run_sets():
         for name, (lvl, hs, propagate) in loggers.items():
             lg = logging.getLogger(name)
             lg.level, lg.handlers[:], lg.propagate = lvl, hs, propagate
-        signal.signal(signal.SIGTERM, sigterm)
+        for signum, handler in stops.items():
+            signal.signal(signum, handler)
         torch.set_num_threads(threads)
         os.chdir(cwd)
         sys.argv = argv

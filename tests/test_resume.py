@@ -11,7 +11,6 @@ import sys
 import threading
 import time
 
-import pytest
 import torch
 
 from conftest import TINY_TRAIN, compose_config
@@ -76,9 +75,13 @@ def test_killed_training_resumes_to_the_uninterrupted_result(tiny_dataset, tmp_p
         assert wa.keys() == wb.keys() and all(torch.equal(wa[k], wb[k]) for k in wa), name
 
 
-def test_ctrl_c_in_a_training_in_this_process_is_a_keyboard_interrupt(tiny_dataset, tmp_path):
-    """Lightning's fit turns a KeyboardInterrupt into a silent exit(1); the command line's
-    one line and status 130 need Ctrl-C to come out of the training stage as itself."""
+def test_ctrl_c_during_a_training_in_the_command_lines_process_is_one_line_and_130(tiny_dataset, tmp_path):
+    """Lightning's fit turns a KeyboardInterrupt into a silent exit(1): the command line's own
+    Ctrl-C handler raises an exception that no library takes for a KeyboardInterrupt, so the
+    training stage ends in the one line and status 130, wherever the training runs (here in fp32,
+    in a child under bf16), and the handler before the run is back afterwards."""
+    from command_line import run_command_line
+
     cache = tmp_path / "cache"
 
     def ctrl_c_once_training_runs():
@@ -93,9 +96,12 @@ def test_ctrl_c_in_a_training_in_this_process_is_a_keyboard_interrupt(tiny_datas
     try:
         sender = threading.Thread(target=ctrl_c_once_training_runs, daemon=True)
         sender.start()
-        with pytest.raises(KeyboardInterrupt):  # not SystemExit, and not a finished training
-            _train_here(tiny_dataset, cache)
+        done = run_command_line(tmp_path, [*_overrides(tiny_dataset, cache), f"hydra.run.dir={tmp_path}/run"])
         sender.join(timeout=10)
+        assert not sender.is_alive(), "the training finished before Ctrl-C could be sent"
+        assert done.returncode == 130, done.stderr
+        assert [line for line in done.stderr.splitlines() if line.startswith("mts:")] == [
+            "mts: interrupted; finished work is kept, rerun the same command to resume"]
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
         assert not any(p.name[0] != "." for p in (cache / "models").iterdir())  # nothing published
     finally:

@@ -9,6 +9,7 @@ its `result.json` and returns NaN, so the other jobs carry on.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import math
@@ -18,7 +19,7 @@ import signal
 import sys
 import time
 from pathlib import Path
-from typing import Callable, NoReturn
+from typing import Callable, Iterator, NoReturn
 
 from omegaconf import DictConfig
 
@@ -33,15 +34,48 @@ SWEEP_JOBS = "MTS_SWEEP_JOBS"  # jobs in this sweep, for the jobs' share of the 
 Run = Callable[[DictConfig, Path, list[str]], float]
 
 
-class Terminated(BaseException):
-    """SIGTERM, raised where the main thread is so that it unwinds as Ctrl-C does: every pool and
-    child process is stopped on the way out. Not a KeyboardInterrupt, which Lightning's fit turns
-    into exit status 1."""
+class Stopped(BaseException):
+    """Ctrl-C or SIGTERM, raised by the command line's own handler where the main thread is, so
+    that the run unwinds: every pool and child process is stopped on the way out. Not a
+    KeyboardInterrupt: Lightning's fit, for one, catches that and ends the process with a silent
+    exit(1), so no library between here and the signal gets to turn a stop into a failure."""
+
+    exit_code: int
+    said: str
 
 
-def _on_sigterm(signum: int, frame: object) -> NoReturn:
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM must not cut the clean-up short
-    raise Terminated()
+class Interrupted(Stopped):
+    exit_code, said = 130, "interrupted"
+
+
+class Terminated(Stopped):
+    exit_code, said = 143, "terminated (SIGTERM)"
+
+
+_STOPS = {signal.SIGINT: Interrupted, signal.SIGTERM: Terminated}
+
+
+def _on_stop(signum: int, frame: object) -> NoReturn:
+    # A second SIGTERM (a scheduler repeating itself) must not cut the clean-up short; a second
+    # Ctrl-C is a person who will not wait, and gets Python's KeyboardInterrupt.
+    signal.signal(signum, signal.SIG_IGN if signum == signal.SIGTERM else signal.default_int_handler)
+    raise _STOPS[signum]()
+
+
+@contextlib.contextmanager
+def stops_as_exceptions() -> Iterator[None]:
+    """Ctrl-C and SIGTERM raise `Interrupted` and `Terminated` in the block; the handlers before
+    it are put back after it. Ctrl-C is left alone where it is ignored (a background job of a
+    shell, a worker), as it would be without the block."""
+    before = {signum: signal.getsignal(signum) for signum in _STOPS}
+    if before[signal.SIGINT] is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _on_stop)
+    signal.signal(signal.SIGTERM, _on_stop)
+    try:
+        yield
+    finally:
+        for signum, handler in before.items():
+            signal.signal(signum, handler)
 
 
 def exit_with(err: UserError) -> NoReturn:
@@ -220,15 +254,17 @@ def command_line(run: Run) -> Callable[[], None]:
     def main() -> None:
         check_experiment_names(sys.argv[1:])
         check_composition(sys.argv[1:])
-        signal.signal(signal.SIGTERM, _on_sigterm)
         try:
-            hydra_entry()
-        except KeyboardInterrupt:
-            print("\nmts: interrupted; finished work is kept, rerun the same command to resume", file=sys.stderr)
-            sys.exit(130)
-        except Terminated:
-            print("\nmts: terminated (SIGTERM); finished work is kept, rerun the same command to resume",
-                  file=sys.stderr)
-            sys.exit(143)
+            with stops_as_exceptions():
+                hydra_entry()
+        except Stopped as stop:
+            _say_stopped(stop.said, stop.exit_code)
+        except KeyboardInterrupt:  # Ctrl-C before the handler was in place, or a second one
+            _say_stopped(Interrupted.said, Interrupted.exit_code)
 
     return main
+
+
+def _say_stopped(said: str, exit_code: int) -> NoReturn:
+    print(f"\nmts: {said}; finished work is kept, rerun the same command to resume", file=sys.stderr)
+    sys.exit(exit_code)

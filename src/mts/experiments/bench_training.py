@@ -53,7 +53,7 @@ def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results) 
     from mts.models.data import GradientDataModule
     from mts.models.module import GradientRegressionModule
     from mts.models.network import GradientRegressor
-    from mts.pipeline.training_run import ctrl_c_through_fit, skip_nan_fill_of_new_tensors
+    from mts.pipeline.training_run import skip_nan_fill_of_new_tensors
 
     data = GradientDataModule(dataset_dir, cfg.train.batch_size, cfg.model.input_size)
     data.setup()
@@ -71,8 +71,7 @@ def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results) 
     trainer = L.Trainer(max_epochs=1, precision=precision, limit_train_batches=warmup + n_batches,
                         limit_val_batches=0, logger=False, enable_checkpointing=False, enable_progress_bar=False,
                         enable_model_summary=False, deterministic=True, callbacks=[timer])
-    with ctrl_c_through_fit():
-        trainer.fit(module, datamodule=data)
+    trainer.fit(module, datamodule=data)
     ours = timer.images / timer.seconds
     results.add("train", "bare PyTorch loop", bare, "images/s")
     results.add("train", "Lightning loop", ours, "images/s")

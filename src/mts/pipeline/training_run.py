@@ -8,11 +8,9 @@ import contextlib
 import json
 import logging
 import os
-import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 import warnings
 from dataclasses import asdict
@@ -120,34 +118,6 @@ def quiet_lightning():
             notices.setLevel(level)
 
 
-class _CtrlC(BaseException):
-    """Ctrl-C while Lightning's fit runs (see `ctrl_c_through_fit`)."""
-
-
-@contextlib.contextmanager
-def ctrl_c_through_fit():
-    """Ctrl-C inside the block reaches the caller as a KeyboardInterrupt. Lightning's fit catches a
-    KeyboardInterrupt and ends the process with a silent exit(1), so inside the block Ctrl-C
-    raises an exception of its own, which fit unwinds like any other (its on_exception hooks and
-    teardown run), and which becomes a KeyboardInterrupt again here. Where Ctrl-C is ignored (a
-    training child, a background job) or this is not the main thread, nothing changes."""
-    if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
-        yield
-        return
-
-    def on_ctrl_c(signum: int, frame: object) -> None:
-        raise _CtrlC()
-
-    signal.signal(signal.SIGINT, on_ctrl_c)
-    try:
-        yield
-    except _CtrlC:
-        raise KeyboardInterrupt from None
-    finally:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-
-
 def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: Path | None,
                 precision: str, work: Path) -> dict:
     """Train in `work` (resuming from work/checkpoints/last.ckpt); write metrics.json and Fig. 3."""
@@ -182,7 +152,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     if last.exists():
         log.info("resuming training from %s", last)
     t0 = time.perf_counter()
-    with quiet_lightning(), ctrl_c_through_fit():
+    with quiet_lightning():
         trainer = build_trainer(cfg, work, precision, [timer, *([TrainingProgress()] if cfg.progress else [])])
         trainer.fit(module, datamodule=data, ckpt_path=str(last) if last.exists() else None)
     wall = time.perf_counter() - t0
