@@ -77,6 +77,7 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["evaluation.workers=-1"], "evaluation.workers"),
     (["evaluation.series=series3"], "evaluation.series"),
     (["bench.trials=0"], "bench.trials"),
+    (["bench.datagen_trajectories=0"], "bench.datagen_trajectories"),
     (["bench.recipes=[paper,quick]"], "bench.recipes"),
     (["executor=ray", "executor.cpus_per_task=0"], "executor.cpus_per_task"),
     (["soak.episodes=20"], "soak.episodes"),  # fewer than its warm-up and window

@@ -164,7 +164,7 @@ class EvaluationConfig:
 class BenchConfig:
     trials: int  # eligible scenes whose steps are timed for each method
     render_repeats: int  # bare renders timed for the render limit
-    datagen_trajectories: int  # trajectories of the timed data generation runs (serial, 2 workers)
+    datagen_trajectories: int | None  # trajectories of each timed data generation; None = the run's dataset's
     train_batches: int  # training batches timed in the Lightning and bare loops
     recipes: list[str]  # fine-tuning recipes (conf/recipe/) whose pipelines and servo rates are compared
     methods: list[str]  # method files whose servo steps are timed side by side (the reference must be one)
@@ -172,8 +172,10 @@ class BenchConfig:
     executors: list[str]  # executor files (conf/executor/) whose data generation is timed between two local-pool runs
 
     def check(self, key: str) -> None:
-        for name in ("trials", "render_repeats", "datagen_trajectories", "train_batches"):
+        for name in ("trials", "render_repeats", "train_batches"):
             require(getattr(self, name) >= 1, f"{key}.{name}", getattr(self, name), "must be >= 1")
+        require(self.datagen_trajectories is None or self.datagen_trajectories >= 1, f"{key}.datagen_trajectories",
+                self.datagen_trajectories, "must be >= 1, or null for the run's dataset.n_trajectories")
         known = available_options("recipe")
         require(len(self.recipes) >= 1, f"{key}.recipes", self.recipes, f"must name at least one of {', '.join(known)}")
         for name in self.recipes:

@@ -36,15 +36,20 @@ def datagen_throughput(cfg: RootConfig, overrides: list[str], limit: float, resu
     local pool at 2 workers."""
     from mts.pipeline.dataset import ensure_dataset
 
+    # The run's own dataset by default: a cluster's start and stop (about 11-14 s on 2 cores) is
+    # paid once per build, so a build smaller than the one the run makes understates Ray's rate.
+    trajectories = cfg.bench.datagen_trajectories or cfg.dataset.n_trajectories
+
     def rate_of(workers: int, executor: str | None = None) -> tuple[float, dict]:
         with tempfile.TemporaryDirectory(prefix="mts-bench-") as cache:
-            dcfg = datagen_run(overrides, cfg.bench.datagen_trajectories, workers, cache, executor)
+            dcfg = datagen_run(overrides, trajectories, workers, cache, executor)
             t0 = time.perf_counter()
             path, _ = ensure_dataset(dcfg)
             wall = time.perf_counter() - t0
             meta = json.loads((path / "dataset.json").read_text())
         return meta["rendered_views"] / wall, {"samples_per_s": meta["n_samples"] / wall}
 
+    results.add("datagen", "trajectories per timed run", trajectories, "trajectories")
     local = {}
     for workers in (1, 2):
         rate, extra = rate_of(workers)
