@@ -5,7 +5,8 @@ For rows whose subject is a message and a status (a bad file, a bad value), not 
 imports, several seconds a command, are paid once per test process instead of once per row. What
 the run sets up for itself is put back afterwards (Hydra's global state and log handlers, the
 Ctrl-C and SIGTERM handlers, torch's thread count, the working folder), so the next test starts as before.
-Rows about processes (signals, resource limits, sweeps' workers) run the real command line."""
+Rows about processes (resource limits, sweeps' workers, signals from outside the test process) run
+the real command line."""
 
 from __future__ import annotations
 

@@ -78,6 +78,7 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["evaluation.series=series3"], "evaluation.series"),
     (["bench.trials=0"], "bench.trials"),
     (["bench.datagen_trajectories=0"], "bench.datagen_trajectories"),
+    (["task=bench", "trials.max_candidates=5", "bench.datagen_trajectories=6"], "bench.datagen_trajectories"),
     (["bench.recipes=[paper,quick]"], "bench.recipes"),
     (["executor=ray", "executor.cpus_per_task=0"], "executor.cpus_per_task"),
     (["soak.episodes=20"], "soak.episodes"),  # fewer than its warm-up and window

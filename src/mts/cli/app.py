@@ -55,27 +55,35 @@ class Terminated(Stopped):
 _STOPS = {signal.SIGINT: Interrupted, signal.SIGTERM: Terminated}
 
 
-def _on_stop(signum: int, frame: object) -> NoReturn:
-    # A second SIGTERM (a scheduler repeating itself) must not cut the clean-up short; a second
-    # Ctrl-C is a person who will not wait, and gets Python's KeyboardInterrupt.
-    signal.signal(signum, signal.SIG_IGN if signum == signal.SIGTERM else signal.default_int_handler)
-    raise _STOPS[signum]()
-
-
 @contextlib.contextmanager
 def stops_as_exceptions() -> Iterator[None]:
-    """Ctrl-C and SIGTERM raise `Interrupted` and `Terminated` in the block; the handlers before
-    it are put back after it. Ctrl-C is left alone where it is ignored (a background job of a
-    shell, a worker), as it would be without the block."""
+    """In the block, the first Ctrl-C raises `Interrupted` and the first SIGTERM `Terminated`.
+    After a first stop, a SIGTERM (a scheduler repeating itself) is ignored, so that it does not
+    cut the clean-up short, and a Ctrl-C (a person who will not wait) is a KeyboardInterrupt;
+    this holds even where a library puts this handler back while it unwinds (Lightning's fit
+    restores every handler it found). Ctrl-C is left alone where it is ignored (a background job
+    of a shell), as it would be without the block. The handlers before it are back after it."""
+    stopped = False
+
+    def on_stop(signum: int, frame: object) -> None:
+        nonlocal stopped
+        if stopped:
+            if signum == signal.SIGINT:
+                raise KeyboardInterrupt
+            return
+        stopped = True
+        raise _STOPS[signum]()
+
     before = {signum: signal.getsignal(signum) for signum in _STOPS}
     if before[signal.SIGINT] is signal.default_int_handler:
-        signal.signal(signal.SIGINT, _on_stop)
-    signal.signal(signal.SIGTERM, _on_stop)
+        signal.signal(signal.SIGINT, on_stop)
+    signal.signal(signal.SIGTERM, on_stop)
     try:
         yield
     finally:
         for signum, handler in before.items():
-            signal.signal(signum, handler)
+            if handler is not None:  # None: a handler set outside Python, which cannot be put back
+                signal.signal(signum, handler)
 
 
 def exit_with(err: UserError) -> NoReturn:
@@ -252,14 +260,14 @@ def command_line(run: Run) -> Callable[[], None]:
         return run_job(run, cfg, Path(hydra_cfg.runtime.output_dir), list(hydra_cfg.overrides.task), multirun)
 
     def main() -> None:
-        check_experiment_names(sys.argv[1:])
-        check_composition(sys.argv[1:])
         try:
+            check_experiment_names(sys.argv[1:])
+            check_composition(sys.argv[1:])
             with stops_as_exceptions():
                 hydra_entry()
         except Stopped as stop:
             _say_stopped(stop.said, stop.exit_code)
-        except KeyboardInterrupt:  # Ctrl-C before the handler was in place, or a second one
+        except KeyboardInterrupt:  # Ctrl-C before the handler is in place, or a second one
             _say_stopped(Interrupted.said, Interrupted.exit_code)
 
     return main

@@ -105,6 +105,10 @@ class RootConfig:
                         f"must name trials of this run: indices below trials.n_trials={n_trials}")
         require(self.trials.max_candidates >= n_trials, "trials.max_candidates", self.trials.max_candidates,
                 f"must be >= trials.n_trials={n_trials} (each trial is a candidate scene)")
+        timed = self.bench.datagen_trajectories
+        if self.task == "bench" and timed is not None:
+            require(timed <= self.trials.max_candidates, "bench.datagen_trajectories", timed,
+                    f"must be <= trials.max_candidates={self.trials.max_candidates} (each is a candidate seed)")
         if self.task not in TASKS_WITH_DATA or self.train.dataset_dir or self.evaluation.checkpoint:
             return  # no training data is made (a given dataset or checkpoint stands in for it)
         need = self.dataset.shortest_trajectory()

@@ -218,7 +218,7 @@ class RayPool:
                 ready, _ = self._ray.wait(list(refs), num_returns=1, timeout=1.0)
             done = {refs[r] for r in ready} | {f for f in futures if f.done()}
         for future in done:
-            with contextlib.suppress(BaseException):
+            with contextlib.suppress(Exception):  # not a stop (Ctrl-C, SIGTERM) that comes meanwhile
                 future.exception()  # the callback settles it a moment after Ray does
         return done, set(futures) - done
 
