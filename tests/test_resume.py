@@ -79,7 +79,8 @@ def test_ctrl_c_during_a_training_in_the_command_lines_process_is_one_line_and_1
     """Lightning's fit turns a KeyboardInterrupt into a silent exit(1): the command line's own
     Ctrl-C handler raises an exception that no library takes for a KeyboardInterrupt, so the
     training stage ends in the one line and status 130, wherever the training runs (here in fp32,
-    in a child under bf16), and the handler before the run is back afterwards."""
+    in a child under bf16). (That the handler puts back the one before it is checked in
+    tests/test_stops.py: the in-process harness puts it back as well.)"""
     from command_line import run_command_line
 
     cache = tmp_path / "cache"
