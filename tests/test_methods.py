@@ -67,9 +67,9 @@ def test_a_prepare_hook_needs_its_reader_for_the_trial_workers(tmp_path):
     (tmp_path / "method").mkdir()
     node = yaml.safe_load((CONF_DIR / "method" / "hybrid.yaml").read_text())
     del node["read_prepared"]
-    (tmp_path / "method" / "hybrid.yaml").write_text(yaml.safe_dump({**node}))
-    with pytest.raises(ConfigError, match="method.hybrid.read_prepared=None is invalid: must name the callable"):
-        load_methods(compose_config(["evaluation.methods=[3dmts,hybrid]"]), [tmp_path, CONF_DIR])
+    (tmp_path / "method" / "my_hybrid.yaml").write_text(yaml.safe_dump({**node, "name": "my_hybrid"}))
+    with pytest.raises(ConfigError, match="method.my_hybrid.read_prepared=None is invalid: must name the callable"):
+        load_methods(compose_config(["evaluation.methods=[3dmts,my_hybrid]"]), [tmp_path, CONF_DIR])
 
 
 def test_a_method_file_may_not_use_the_key_its_record_keeps_the_path_under(tmp_path):
@@ -77,9 +77,9 @@ def test_a_method_file_may_not_use_the_key_its_record_keeps_the_path_under(tmp_p
     the trial workers, which build from that record."""
     (tmp_path / "method").mkdir()
     node = yaml.safe_load((CONF_DIR / "method" / "3dmts.yaml").read_text())
-    (tmp_path / "method" / "3dmts.yaml").write_text(yaml.safe_dump({**node, "file": "weights.bin"}))
-    with pytest.raises(ConfigError, match="method.3dmts.file='weights.bin' is invalid: is reserved"):
-        load_methods(compose_config(["evaluation.methods=[3dmts,deep_3dmts]"]), [tmp_path, CONF_DIR])
+    (tmp_path / "method" / "my_3dmts.yaml").write_text(yaml.safe_dump({**node, "name": "my_3dmts", "file": "weights.bin"}))
+    with pytest.raises(ConfigError, match="method.my_3dmts.file='weights.bin' is invalid: is reserved"):
+        load_methods(compose_config(["evaluation.methods=[3dmts,my_3dmts]"]), [tmp_path, CONF_DIR])
 
 
 def test_the_order_of_the_methods_changes_none_of_their_episodes():

@@ -9,8 +9,9 @@ and `recipe` (`run`: trained by this run's dataset, model and train settings, ca
 Interpolations such as `${controller.grad_window}` resolve against the run's config.
 
 The files are looked up on Hydra's config search path, so a user's `--config-dir` can add
-methods (and shadow shipped ones) without any edit inside `mts`. The nodes are resolved here,
-read-only: the run records them as they ran in `methods.yaml`.
+methods without any edit inside `mts`; a name found twice is refused (Hydra would take the
+shipped file). The nodes are resolved here, read-only: the run records them as they ran in
+`methods.yaml`.
 """
 
 from __future__ import annotations
@@ -72,8 +73,8 @@ class MethodSpec:
 
 
 def search_path(config_sources: Iterable[Any] | None = None) -> list[Path]:
-    """Folders that may hold `method/`, first match wins: Hydra's config sources of this run
-    (its `--config-dir` and `hydra.searchpath` included), else the shipped configs."""
+    """Folders that may hold `method/`, in Hydra's order: the config sources of this run (the
+    shipped configs, then its `--config-dir` and `hydra.searchpath`), else the shipped configs."""
     folders = []
     for source in config_sources or ():
         scheme, path = source["schema"], source["path"]
@@ -101,10 +102,18 @@ def available_methods(folders: list[Path]) -> list[str]:
 
 
 def _find(name: str, folders: list[Path]) -> Path:
-    for folder in folders:
-        candidate = folder / GROUP / f"{name}.yaml"
+    """The one file method/<name>.yaml on the search path. Hydra puts the shipped configs before a
+    `--config-dir`, so a user's file of a shipped method's name would silently lose: refused."""
+    found: dict[Path, Path] = {}  # real path -> the path as the search path names it (one entry per file)
+    for candidate in (folder / GROUP / f"{name}.yaml" for folder in folders):
         if candidate.is_file():
-            return candidate
+            found.setdefault(candidate.resolve(), candidate)
+    if len(found) > 1:
+        raise ConfigError(f"evaluation.methods={name!r} is ambiguous: method/{name}.yaml is in "
+                          f"{' and '.join(str(c.parent.parent) for c in found.values())}; give your copy a name "
+                          "of its own (its `name` key too)")
+    if found:
+        return next(iter(found.values()))
     raise ConfigError(f"evaluation.methods={name!r} is invalid: no such method file method/{name}.yaml; "
                       f"available: {', '.join(available_methods(folders))}")
 
