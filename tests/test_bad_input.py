@@ -88,6 +88,8 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["evaluation.methods=[3dmts,deep_3dmts,3dmts]"], "evaluation.methods"),
     (["evaluation.reference=deep"], "evaluation.reference"),
     ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,untrained]"], "method.untrained"),
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,overjittered]"],
+     "method.overjittered.train.jitter_px"),  # a recipe's train key out of its range
     ([f"hydra.searchpath=[file://{USER_METHODS.parent / 'shadow'}]"], "evaluation.methods='deep_3dmts' is ambiguous"),
 ]
 

@@ -45,7 +45,8 @@ def test_the_default_methods_are_the_papers_pair_from_their_files():
 
 @pytest.mark.parametrize("overrides, fragment", [
     (["evaluation.methods=[3dmts,nope]"], "no such method file method/nope.yaml; available: 3dmts, 3dmts_noise_floor, "
-                                          "centroid_approach, deep_3dmts, deep_3dmts_full, hybrid, hybrid_laplace, misspelt, untrained"),
+                                          "centroid_approach, deep_3dmts, deep_3dmts_full, hybrid, hybrid_laplace, misspelt, overjittered, "
+                                          "untrained"),
     (["evaluation.methods=[deep_3dmts,deep_3dmts]"], "deep_3dmts twice"),
     (["evaluation.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid"),
     (["evaluation.methods=[3dmts,untrained]"], "needs a checkpoint or a recipe"),

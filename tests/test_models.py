@@ -119,6 +119,37 @@ def test_metrics_and_jitter():
     assert torch.equal(shifted[1, :, :-2], image[1, :, 2:])  # two pixels up
 
 
+def test_a_jittered_image_moves_its_orientation_targets_as_the_centring_rule_would():
+    """deep_3dmts_full's drot targets follow a training image moved by whole pixels: each is the
+    centring rule's rotation for the moved image (the real segmenter finds the moved fruit); the
+    gradient and size targets stay, and a gradient-only network's targets have nothing to move."""
+    import cv2
+    import numpy as np
+
+    from mts.control.orientation import centring_rotation
+    from mts.models.targets import TARGET_SCALES, shift_response
+    from mts.vision.segmentation import FruitSegmenter
+
+    size, fov, gain = 128, np.deg2rad(60.0), 0.5
+    segmenter = FruitSegmenter(compose_config([]).segmentation)
+    image = np.full((size, size, 3), (60, 140, 50), np.uint8)  # leaf green
+    cv2.circle(image, (70, 52), 12, (200, 20, 20), -1)  # a red fruit above right of centre
+
+    def rotation(rgb):
+        return centring_rotation(segmenter(rgb, None).centroid, size, fov, gain, 0.0)[:2]
+
+    scales = torch.tensor(TARGET_SCALES)
+    targets = torch.tensor([1.0, -2.0, 9.0, *rotation(image), 0.05]) * scales
+    response = shift_response(6, size, fov, gain)
+    for dx, dy in ((5, 0), (0, -7), (-9, 4)):
+        shifted, moved = collate_shifted([(torch.from_numpy(image).permute(2, 0, 1), targets, dx, dy)], response)
+        moved_image = np.ascontiguousarray(shifted[0].permute(1, 2, 0).numpy())
+        assert np.abs(moved[0, 3:5].numpy() / 100 - rotation(moved_image)).max() < 1e-6, (dx, dy)
+        assert abs(moved[0, 3] - targets[3]) + abs(moved[0, 4] - targets[4]) > 1.0  # they did move
+        assert torch.equal(moved[0, [0, 1, 2, 5]], targets[[0, 1, 2, 5]])
+    assert shift_response(3, size, fov, gain) is None
+
+
 @pytest.mark.parametrize("jitter_px", [0, 3])
 def test_batches_equal_the_uint8_images_shifted_then_normalised(tiny_dataset, jitter_px):
     """Normalising the dataset once gives the values of shifting and normalising each batch."""

@@ -32,6 +32,8 @@ from mts.config.files import CONF_DIR
 GROUP = "method"
 RECIPES = ("run",)  # what trains a learned method without a checkpoint of its own
 COMMON_KEYS = ("_target_", "name", "label", "grad_window")
+# The groups whose keys a learned method's file may change for its recipe alone (its own model key).
+RECIPE_GROUPS = ("model", "train")
 
 
 @dataclass(frozen=True)
@@ -162,19 +164,21 @@ def read_method(name: str, folders: list[Path], run_config: Any) -> MethodSpec:
         if spec.checkpoint is not None:
             require(Path(spec.checkpoint).is_file(), f"{key}.checkpoint", spec.checkpoint,
                     "must be an existing checkpoint file")
-        _check_model_keys(spec_node.get("model"), run_config, f"{key}.model")
+        for group in RECIPE_GROUPS:
+            _check_recipe_keys(spec_node.get(group), run_config, group, f"{key}.{group}")
     return spec
 
 
-def _check_model_keys(changes: Any, run_config: Any, key: str) -> None:
-    """A learned method's `model` keys: model-group keys its recipe trains with, in their ranges."""
+def _check_recipe_keys(changes: Any, run_config: Any, group: str, key: str) -> None:
+    """A learned method's `model` or `train` keys: keys of that group its recipe trains with, in
+    their ranges."""
     if changes is None:
         return
-    require(isinstance(changes, dict), key, changes, "must be a mapping of model keys")
-    known = [f.name for f in fields(run_config.model)]
+    require(isinstance(changes, dict), key, changes, f"must be a mapping of {group} keys")
+    known = [f.name for f in fields(getattr(run_config, group))]
     unknown = sorted(set(changes) - set(known))
-    require(not unknown, key, sorted(changes), f"unknown model key(s) {', '.join(unknown)}; known: {', '.join(known)}")
-    replace(run_config.model, **changes).check(key)
+    require(not unknown, key, sorted(changes), f"unknown {group} key(s) {', '.join(unknown)}; known: {', '.join(known)}")
+    replace(getattr(run_config, group), **changes).check(key)
 
 
 def load_methods(run_config: Any, folders: list[Path], key: str = "evaluation.methods") -> list[MethodSpec]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import cv2
@@ -112,24 +113,29 @@ class EpochShuffle(Sampler):
         return iter([(index, dx, dy) for index, (dx, dy) in zip(order, shifts)])
 
 
-def collate_shifted(batch):
+def collate_shifted(batch, response: tuple | None = None):
     """A channels-last batch (stacking the images' channels-last views is one copy), each image
-    shifted by its own whole-pixel jitter."""
+    shifted by its own whole-pixel jitter; with `response` (targets.shift_response), the targets
+    that follow the fruit's place in the image move with it."""
     images = torch.stack([b[0].permute(1, 2, 0) for b in batch]).permute(0, 3, 1, 2)
     targets = torch.stack([b[1] for b in batch])
     dx = torch.tensor([b[2] for b in batch])
     dy = torch.tensor([b[3] for b in batch])
     if dx.any() or dy.any():
         images = shift_images(images, dx, dy)
+        if response is not None:
+            per_dx, per_dy = (torch.tensor(r, dtype=targets.dtype) for r in response)
+            targets = targets + dx[:, None].to(targets.dtype) * per_dx + dy[:, None].to(targets.dtype) * per_dy
     return images.contiguous(memory_format=torch.channels_last), targets
 
 
 class GradientDataModule(L.LightningDataModule):
     def __init__(self, dataset_dir: Path, batch_size: int, image_size: int = 224, jitter_px: int = 0,
-                 seed: int = 0, n_outputs: int = 3) -> None:
+                 seed: int = 0, n_outputs: int = 3, shift_response: tuple | None = None) -> None:
         super().__init__()
         self.dataset_dir = Path(dataset_dir)
         self.batch_size, self.image_size, self.jitter_px, self.seed = batch_size, image_size, jitter_px, seed
+        self.shift_response = shift_response  # how the targets move with a jittered image (targets.py)
         self.targets = TARGETS[:n_outputs]
         self.train_set: GradientImages | None = None
         self.val_set: GradientImages | None = None
@@ -147,7 +153,8 @@ class GradientDataModule(L.LightningDataModule):
             setattr(self, f"{split}_set", GradientImages(images, targets))
 
     def train_dataloader(self) -> DataLoader:
-        return DataLoader(self.train_set, batch_size=self.batch_size, collate_fn=collate_shifted,
+        return DataLoader(self.train_set, batch_size=self.batch_size,
+                          collate_fn=functools.partial(collate_shifted, response=self.shift_response),
                           sampler=EpochShuffle(len(self.train_set), self.seed, self.jitter_px))
 
     def val_dataloader(self) -> DataLoader:

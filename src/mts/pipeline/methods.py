@@ -11,7 +11,7 @@ from typing import Any
 
 
 from mts.config.checks import ConfigError, importable, locate
-from mts.config.methods import MethodSpec, load_methods, methods_record, read_methods_record, running_search_path
+from mts.config.methods import RECIPE_GROUPS, MethodSpec, load_methods, methods_record, read_methods_record, running_search_path
 from mts.config.record import METHODS_FILE, PREPARED
 from mts.config.schema import RootConfig
 from mts.config.setting import Setting
@@ -28,7 +28,7 @@ log = logging.getLogger(__name__)
 
 
 def cnn_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
-               recipe: str | None, model: dict | None = None) -> Method:
+               recipe: str | None, model: dict | None = None, train: dict | None = None) -> Method:
     """Deep-3DMTS: the network's gradient from the reference image (checkpoint and recipe were
     resolved into `context.checkpoint` before any trial)."""
     from mts.models.predictor import CnnPredictor
@@ -38,7 +38,7 @@ def cnn_method(context: MethodContext, name: str, label: str, grad_window: int, 
 
 
 def full_cnn_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
-                    recipe: str | None, model: dict | None = None) -> Method:
+                    recipe: str | None, model: dict | None = None, train: dict | None = None) -> Method:
     """deep_3dmts_full: gradient, orientation correction and fruit size from a 6-output network,
     no segmentation in the loop (the metrics segment the recorded views after the episode)."""
     from mts.models.predictor import CnnPredictor
@@ -90,15 +90,17 @@ class RunMethods:
 
 
 def recipe_config(cfg: RootConfig, spec: MethodSpec) -> RootConfig:
-    """The config a learned method's recipe trains with: the run's, with the model keys its file
-    sets (deep_3dmts_full: n_outputs 6), which give the model its own cache key."""
-    changes = spec.node.get("model") or {}
-    return replace(cfg, model=replace(cfg.model, **changes)) if changes else cfg
+    """The config a learned method's recipe trains with: the run's, with the model and train keys
+    its file sets (deep_3dmts_full: n_outputs 6, jitter_px 16), which give the model its own cache key."""
+    changes = {group: spec.node[group] for group in RECIPE_GROUPS if spec.node.get(group)}
+    if not changes:
+        return cfg
+    return replace(cfg, **{group: replace(getattr(cfg, group), **keys) for group, keys in changes.items()})
 
 
 def resolve_checkpoint(cfg: RootConfig, spec: MethodSpec, stages: dict) -> Path:
     """A learned method's checkpoint: its own, else evaluation.checkpoint, else trained by the run's
-    recipe with its file's model keys (the dataset and training stages, both cached)."""
+    recipe with its file's model and train keys (the dataset and training stages, both cached)."""
     if spec.checkpoint is not None:
         log.info("method %s: evaluating its checkpoint %s", spec.name, spec.checkpoint)
         return Path(spec.checkpoint)
@@ -143,7 +145,7 @@ def run_methods(cfg: RootConfig, stages: dict, folders: list[Path] | None = None
 
 
 def hybrid_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
-                  recipe: str | None, error_tolerance: float, model: dict | None = None,
+                  recipe: str | None, error_tolerance: float, model: dict | None = None, train: dict | None = None,
                   ensemble_seeds: list[int] | None = None) -> Method:
     """Deep-3DMTS that knows when it does not know: where the network's uncertainty (the estimator
     its `prepare` hook fitted, context.prepared) passes the threshold calibrated on validation

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import logging
 import os
 import subprocess
@@ -130,6 +131,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     from mts.models.data import GradientDataModule
     from mts.models.module import GradientRegressionModule
     from mts.models.network import GradientRegressor
+    from mts.models.targets import shift_response
 
     torch.set_num_threads(available_cpus())
     L.seed_everything(cfg.train.seed, workers=True, verbose=False)
@@ -137,14 +139,21 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     if weights is not None:
         net.load_imagenet(torch.load(weights, map_location="cpu", weights_only=True))
     net = net.to(memory_format=torch.channels_last)
-    scene_seeds = json.loads((dataset_dir / "dataset.json").read_text()).get("scene_seeds", [])
+    meta = json.loads((dataset_dir / "dataset.json").read_text())
+    scene_seeds = meta.get("scene_seeds", [])
     run_config = {"model": asdict(cfg.model), "train": asdict(cfg.train), "dataset_fingerprint": dataset_key,
                   "dataset_scene_seeds": scene_seeds, "precision": precision, "pretrained": weights is not None,
                   "weights_file": weights.name if weights else None}
     module = GradientRegressionModule(net, cfg.train.lr, cfg.train.momentum, cfg.train.lr_decay_epoch,
                                       cfg.train.lr_decay_factor, run_config=run_config)
+    # The orientation targets were made with the dataset's camera and centring gain (a dataset
+    # given by train.dataset_dir may have others than this run's; its key covers them).
+    made_with = meta.get("config", {})
+    fov_deg = made_with.get("camera", {}).get("fov_deg", cfg.camera.fov_deg)
+    gain = made_with.get("controller", {}).get("orientation_gain", cfg.controller.orientation_gain)
+    response = shift_response(cfg.model.n_outputs, cfg.model.input_size, math.radians(fov_deg), gain)
     data = GradientDataModule(dataset_dir, cfg.train.batch_size, cfg.model.input_size, cfg.train.jitter_px,
-                              cfg.train.seed, cfg.model.n_outputs)
+                              cfg.train.seed, cfg.model.n_outputs, response)
     last = work / "checkpoints" / "last.ckpt"
     earlier = _set_aside_metrics(work) if last.exists() else None
     timer = TrainTimer()

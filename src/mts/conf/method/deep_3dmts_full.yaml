@@ -10,3 +10,8 @@ checkpoint: null   # a trained 6-output .ckpt; null = the recipe
 recipe: run        # trained by this run's dataset and train settings, with the model keys below
 model:
   n_outputs: 6     # (grad_x, grad_y, grad_z, drot_x, drot_y, fruit_size): its own model key
+train:
+  # Training images moved by up to this many input pixels, the orientation targets moved with them
+  # (mts.models.targets.shift_response): the training data's 3DMTS keeps the fruit centred, so
+  # without it the network never sees the off-centre starts it must turn towards.
+  jitter_px: 16
