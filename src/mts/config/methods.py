@@ -70,8 +70,8 @@ class MethodSpec:
         return self.node.get("read_prepared")
 
     def own_keys(self) -> dict[str, Any]:
-        """The keys the factory receives besides the context."""
-        return {k: v for k, v in self.node.items() if k not in ("_target_", "prepare", "read_prepared")}
+        """The keys the factory receives besides the context (the recipe's groups are for its training)."""
+        return {k: v for k, v in self.node.items() if k not in ("_target_", "prepare", "read_prepared", *RECIPE_GROUPS)}
 
 
 def search_path(config_sources: Iterable[Any] | None = None) -> list[Path]:

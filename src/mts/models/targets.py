@@ -16,6 +16,11 @@ TARGET_SCALES = (1.0, 1.0, 1.0, 100.0, 100.0, 10.0)
 ROTATION_TARGETS = {"drot_x": "v", "drot_y": "u"}  # which pixel axis each one follows
 
 
+def moves_with_image(n_outputs: int) -> bool:
+    """Whether any of the first `n_outputs` targets follows the fruit's place in the image."""
+    return any(name in ROTATION_TARGETS for name in TARGETS[:n_outputs])
+
+
 def shift_response(n_outputs: int, input_size: int, fov_rad: float, orientation_gain: float) -> tuple | None:
     """(per_dx, per_dy): how the first `n_outputs` targets, as training sees them (scaled), change
     when the image moves one input pixel right (u) and down (v); None when none of them depends on
@@ -25,9 +30,9 @@ def shift_response(n_outputs: int, input_size: int, fov_rad: float, orientation_
     FOV * offset / size; an input pixel is size / input_size image pixels. A target inside the
     rule's dead zone (|theta| < min_rotation, 0.002 rad) is taken as from theta 0: off by at most
     gain * min_rotation (1 mrad)."""
-    names = TARGETS[:n_outputs]
-    if not any(name in ROTATION_TARGETS for name in names):
+    if not moves_with_image(n_outputs):
         return None
+    names = TARGETS[:n_outputs]
     per_px = orientation_gain * fov_rad / input_size
     per_dx = tuple(per_px * scale if ROTATION_TARGETS.get(name) == "u" else 0.0
                    for name, scale in zip(names, TARGET_SCALES))

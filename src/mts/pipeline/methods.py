@@ -28,7 +28,7 @@ log = logging.getLogger(__name__)
 
 
 def cnn_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
-               recipe: str | None, model: dict | None = None, train: dict | None = None) -> Method:
+               recipe: str | None) -> Method:
     """Deep-3DMTS: the network's gradient from the reference image (checkpoint and recipe were
     resolved into `context.checkpoint` before any trial)."""
     from mts.models.predictor import CnnPredictor
@@ -38,7 +38,7 @@ def cnn_method(context: MethodContext, name: str, label: str, grad_window: int, 
 
 
 def full_cnn_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
-                    recipe: str | None, model: dict | None = None, train: dict | None = None) -> Method:
+                    recipe: str | None) -> Method:
     """deep_3dmts_full: gradient, orientation correction and fruit size from a 6-output network,
     no segmentation in the loop (the metrics segment the recorded views after the episode)."""
     from mts.models.predictor import CnnPredictor
@@ -145,7 +145,7 @@ def run_methods(cfg: RootConfig, stages: dict, folders: list[Path] | None = None
 
 
 def hybrid_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
-                  recipe: str | None, error_tolerance: float, model: dict | None = None, train: dict | None = None,
+                  recipe: str | None, error_tolerance: float,
                   ensemble_seeds: list[int] | None = None) -> Method:
     """Deep-3DMTS that knows when it does not know: where the network's uncertainty (the estimator
     its `prepare` hook fitted, context.prepared) passes the threshold calibrated on validation

@@ -21,7 +21,7 @@ from mts.config.schema import RootConfig
 from mts.core.cache import MANIFEST, CacheEntry, fingerprint, folder_digest, verify_folder
 from mts.core.errors import UserError
 from mts.core.weights_files import find_weights
-from mts.models.targets import shift_response
+from mts.models.targets import moves_with_image
 from mts.pipeline.dataset import ensure_dataset, read_dataset_meta
 from mts.pipeline.training_run import fit_in_best_process, resolve_precision
 
@@ -40,7 +40,7 @@ def model_key(cfg: RootConfig, dataset_key: str, weights: Path | None, precision
     groups["model"]["weights_path"] = None  # as the key has held it since the path was a key: models keep their keys
     # Jittered images move the orientation targets with them since this entry was added; named only
     # where that happens, so that every other model keeps its key.
-    moved = cfg.train.jitter_px > 0 and shift_response(cfg.model.n_outputs, cfg.model.input_size, 1.0, 1.0) is not None
+    moved = cfg.train.jitter_px > 0 and moves_with_image(cfg.model.n_outputs)
     return fingerprint({"format": FORMAT_VERSION, "dataset": dataset_key, **groups,
                         "weights": weights.name if weights else None, "precision": precision,
                         **({"targets_follow_jitter": True} if moved else {})})
