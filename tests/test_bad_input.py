@@ -26,7 +26,7 @@ from command_line import run_command_line
 from conftest import TINY_DATA, TINY_TRAIN
 from mts.config.files import CONF_DIR
 
-USER_METHODS = Path(__file__).parent / "user_method" / "conf"  # a learned method with no model, a misspelt one
+USER_METHODS = Path(__file__).parent / "user_method" / "conf"  # a learned method with no model, a misspelt one, two overjittered
 
 CONFIG_ON_THE_COMMAND_LINE = [  # (overrides, key the message names); all exit with status 2
     (["camera.radius=wide"], "camera.radius"),  # a wrong type
@@ -90,6 +90,8 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,untrained]"], "method.untrained"),
     ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,overjittered]"],
      "method.overjittered.train.jitter_px"),  # a recipe's train key out of its range
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,overturned]"],
+     "method.overturned.train.jitter_deg"),  # a recipe's jitter angle past half the field of view
     ([f"hydra.searchpath=[file://{USER_METHODS.parent / 'shadow'}]"], "evaluation.methods='deep_3dmts' is ambiguous"),
 ]
 

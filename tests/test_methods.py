@@ -46,7 +46,7 @@ def test_the_default_methods_are_the_papers_pair_from_their_files():
 @pytest.mark.parametrize("overrides, fragment", [
     (["evaluation.methods=[3dmts,nope]"], "no such method file method/nope.yaml; available: 3dmts, 3dmts_noise_floor, "
                                           "centroid_approach, deep_3dmts, deep_3dmts_full, hybrid, hybrid_laplace, misspelt, overjittered, "
-                                          "untrained"),
+                                          "overturned, untrained"),
     (["evaluation.methods=[deep_3dmts,deep_3dmts]"], "deep_3dmts twice"),
     (["evaluation.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid"),
     (["evaluation.methods=[3dmts,untrained]"], "needs a checkpoint or a recipe"),
@@ -81,6 +81,37 @@ def test_a_method_file_may_not_use_the_key_its_record_keeps_the_path_under(tmp_p
     (tmp_path / "method" / "my_3dmts.yaml").write_text(yaml.safe_dump({**node, "name": "my_3dmts", "file": "weights.bin"}))
     with pytest.raises(ConfigError, match="method.my_3dmts.file='weights.bin' is invalid: is reserved"):
         load_methods(compose_config(["evaluation.methods=[3dmts,my_3dmts]"]), [tmp_path, CONF_DIR])
+
+
+def test_a_jitter_given_as_an_angle_moves_the_view_alike_at_every_input_size(tmp_path):
+    """deep_3dmts_full's 7.5 deg is 16 px at the fast recipe's 128 px input (the px its model was
+    keyed by before the key took an angle) and 28 px at the paper recipe's 224 px."""
+    from mts.pipeline.methods import recipe_config
+    from mts.pipeline.training import model_key
+
+    def trained_with(*overrides, folders=(CONF_DIR,), name="deep_3dmts_full"):
+        cfg = compose_config([f"evaluation.methods=[3dmts,{name}]", *overrides])
+        return recipe_config(cfg, load_methods(cfg, list(folders))[1])
+
+    assert trained_with("recipe=fast").train.jitter_px == 16
+    assert trained_with().train.jitter_px == 28
+    assert trained_with("camera.fov_deg=30").train.jitter_px == 56  # the same angle of a narrower view
+    (tmp_path / "method").mkdir()
+    node = yaml.safe_load((CONF_DIR / "method" / "deep_3dmts_full.yaml").read_text())
+    in_px = {**node, "name": "in_px", "train": {"jitter_px": 16}}
+    (tmp_path / "method" / "in_px.yaml").write_text(yaml.safe_dump(in_px))
+    keys = [model_key(trained_with("recipe=fast", **kw), "data", None, "32-true")
+            for kw in ({}, {"folders": (CONF_DIR, tmp_path), "name": "in_px"})]
+    assert keys[0] == keys[1]
+    own_size = {**node, "name": "own_size", "model": {"n_outputs": 6, "input_size": 160}}
+    (tmp_path / "method" / "own_size.yaml").write_text(yaml.safe_dump(own_size))
+    assert trained_with(folders=(CONF_DIR, tmp_path), name="own_size").train.jitter_px == 20  # its own input size
+    refused = {"both": ({"jitter_px": 16, "jitter_deg": 7.5}, "=7.5 is invalid: replaces train.jitter_px"),
+               "too_far": ({"jitter_deg": 20}, r"=20 is invalid: must be a number of degrees in \[0, 17.14\]")}
+    for name, (train, message) in refused.items():  # 20 deg is within half the view but 75 px at 224
+        (tmp_path / "method" / f"{name}.yaml").write_text(yaml.safe_dump({**in_px, "name": name, "train": train}))
+        with pytest.raises(ConfigError, match=f"method.{name}.train.jitter_deg{message}"):
+            trained_with(folders=(CONF_DIR, tmp_path), name=name)
 
 
 def test_the_order_of_the_methods_changes_none_of_their_episodes():

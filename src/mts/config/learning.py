@@ -9,6 +9,8 @@ from pathlib import Path
 from mts.config.checks import ConfigError, creatable_dir, interval, require, unit_interval, workers_in_range
 from mts.config.files import available_options
 
+MAX_JITTER_PX = 64  # train.jitter_px's range: [0, MAX_JITTER_PX] input pixels
+
 
 @dataclass
 class DatasetConfig:
@@ -98,7 +100,7 @@ class TrainConfig:
     momentum: float
     lr_decay_epoch: int  # the lr is multiplied by lr_decay_factor after this many epochs
     lr_decay_factor: float
-    jitter_px: int  # random translation of training images, px (0-10)
+    jitter_px: int  # random translation of training images, input px (0-64)
     precision: str  # auto: bf16-mixed where the hardware does it well, else 32-true
     seed: int
     dataset_dir: str | None  # train on this existing dataset folder instead of generating one
@@ -112,7 +114,7 @@ class TrainConfig:
         unit_interval(self.momentum, f"{key}.momentum", open_high=True)
         require(self.lr_decay_epoch >= 1, f"{key}.lr_decay_epoch", self.lr_decay_epoch, "must be >= 1")
         unit_interval(self.lr_decay_factor, f"{key}.lr_decay_factor", open_low=True)
-        require(0 <= self.jitter_px <= 64, f"{key}.jitter_px", self.jitter_px, "must lie in [0, 64]")
+        require(0 <= self.jitter_px <= MAX_JITTER_PX, f"{key}.jitter_px", self.jitter_px, f"must lie in [0, {MAX_JITTER_PX}]")
         require(self.precision in ("auto", "bf16-mixed", "32-true"), f"{key}.precision", self.precision,
                  "must be auto, bf16-mixed or 32-true")
         require(self.seed >= 0, f"{key}.seed", self.seed, "must be >= 0")

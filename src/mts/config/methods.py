@@ -28,12 +28,17 @@ from omegaconf.errors import OmegaConfBaseException
 
 from mts.config.checks import ConfigError, require
 from mts.config.files import CONF_DIR
+from mts.config.learning import MAX_JITTER_PX
 
 GROUP = "method"
 RECIPES = ("run",)  # what trains a learned method without a checkpoint of its own
 COMMON_KEYS = ("_target_", "name", "label", "grad_window")
 # The groups whose keys a learned method's file may change for its recipe alone (its own model key).
 RECIPE_GROUPS = ("model", "train")
+# Its train group may give the jitter as an angle of the camera's field of view instead of in input
+# pixels, so that the recipe moves the view by the same angle at every input size:
+# train.jitter_px = round(jitter_deg / camera.fov_deg * model.input_size).
+JITTER_ANGLE_KEY = "jitter_deg"
 
 
 @dataclass(frozen=True)
@@ -164,18 +169,44 @@ def read_method(name: str, folders: list[Path], run_config: Any) -> MethodSpec:
         if spec.checkpoint is not None:
             require(Path(spec.checkpoint).is_file(), f"{key}.checkpoint", spec.checkpoint,
                     "must be an existing checkpoint file")
-        for group in RECIPE_GROUPS:
-            _check_recipe_keys(spec_node.get(group), run_config, group, f"{key}.{group}")
+        recipe_changes(spec_node, run_config, key)  # checked before any work
     return spec
 
 
-def _check_recipe_keys(changes: Any, run_config: Any, group: str, key: str) -> None:
+def recipe_changes(spec_node: dict[str, Any], run_config: Any, key: str) -> dict[str, dict[str, Any]]:
+    """The run-config keys a learned method's file changes for its recipe, by group, each checked
+    against its group's range: its `model` and `train` mappings, with a `train.jitter_deg` turned
+    into the `train.jitter_px` it gives at the run's camera.fov_deg and the recipe's input size
+    (7.5 deg: 16 px at 128 px, 28 at 224)."""
+    changes = {}
+    for group in RECIPE_GROUPS:
+        value = spec_node.get(group)
+        require(value is None or isinstance(value, dict), f"{key}.{group}", value, f"must be a mapping of {group} keys")
+        changes[group] = dict(value or {})
+    _check_recipe_keys(changes["model"], run_config, "model", f"{key}.model")  # the input size is sound
+    train = changes["train"]
+    if JITTER_ANGLE_KEY in train:
+        train["jitter_px"] = _jitter_px(train, changes["model"], run_config, f"{key}.train.{JITTER_ANGLE_KEY}")
+    _check_recipe_keys(train, run_config, "train", f"{key}.train")
+    return {group: keys for group, keys in changes.items() if keys}
+
+
+def _jitter_px(train: dict[str, Any], model: dict[str, Any], run_config: Any, where: str) -> int:
+    """train.jitter_px for the angle the file's train group gives (and leaves out of it)."""
+    require("jitter_px" not in train, where, train[JITTER_ANGLE_KEY], "replaces train.jitter_px: set one of the two")
+    deg, fov = train.pop(JITTER_ANGLE_KEY), run_config.camera.fov_deg
+    input_size = model.get("input_size", run_config.model.input_size)
+    highest = min(fov / 2, MAX_JITTER_PX * fov / input_size)  # half the view, and train.jitter_px's range
+    require(isinstance(deg, (int, float)) and not isinstance(deg, bool) and 0 <= deg <= highest, where, deg,
+            f"must be a number of degrees in [0, {highest:.4g}] (half of camera.fov_deg, and at most "
+            f"{MAX_JITTER_PX} px at model.input_size {input_size})")
+    return round(deg / fov * input_size)
+
+
+def _check_recipe_keys(changes: dict[str, Any], run_config: Any, group: str, key: str) -> None:
     """A learned method's `model` or `train` keys: keys of that group its recipe trains with, in
     their ranges."""
-    if changes is None:
-        return
-    require(isinstance(changes, dict), key, changes, f"must be a mapping of {group} keys")
-    known = [f.name for f in fields(getattr(run_config, group))]
+    known = [f.name for f in fields(getattr(run_config, group))] + ([JITTER_ANGLE_KEY] if group == "train" else [])
     unknown = sorted(set(changes) - set(known))
     require(not unknown, key, sorted(changes), f"unknown {group} key(s) {', '.join(unknown)}; known: {', '.join(known)}")
     replace(getattr(run_config, group), **changes).check(key)

@@ -11,7 +11,7 @@ from typing import Any
 
 
 from mts.config.checks import ConfigError, importable, locate
-from mts.config.methods import RECIPE_GROUPS, MethodSpec, load_methods, methods_record, read_methods_record, running_search_path
+from mts.config.methods import MethodSpec, load_methods, methods_record, read_methods_record, recipe_changes, running_search_path
 from mts.config.record import METHODS_FILE, PREPARED
 from mts.config.schema import RootConfig
 from mts.config.setting import Setting
@@ -91,8 +91,9 @@ class RunMethods:
 
 def recipe_config(cfg: RootConfig, spec: MethodSpec) -> RootConfig:
     """The config a learned method's recipe trains with: the run's, with the model and train keys
-    its file sets (deep_3dmts_full: n_outputs 6, jitter_px 16), which give the model its own cache key."""
-    changes = {group: spec.node[group] for group in RECIPE_GROUPS if spec.node.get(group)}
+    its file sets (deep_3dmts_full: n_outputs 6, a jitter of 7.5 deg), which give the model its own
+    cache key."""
+    changes = recipe_changes(spec.node, cfg, f"method.{spec.name}")
     if not changes:
         return cfg
     return replace(cfg, **{group: replace(getattr(cfg, group), **keys) for group, keys in changes.items()})

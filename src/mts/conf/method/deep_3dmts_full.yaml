@@ -11,7 +11,8 @@ recipe: run        # trained by this run's dataset and train settings, with the 
 model:
   n_outputs: 6     # (grad_x, grad_y, grad_z, drot_x, drot_y, fruit_size): its own model key
 train:
-  # Training images moved by up to this many input pixels, the orientation targets moved with them
+  # Training images moved by up to this angle of the view (train.jitter_px = 16 px at the fast
+  # recipe's 128 px input, 28 px at the paper recipe's 224), the orientation targets moved with them
   # (mts.models.targets.shift_response): the training data's 3DMTS keeps the fruit centred, so
   # without it the network never sees the off-centre starts it must turn towards.
-  jitter_px: 16
+  jitter_deg: 7.5
