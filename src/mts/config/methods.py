@@ -186,15 +186,16 @@ def recipe_changes(spec_node: dict[str, Any], run_config: Any, key: str) -> dict
     _check_recipe_keys(changes["model"], run_config, "model", f"{key}.model")  # the input size is sound
     train = changes["train"]
     if JITTER_ANGLE_KEY in train:
-        train["jitter_px"] = _jitter_px(train, changes["model"], run_config, f"{key}.train.{JITTER_ANGLE_KEY}")
+        where = f"{key}.train.{JITTER_ANGLE_KEY}"
+        require("jitter_px" not in train, where, train[JITTER_ANGLE_KEY], "replaces train.jitter_px: set one of the two")
+        train["jitter_px"] = _jitter_px(train.pop(JITTER_ANGLE_KEY), changes["model"], run_config, where)
     _check_recipe_keys(train, run_config, "train", f"{key}.train")
     return {group: keys for group, keys in changes.items() if keys}
 
 
-def _jitter_px(train: dict[str, Any], model: dict[str, Any], run_config: Any, where: str) -> int:
-    """train.jitter_px for the angle the file's train group gives (and leaves out of it)."""
-    require("jitter_px" not in train, where, train[JITTER_ANGLE_KEY], "replaces train.jitter_px: set one of the two")
-    deg, fov = train.pop(JITTER_ANGLE_KEY), run_config.camera.fov_deg
+def _jitter_px(deg: Any, model: dict[str, Any], run_config: Any, where: str) -> int:
+    """train.jitter_px for a jitter of `deg` degrees at the recipe's input size (the file's `model`)."""
+    fov = run_config.camera.fov_deg
     input_size = model.get("input_size", run_config.model.input_size)
     highest = min(fov / 2, MAX_JITTER_PX * fov / input_size)  # half the view, and train.jitter_px's range
     require(isinstance(deg, (int, float)) and not isinstance(deg, bool) and 0 <= deg <= highest, where, deg,
