@@ -12,6 +12,7 @@ of its own) run as new processes, as a user types them."""
 import contextlib
 import hashlib
 import os
+import re
 import resource
 import shutil
 import subprocess
@@ -25,6 +26,8 @@ from hydra import compose, initialize_config_dir
 from command_line import run_command_line
 from conftest import TINY_DATA, TINY_TRAIN
 from mts.config.files import CONF_DIR
+from mts.core.errors import UserError
+from mts.pipeline.dataset import read_dataset_meta
 
 USER_METHODS = Path(__file__).parent / "user_method" / "conf"  # a learned method with no model, a misspelt one, two overjittered
 
@@ -141,7 +144,7 @@ def files(cache, tmp_path_factory):
     (model,) = (p for p in (cache / "models").iterdir() if not p.name.startswith("."))
     made = {"best": model / "checkpoints" / "best.ckpt", "empty_folder": folder / "empty"}
     made["empty_folder"].mkdir()
-    for name in ("truncated_png", "edited_csv", "missing_column"):
+    for name in ("truncated_png", "edited_csv", "missing_column", "foreign_meta"):
         shutil.copytree(dataset, folder / name)
         made[name] = folder / name
     png = made["truncated_png"] / "images" / "00002.png"
@@ -154,6 +157,8 @@ def files(cache, tmp_path_factory):
     drop = lines[0].split(",").index("grad_y")
     samples.write_text("\n".join(",".join(c for i, c in enumerate(line.split(",")) if i != drop) for line in lines))
     (made["missing_column"] / "manifest.json").unlink()
+    (made["foreign_meta"] / "dataset.json").write_text('{"fingerprint": "abc", "scene_seeds": "1-50"}\n')
+    (made["foreign_meta"] / "manifest.json").unlink()
     checkpoint = torch.load(made["best"], map_location="cpu", weights_only=True)
     other = dict(checkpoint, state_dict={"net.backbone.conv1.weight": torch.zeros(8, 3, 3, 3)})
     torch.save(other, folder / "other_architecture.ckpt")
@@ -261,6 +266,7 @@ FILE_ROWS = [
     ("finetune", "train.dataset_dir={truncated_png}", 1, "cannot read image"),
     ("finetune", "train.dataset_dir={edited_csv}", 3, "edited_csv: samples.csv has"),
     ("finetune", "train.dataset_dir={missing_column}", 1, "lacks the column(s) grad_y"),
+    ("finetune", "train.dataset_dir={foreign_meta}", 1, "dataset.json's scene_seeds is not a list of integers"),
     ("table3_series1", "evaluation.checkpoint={other_architecture}", 1, "is not a Deep-3DMTS checkpoint"),
     ("table3_series1", "evaluation.checkpoint={two}", 1, "regresses 2 value(s)"),
     ("table3_series1", "evaluation.checkpoint={truncated}", 1, "is not a Deep-3DMTS checkpoint"),
@@ -278,6 +284,24 @@ def test_a_file_that_is_not_what_it_claims_is_refused(tmp_path, cache, files, ex
     args = [f"+experiment={experiment}", *TINY_DATA, *TINY_TRAIN, "trials.n_trials=1", "evaluation.examples=[0]",
             f"paths.cache_dir={cache}", *template.format(**files).split()]
     _assert_refused(run_command_line(tmp_path, args), status, fragment, tmp_path, cache, before)
+
+
+@pytest.mark.parametrize("content, fragment", [
+    ("[1, 2]", "content is not a JSON object"),
+    ('{"scene_seeds": [1]}', "fingerprint is not a string"),
+    ('{"fingerprint": "abc", "scene_seeds": [1, true]}', "scene_seeds is not a list of integers"),
+    ('{"fingerprint": "abc", "config": []}', "config.camera.fov_deg is not a number in [1, 170]"),
+    ('{"fingerprint": "abc", "config": {"camera": {"fov_deg": "60"}}}', "config.camera.fov_deg"),
+    ('{"fingerprint": "abc", "config": {"controller": {"orientation_gain": 3}}}',
+     "config.controller.orientation_gain is not a number in [0, 1]"),
+])
+def test_a_dataset_json_with_fields_training_cannot_use_is_refused_naming_the_field(tmp_path, content, fragment):
+    (tmp_path / "dataset.json").write_text(content)
+    with pytest.raises(UserError, match=re.escape(fragment)):
+        read_dataset_meta(tmp_path)
+    (tmp_path / "dataset.json").write_text('{"fingerprint": "abc", "scene_seeds": [3, 1], "config": '
+                                           '{"camera": {"fov_deg": 60}, "controller": {"orientation_gain": 0.5}}}')
+    assert read_dataset_meta(tmp_path)["scene_seeds"] == [3, 1]
 
 
 def test_a_full_disk_is_reported_in_one_line_and_resumes(tmp_path, cache):

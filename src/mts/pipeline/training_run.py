@@ -139,6 +139,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     if weights is not None:
         net.load_imagenet(torch.load(weights, map_location="cpu", weights_only=True))
     net = net.to(memory_format=torch.channels_last)
+    # ensure_model checked these fields (read_dataset_meta) before it made the model key
     meta = json.loads((dataset_dir / "dataset.json").read_text())
     scene_seeds = meta.get("scene_seeds", [])
     run_config = {"model": asdict(cfg.model), "train": asdict(cfg.train), "dataset_fingerprint": dataset_key,
