@@ -27,6 +27,7 @@ from command_line import run_command_line
 from conftest import TINY_DATA, TINY_TRAIN
 from mts.config.files import CONF_DIR
 from mts.core.errors import UserError
+from mts.models.data import read_samples
 from mts.pipeline.dataset import read_dataset_meta
 
 USER_METHODS = Path(__file__).parent / "user_method" / "conf"  # a learned method with no model, a misspelt one, two overjittered
@@ -144,7 +145,7 @@ def files(cache, tmp_path_factory):
     (model,) = (p for p in (cache / "models").iterdir() if not p.name.startswith("."))
     made = {"best": model / "checkpoints" / "best.ckpt", "empty_folder": folder / "empty"}
     made["empty_folder"].mkdir()
-    for name in ("truncated_png", "edited_csv", "missing_column", "foreign_meta"):
+    for name in ("truncated_png", "edited_csv", "missing_column", "foreign_meta", "text_target"):
         shutil.copytree(dataset, folder / name)
         made[name] = folder / name
     png = made["truncated_png"] / "images" / "00002.png"
@@ -159,6 +160,9 @@ def files(cache, tmp_path_factory):
     (made["missing_column"] / "manifest.json").unlink()
     (made["foreign_meta"] / "dataset.json").write_text('{"fingerprint": "abc", "scene_seeds": "1-50"}\n')
     (made["foreign_meta"] / "manifest.json").unlink()
+    text = made["text_target"] / "samples.csv"
+    text.write_text(re.sub(r"(,images/00001\.png,)[^,]*", r"\1abc", text.read_text()))  # its grad_x
+    (made["text_target"] / "manifest.json").unlink()
     checkpoint = torch.load(made["best"], map_location="cpu", weights_only=True)
     other = dict(checkpoint, state_dict={"net.backbone.conv1.weight": torch.zeros(8, 3, 3, 3)})
     torch.save(other, folder / "other_architecture.ckpt")
@@ -267,6 +271,7 @@ FILE_ROWS = [
     ("finetune", "train.dataset_dir={edited_csv}", 3, "edited_csv: samples.csv has"),
     ("finetune", "train.dataset_dir={missing_column}", 1, "lacks the column(s) grad_y"),
     ("finetune", "train.dataset_dir={foreign_meta}", 1, "dataset.json's scene_seeds is not a list of integers"),
+    ("finetune", "train.dataset_dir={text_target}", 1, "samples.csv: grad_x on line 3 is 'abc'"),
     ("table3_series1", "evaluation.checkpoint={other_architecture}", 1, "is not a Deep-3DMTS checkpoint"),
     ("table3_series1", "evaluation.checkpoint={two}", 1, "regresses 2 value(s)"),
     ("table3_series1", "evaluation.checkpoint={truncated}", 1, "is not a Deep-3DMTS checkpoint"),
@@ -302,6 +307,22 @@ def test_a_dataset_json_with_fields_training_cannot_use_is_refused_naming_the_fi
     (tmp_path / "dataset.json").write_text('{"fingerprint": "abc", "scene_seeds": [3, 1], "config": '
                                            '{"camera": {"fov_deg": 60}, "controller": {"orientation_gain": 0.5}}}')
     assert read_dataset_meta(tmp_path)["scene_seeds"] == [3, 1]
+
+
+@pytest.mark.parametrize("edit, fragment", [
+    (lambda rows: rows[1].__setitem__(3, "-inf"), "grad_y on line 3 is '-inf', not a finite number"),
+    (lambda rows: rows[0].__setitem__(2, ""), "grad_x on line 2 is empty, not a finite number"),
+    (lambda rows: rows[0].__setitem__(1, "/elsewhere/00000.png"), "image '/elsewhere/00000.png' is not a path inside"),
+    (lambda rows: rows[1].__setitem__(1, "../other/00001.png"), "image '../other/00001.png' is not a path inside"),
+    (lambda rows: rows[1].__setitem__(0, "train"), "has no val rows: training needs both splits"),
+])
+def test_samples_training_cannot_use_are_refused_naming_the_line(tmp_path, edit, fragment):
+    header = "split,image,grad_x,grad_y,grad_z"
+    rows = [["train", "images/00000.png", "0.5", "1", "-2"], ["val", "images/00001.png", "0.25", "3", "4"]]
+    edit(rows)
+    (tmp_path / "samples.csv").write_text("\n".join([header, *(",".join(row) for row in rows)]) + "\n")
+    with pytest.raises(UserError, match=re.escape(fragment)):
+        read_samples(tmp_path / "samples.csv", ("split", "image", "grad_x", "grad_y", "grad_z"))
 
 
 def test_a_full_disk_is_reported_in_one_line_and_resumes(tmp_path, cache):

@@ -29,6 +29,22 @@ def read_samples(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
         raise UserError(f"{path} lacks the column(s) {', '.join(missing)}")
     if not set(samples.split) <= {"train", "val"}:
         raise UserError(f"{path}: split must be 'train' or 'val', found {sorted(set(samples.split) - {'train', 'val'})}")
+    empty = [split for split in ("train", "val") if not (samples.split == split).any()]
+    if empty:
+        raise UserError(f"{path} has no {' and no '.join(empty)} rows: training needs both splits")
+    for column in (c for c in columns if c not in ("split", "image")):
+        values = pd.to_numeric(samples[column], errors="coerce")
+        bad = ~np.isfinite(values.to_numpy(dtype=float))
+        if bad.any():
+            row = int(np.argmax(bad))
+            found = samples[column].iloc[row]
+            raise UserError(f"{path}: {column} on line {row + 2} is {'empty' if pd.isna(found) else repr(str(found))}, "
+                            "not a finite number")
+        samples[column] = values
+    # An image outside the folder would escape the folder's digest, and so the model key.
+    outside = [rel for rel in samples.image if not isinstance(rel, str) or Path(rel).is_absolute() or ".." in Path(rel).parts]
+    if outside:
+        raise UserError(f"{path}: image {outside[0]!r} is not a path inside the dataset folder")
     return samples
 
 
