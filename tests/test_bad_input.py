@@ -21,6 +21,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from torchvision.models import resnet18
 from hydra import compose, initialize_config_dir
 
 from command_line import run_command_line
@@ -175,6 +176,12 @@ def files(cache, tmp_path_factory):
     (folder / "notes.ckpt").write_text("these are not weights\n")
     for name in ("other_architecture", "two", "truncated", "notes"):
         made[name] = folder / f"{name}.ckpt"
+    (folder / "notes.pth").write_text("these are not weights\n")
+    torch.save({"conv1.weight": torch.zeros(8, 3, 3, 3)}, folder / "other_network.pth")  # loads, fits nothing
+    torch.save({k: v for k, v in resnet18(weights=None).state_dict().items() if not k.startswith("layer4.")},
+               folder / "partial.pth")  # the right shapes, a block short
+    for name in ("notes", "other_network", "partial"):
+        made[f"{name}_weights"] = folder / f"{name}.pth"
     made["first_training_seed"] = min(int(s) for s in
                                       __import__("json").loads((dataset / "dataset.json").read_text())["scene_seeds"])
     return made
@@ -272,6 +279,11 @@ FILE_ROWS = [
     ("finetune", "train.dataset_dir={missing_column}", 1, "lacks the column(s) grad_y"),
     ("finetune", "train.dataset_dir={foreign_meta}", 1, "dataset.json's scene_seeds is not a list of integers"),
     ("finetune", "train.dataset_dir={text_target}", 1, "samples.csv: grad_x on line 3 is 'abc'"),
+    ("finetune", "model.pretrained=true model.weights_path={notes_weights}", 1,
+     "notes.pth is not torchvision's ResNet18 ImageNet weights"),
+    ("finetune", "model.pretrained=true model.weights_path={other_network_weights}", 1,
+     "other_network.pth is not torchvision's ResNet18 ImageNet weights (1 layer(s) of another shape, e.g. conv1.weight)"),
+    ("finetune", "model.pretrained=true model.weights_path={partial_weights}", 1, "layer(s) missing, 0 unexpected, e.g. layer4."),
     ("table3_series1", "evaluation.checkpoint={other_architecture}", 1, "is not a Deep-3DMTS checkpoint"),
     ("table3_series1", "evaluation.checkpoint={two}", 1, "regresses 2 value(s)"),
     ("table3_series1", "evaluation.checkpoint={truncated}", 1, "is not a Deep-3DMTS checkpoint"),
@@ -282,7 +294,7 @@ FILE_ROWS = [
 
 
 @pytest.mark.parametrize("experiment, template, status, fragment", FILE_ROWS,
-                         ids=[t.split("=")[1].strip("{}").split("}")[0] for _, t, _, _ in FILE_ROWS])
+                         ids=[t.split("{")[1].split("}")[0] for _, t, _, _ in FILE_ROWS])
 def test_a_file_that_is_not_what_it_claims_is_refused(tmp_path, cache, files, experiment, template, status,
                                                       fragment):
     before = _snapshot(cache)

@@ -1,4 +1,5 @@
-"""Loading a trained regressor back from a Lightning checkpoint, with the config it was trained on.
+"""Loading a trained regressor back from a Lightning checkpoint, with the config it was trained on,
+and the ImageNet weights a training starts from.
 
 Checkpoints are data: they are read with `weights_only=True`, which never runs pickled code, and
 anything that is not a checkpoint of this network is refused in one line.
@@ -26,3 +27,14 @@ def load_regressor(path: Path) -> tuple[GradientRegressor, dict]:
         reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
         raise UserError(f"{path} is not a Deep-3DMTS checkpoint this version can load ({reason[:200]})") from None
     return net.eval(), run_config
+
+
+def load_imagenet_weights(net: GradientRegressor, path: Path) -> None:
+    """torchvision's ImageNet ResNet18 weights into every layer but the head, or one line if the
+    file is not those weights."""
+    try:
+        net.load_imagenet(torch.load(path, map_location="cpu", weights_only=True))
+    except Exception as err:  # noqa: BLE001 - whatever a foreign file makes the unpickler raise
+        reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise UserError(f"{path} is not torchvision's ResNet18 ImageNet weights ({reason[:200]}): "
+                        "replace it, or point model.weights_path at resnet18-f37072fd.pth") from None

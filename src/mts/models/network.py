@@ -22,8 +22,15 @@ class GradientRegressor(nn.Module):
     def load_imagenet(self, state_dict: dict[str, torch.Tensor]) -> None:
         """Load ImageNet weights into every layer but the new head."""
         state = {k: v for k, v in state_dict.items() if not k.startswith("fc.")}
+        own = self.backbone.state_dict()
+        reshaped = sorted(k for k, v in state.items() if k in own and getattr(v, "shape", None) != own[k].shape)
+        if reshaped:
+            raise ValueError(f"{len(reshaped)} layer(s) of another shape, e.g. {reshaped[0]}")
         missing, unexpected = self.backbone.load_state_dict(state, strict=False)
-        assert set(missing) == {"fc.weight", "fc.bias"} and not unexpected, (missing, unexpected)
+        missing = sorted(set(missing) - {"fc.weight", "fc.bias"})
+        if missing or unexpected:  # a file of another network: loading part of it would train a mix
+            raise ValueError(f"{len(missing)} layer(s) missing, {len(unexpected)} unexpected, "
+                             f"e.g. {(missing or unexpected)[0]}")
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         return self.backbone(images)

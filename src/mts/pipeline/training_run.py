@@ -128,6 +128,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
 
         from mts.models.callbacks import TrainingProgress, TrainTimer
     from mts.core.cpus import available_cpus
+    from mts.models.checkpoint import load_imagenet_weights
     from mts.models.data import GradientDataModule
     from mts.models.module import GradientRegressionModule
     from mts.models.network import GradientRegressor
@@ -137,7 +138,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     L.seed_everything(cfg.train.seed, workers=True, verbose=False)
     net = GradientRegressor(cfg.model.n_outputs)
     if weights is not None:
-        net.load_imagenet(torch.load(weights, map_location="cpu", weights_only=True))
+        load_imagenet_weights(net, weights)
     net = net.to(memory_format=torch.channels_last)
     # ensure_model checked these fields (read_dataset_meta) before it made the model key
     meta = json.loads((dataset_dir / "dataset.json").read_text())
