@@ -1,14 +1,23 @@
-"""Files from others are data: a checkpoint never runs pickled code, and a file that is not a
-checkpoint of this network is refused in one line."""
+"""Files from others are data: a checkpoint or ImageNet weights never run pickled code, and a
+file that is not what it claims (a checkpoint of this network, ResNet18's weights, a dataset
+folder's dataset.json and samples.csv) is refused in one line naming the field or the line.
+The command-line rows of these refusals are in test_bad_input.py."""
 
 import os
+import re
+from pathlib import Path
 
+import pandas as pd
 import pytest
 import torch
+from torchvision.models import resnet18
 
 from command_line import run_command_line
 from mts.core.errors import UserError
-from mts.models.checkpoint import load_regressor
+from mts.models.checkpoint import load_imagenet_weights, load_regressor
+from mts.models.data import read_samples
+from mts.models.network import GradientRegressor
+from mts.pipeline.dataset_meta import read_dataset_meta
 
 
 class _CreatesAFile:
@@ -38,3 +47,79 @@ def test_a_file_that_is_not_a_checkpoint_fails_in_one_line(tmp_path, content):
     assert result.returncode == 1
     assert "Traceback" not in result.stderr
     assert result.stderr.strip().splitlines()[-1].startswith(f"mts: {bad} is not a Deep-3DMTS checkpoint")
+
+
+def test_imagenet_weights_with_a_pickle_payload_are_refused_without_running_it(tmp_path):
+    marker = tmp_path / "payload_ran"
+    bad = tmp_path / "resnet18-f37072fd.pth"
+    torch.save({"conv1.weight": _CreatesAFile(marker)}, bad)
+    with pytest.raises(UserError, match="is not torchvision's ResNet18 ImageNet weights"):
+        load_imagenet_weights(GradientRegressor(), bad)
+    assert not marker.exists()
+
+
+@pytest.mark.parametrize("content, fragment", [
+    ("[1, 2]", "content='list' is invalid: must be a JSON object"),
+    ('{"scene_seeds": [1]}', "fingerprint=None is invalid: must be a string"),
+    ('{"fingerprint": "abc"}', "scene_seeds=None is invalid: must be a list of integers"),
+    ('{"fingerprint": "abc", "scene_seeds": [1, true]}', "scene_seeds=True is invalid: must hold integers only"),
+    ('{"fingerprint": "abc", "scene_seeds": [], "config": []}', "config=[] is invalid: must be a JSON object"),
+    ('{"fingerprint": "abc", "scene_seeds": [], "config": {"camera": 60}}', "config.camera=60 is invalid"),
+    ('{"fingerprint": "abc", "scene_seeds": [], "config": {"camera": {"fov_deg": "60"}}}',
+     "config.camera.fov_deg='60' is invalid: must lie in [1, 170]"),
+    ('{"fingerprint": "abc", "scene_seeds": [], "config": {"controller": {"orientation_gain": 3}}}',
+     "config.controller.orientation_gain=3 is invalid: must lie in [0, 1]"),
+])
+def test_a_dataset_json_with_fields_training_cannot_use_is_refused_naming_the_field(tmp_path, content, fragment):
+    (tmp_path / "dataset.json").write_text(content)
+    with pytest.raises(UserError, match=re.escape(f"{tmp_path}: dataset.json's {fragment}")):
+        read_dataset_meta(tmp_path)
+    (tmp_path / "dataset.json").write_text('{"fingerprint": "abc", "scene_seeds": [3, 1], "config": '
+                                           '{"camera": {"fov_deg": 60}, "controller": {"orientation_gain": 0.5}}}')
+    assert read_dataset_meta(tmp_path)["scene_seeds"] == [3, 1]
+
+
+SAMPLE_COLUMNS = ("split", "image", "grad_x", "grad_y", "grad_z")
+
+
+def _write_samples(folder: Path, rows: list[list[str]]) -> Path:
+    path = folder / "samples.csv"
+    path.write_text("\n".join([",".join(SAMPLE_COLUMNS), *(",".join(row) for row in rows)]) + "\n")
+    return path
+
+
+@pytest.mark.parametrize("edit, fragment", [
+    (lambda rows: rows[1].__setitem__(3, "-inf"), "grad_y on line 3 is '-inf', not a finite number"),
+    (lambda rows: rows[0].__setitem__(2, ""), "grad_x on line 2 is empty or NA, not a finite number"),
+    (lambda rows: rows[1].__setitem__(2, "null"), "grad_x on line 3 is empty or NA, not a finite number"),
+    (lambda rows: [row.__setitem__(4, "True") for row in rows], "grad_z on line 2 is 'True', not a finite number"),
+    (lambda rows: rows[0].__setitem__(1, "/elsewhere/00000.png"), "image on line 2 is '/elsewhere/00000.png', not a path inside"),
+    (lambda rows: rows[1].__setitem__(1, "../other/00001.png"), "image on line 3 is '../other/00001.png', not a path inside"),
+    (lambda rows: rows[1].__setitem__(1, ""), "image on line 3 is empty or NA, not a path inside"),
+    (lambda rows: rows[1].__setitem__(1, "linked/00001.png"), "image on line 3 is 'linked/00001.png', not a path inside"),
+    (lambda rows: rows[1].__setitem__(0, "train"), "has no val rows: it needs both splits"),
+    (lambda rows: rows.extend([["", "images/00002.png", "1", "1", "1"], ["test", "images/00003.png", "1", "1", "1"]]),
+     "split must be 'train' or 'val', found ['nan', 'test']"),
+])
+def test_samples_training_cannot_use_are_refused_naming_the_line(tmp_path, edit, fragment):
+    (tmp_path / "linked").symlink_to(tmp_path.parent)  # a folder outside, through a link
+    rows = [["train", "images/00000.png", "0.5", "1", "-2"], ["val", "images/00001.png", "0.25", "3", "4"]]
+    edit(rows)
+    with pytest.raises(UserError, match=re.escape(fragment)):
+        read_samples(_write_samples(tmp_path, rows), SAMPLE_COLUMNS)
+
+
+def test_valid_samples_read_as_pandas_reads_them(tmp_path):
+    """The checks change no value: what training reads is bit for bit what pandas reads."""
+    rows = [["train", "images/00000.png", "0.1", "1e-17", "-2"], ["val", "images/../images/00001.png", "3.3", "4", "5"]]
+    path = _write_samples(tmp_path, rows)
+    pd.testing.assert_frame_equal(read_samples(path, SAMPLE_COLUMNS), pd.read_csv(path), check_exact=True)
+
+
+def test_weights_of_another_network_are_refused_before_any_tensor_is_copied():
+    net = GradientRegressor()
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    short = {k: torch.ones_like(v) for k, v in resnet18(weights=None).state_dict().items() if not k.startswith("layer4.")}
+    with pytest.raises(ValueError, match="25 tensor"):
+        net.load_imagenet(short)
+    assert all(torch.equal(before[k], v) for k, v in net.state_dict().items())

@@ -116,6 +116,9 @@ def typed_segmentation(node: Any, key: str) -> "SegmentationConfig":
 ARRAY_LAYOUTS = ("grid9", "plus5", "row3", "column3")
 
 
+FOV_DEG_RANGE = (1, 170)  # camera.fov_deg, degrees: a run's and a dataset's (mts.pipeline.dataset_meta)
+
+
 @dataclass
 class CameraConfig:
     layout: str  # which cameras of the 3x3 array 3DMTS uses (ARRAY_LAYOUTS)
@@ -131,7 +134,8 @@ class CameraConfig:
         positive(self.radius, f"{key}.radius")
         require(0 < self.angle_step_deg < 90, f"{key}.angle_step_deg", self.angle_step_deg, "must lie in (0, 90)")
         require(32 <= self.image_size <= 2048, f"{key}.image_size", self.image_size, "must lie in [32, 2048]")
-        require(1 <= self.fov_deg <= 170, f"{key}.fov_deg", self.fov_deg, "must lie in [1, 170]")
+        low, high = FOV_DEG_RANGE
+        require(low <= self.fov_deg <= high, f"{key}.fov_deg", self.fov_deg, f"must lie in [{low}, {high}]")
         positive(self.near, f"{key}.near")
         require(self.far > self.near, f"{key}.far", self.far, f"must exceed {key}.near")
 

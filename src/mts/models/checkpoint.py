@@ -12,6 +12,7 @@ from pathlib import Path
 import torch
 
 from mts.core.errors import UserError
+from mts.core.weights_files import RESNET18_FILE
 from mts.models.network import GradientRegressor
 
 
@@ -23,9 +24,8 @@ def load_regressor(path: Path) -> tuple[GradientRegressor, dict]:
         net = GradientRegressor(run_config["model"]["n_outputs"])
         state = {k.removeprefix("net."): v for k, v in checkpoint["state_dict"].items() if k.startswith("net.")}
         net.load_state_dict(state)
-    except Exception as err:  # noqa: BLE001 - whatever a foreign file makes the unpickler raise
-        reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise UserError(f"{path} is not a Deep-3DMTS checkpoint this version can load ({reason[:200]})") from None
+    except Exception as err:  # noqa: BLE001 - whatever a foreign (or unreadable) file makes torch raise
+        raise UserError(f"{path} is not a Deep-3DMTS checkpoint this version can load ({_reason(err)})") from None
     return net.eval(), run_config
 
 
@@ -34,7 +34,12 @@ def load_imagenet_weights(net: GradientRegressor, path: Path) -> None:
     file is not those weights."""
     try:
         net.load_imagenet(torch.load(path, map_location="cpu", weights_only=True))
-    except Exception as err:  # noqa: BLE001 - whatever a foreign file makes the unpickler raise
-        reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise UserError(f"{path} is not torchvision's ResNet18 ImageNet weights ({reason[:200]}): "
-                        "replace it, or point model.weights_path at resnet18-f37072fd.pth") from None
+    except Exception as err:  # noqa: BLE001 - as above
+        raise UserError(f"{path} is not torchvision's ResNet18 ImageNet weights ({_reason(err)}): "
+                        f"replace it, or point model.weights_path at {RESNET18_FILE}") from None
+
+
+def _reason(err: Exception) -> str:
+    """The first line of what a foreign file made torch raise, short enough for one line."""
+    text = str(err).strip()
+    return text.splitlines()[0][:200] if text else type(err).__name__

@@ -19,7 +19,9 @@ from mts.models.targets import TARGET_SCALES, TARGETS
 
 
 def read_samples(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
-    """samples.csv with the columns training needs, or a one-line error naming what is missing."""
+    """samples.csv with the columns `columns` (split, image and the targets), or one line naming
+    the column and the line that cannot be used (lines as this project writes the file: a header,
+    then a sample per line)."""
     try:
         samples = pd.read_csv(path)
     except (OSError, ValueError) as err:
@@ -27,24 +29,31 @@ def read_samples(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
     missing = [c for c in columns if c not in samples.columns]
     if missing:
         raise UserError(f"{path} lacks the column(s) {', '.join(missing)}")
-    if not set(samples.split) <= {"train", "val"}:
-        raise UserError(f"{path}: split must be 'train' or 'val', found {sorted(set(samples.split) - {'train', 'val'})}")
+    odd = sorted({str(split) for split in samples.split} - {"train", "val"})  # str: an empty cell is NaN
+    if odd:
+        raise UserError(f"{path}: split must be 'train' or 'val', found {odd}")
     empty = [split for split in ("train", "val") if not (samples.split == split).any()]
     if empty:
-        raise UserError(f"{path} has no {' and no '.join(empty)} rows: training needs both splits")
-    for column in (c for c in columns if c not in ("split", "image")):
-        values = pd.to_numeric(samples[column], errors="coerce")
-        bad = ~np.isfinite(values.to_numpy(dtype=float))
+        raise UserError(f"{path} has no {' and no '.join(empty)} rows: it needs both splits")
+
+    def refuse_first(column: str, bad: np.ndarray, rule: str) -> None:
         if bad.any():
             row = int(np.argmax(bad))
             found = samples[column].iloc[row]
-            raise UserError(f"{path}: {column} on line {row + 2} is {'empty' if pd.isna(found) else repr(str(found))}, "
-                            "not a finite number")
-        samples[column] = values
-    # An image outside the folder would escape the folder's digest, and so the model key.
-    outside = [rel for rel in samples.image if not isinstance(rel, str) or Path(rel).is_absolute() or ".." in Path(rel).parts]
-    if outside:
-        raise UserError(f"{path}: image {outside[0]!r} is not a path inside the dataset folder")
+            shown = "empty or NA" if pd.isna(found) else repr(str(found))
+            raise UserError(f"{path}: {column} on line {row + 2} is {shown}, {rule}")
+
+    for column in (c for c in columns if c not in ("split", "image")):
+        values = pd.to_numeric(samples[column], errors="coerce")
+        bool_column = pd.api.types.is_bool_dtype(values)  # True/False would train as 1 and 0
+        refuse_first(column, np.full(len(values), bool_column) | ~np.isfinite(values.to_numpy(dtype=float)),
+                     "not a finite number")
+        samples[column] = values  # numbers read as text (an object column) become numbers; others keep their bits
+    # An image outside the folder, by its path or through a link, would escape the folder's digest
+    # and so the model key.
+    folder = path.parent.resolve()
+    refuse_first("image", np.array([not isinstance(rel, str) or not (path.parent / rel).resolve().is_relative_to(folder)
+                                    for rel in samples.image], dtype=bool), "not a path inside the dataset folder")
     return samples
 
 

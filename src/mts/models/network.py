@@ -20,17 +20,21 @@ class GradientRegressor(nn.Module):
         self.backbone.fc = nn.Linear(self.backbone.fc.in_features, n_outputs)
 
     def load_imagenet(self, state_dict: dict[str, torch.Tensor]) -> None:
-        """Load ImageNet weights into every layer but the new head."""
+        """Load ImageNet weights into every layer but the new head. A state dict of another
+        network raises ValueError before any tensor is copied: a part-loaded network would train
+        as a mix of the two."""
+        if not isinstance(state_dict, dict):
+            raise ValueError(f"a {type(state_dict).__name__}, not a state dict")
         state = {k: v for k, v in state_dict.items() if not k.startswith("fc.")}
-        own = self.backbone.state_dict()
-        reshaped = sorted(k for k, v in state.items() if k in own and getattr(v, "shape", None) != own[k].shape)
-        if reshaped:
-            raise ValueError(f"{len(reshaped)} layer(s) of another shape, e.g. {reshaped[0]}")
-        missing, unexpected = self.backbone.load_state_dict(state, strict=False)
-        missing = sorted(set(missing) - {"fc.weight", "fc.bias"})
-        if missing or unexpected:  # a file of another network: loading part of it would train a mix
-            raise ValueError(f"{len(missing)} layer(s) missing, {len(unexpected)} unexpected, "
-                             f"e.g. {(missing or unexpected)[0]}")
+        own = {k: v for k, v in self.backbone.state_dict().items() if not k.startswith("fc.")}
+        # BatchNorm fills in a missing num_batches_tracked itself (older torchvision files lack it).
+        missing = sorted(k for k in own.keys() - state.keys() if not k.endswith("num_batches_tracked"))
+        unexpected = sorted(state.keys() - own.keys())
+        reshaped = sorted(k for k in own.keys() & state.keys() if getattr(state[k], "shape", None) != own[k].shape)
+        if missing or unexpected or reshaped:
+            raise ValueError(f"{len(missing)} tensor(s) missing, {len(unexpected)} unexpected, {len(reshaped)} "
+                             f"of another shape, e.g. {(reshaped + unexpected + missing)[0]}")
+        self.backbone.load_state_dict(state, strict=False)
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         return self.backbone(images)

@@ -5,7 +5,6 @@ The entry's key covers every value that changes the dataset's bytes and the form
 
 from __future__ import annotations
 
-import json
 import logging
 import time
 from dataclasses import asdict
@@ -88,31 +87,3 @@ def _build(cfg: RootConfig, entry: CacheEntry) -> None:
     log.info("dataset %s: %d trajectories, %d samples, skipped %s; %.1f s, %.1f samples/s", entry.key,
              len(selector.chosen), n_samples, dict(sorted(selector.skipped.items())), wall, n_samples / wall)
 
-
-def read_dataset_meta(dataset_dir: Path) -> dict:
-    """dataset.json of a dataset folder, or a one-line error if the folder is not a dataset or the
-    fields that training reads (fingerprint, scene seeds, the camera's view and the centring gain
-    its orientation targets were made with) are not what this project writes."""
-    from mts.core.errors import UserError
-
-    def refuse(what: str) -> None:
-        raise UserError(f"{dataset_dir}: dataset.json's {what}: not a dataset this project wrote")
-
-    try:
-        meta = json.loads((dataset_dir / "dataset.json").read_text())
-    except (OSError, ValueError) as err:
-        raise UserError(f"{dataset_dir} is not a dataset folder (dataset.json: {err.__class__.__name__})") from None
-    if not isinstance(meta, dict):
-        refuse("content is not a JSON object")
-    if not isinstance(meta.get("fingerprint"), str):
-        refuse("fingerprint is not a string")
-    seeds = meta.get("scene_seeds", [])
-    if not isinstance(seeds, list) or not all(type(seed) is int for seed in seeds):
-        refuse("scene_seeds is not a list of integers")
-    made_with = meta.get("config", {})
-    for group, key, low, high in (("camera", "fov_deg", 1, 170), ("controller", "orientation_gain", 0, 1)):
-        section = made_with.get(group, {}) if isinstance(made_with, dict) else None
-        value = section.get(key, low) if isinstance(section, dict) else None
-        if type(value) not in (int, float) or not low <= value <= high:
-            refuse(f"config.{group}.{key} is not a number in [{low}, {high}]")
-    return meta

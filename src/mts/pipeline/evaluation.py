@@ -7,7 +7,6 @@ the same bytes.
 
 from __future__ import annotations
 
-import json
 import logging
 from collections import Counter
 from pathlib import Path
@@ -21,6 +20,7 @@ from mts.config.setting import Setting, evaluation_setting
 from mts.control.episode import Method
 from mts.core.errors import UserError
 from mts.core.files import write_bytes
+from mts.pipeline.dataset_meta import read_dataset_meta
 from mts.pipeline.methods import RunMethods
 from mts.pipeline.records import TrialRecord, run_trial
 from mts.sim.scenarios import Trial, TrialSpec, eligible_specs, eligible_trials
@@ -49,7 +49,7 @@ def training_seeds(run_config: dict, cache_dir: Path) -> set[int]:
     if not meta.exists():
         raise UserError("cannot check evaluation seeds against the training data: the checkpoint "
                         f"names no scene seeds and its dataset {meta.parent} is not in the cache")
-    return set(json.loads(meta.read_text())["scene_seeds"])
+    return set(read_dataset_meta(meta.parent)["scene_seeds"])
 
 
 def resolve_device(choice: str) -> str:

@@ -22,7 +22,8 @@ from mts.core.cache import MANIFEST, CacheEntry, fingerprint, folder_digest, ver
 from mts.core.errors import UserError
 from mts.core.weights_files import find_weights
 from mts.models.targets import moves_with_image
-from mts.pipeline.dataset import ensure_dataset, read_dataset_meta
+from mts.pipeline.dataset import ensure_dataset
+from mts.pipeline.dataset_meta import read_dataset_meta
 from mts.pipeline.training_run import fit_in_best_process, resolve_precision
 
 log = logging.getLogger(__name__)

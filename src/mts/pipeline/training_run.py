@@ -133,6 +133,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     from mts.models.module import GradientRegressionModule
     from mts.models.network import GradientRegressor
     from mts.models.targets import shift_response
+    from mts.pipeline.dataset_meta import read_dataset_meta, targets_made_with
 
     torch.set_num_threads(available_cpus())
     L.seed_everything(cfg.train.seed, workers=True, verbose=False)
@@ -140,9 +141,8 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     if weights is not None:
         load_imagenet_weights(net, weights)
     net = net.to(memory_format=torch.channels_last)
-    # ensure_model checked these fields (read_dataset_meta) before it made the model key
-    meta = json.loads((dataset_dir / "dataset.json").read_text())
-    scene_seeds = meta.get("scene_seeds", [])
+    meta = read_dataset_meta(dataset_dir)
+    scene_seeds = meta["scene_seeds"]
     run_config = {"model": asdict(cfg.model), "train": asdict(cfg.train), "dataset_fingerprint": dataset_key,
                   "dataset_scene_seeds": scene_seeds, "precision": precision, "pretrained": weights is not None,
                   "weights_file": weights.name if weights else None}
@@ -150,9 +150,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
                                       cfg.train.lr_decay_factor, run_config=run_config)
     # The orientation targets were made with the dataset's camera and centring gain (a dataset
     # given by train.dataset_dir may have others than this run's; its key covers them).
-    made_with = meta.get("config", {})
-    fov_deg = made_with.get("camera", {}).get("fov_deg", cfg.camera.fov_deg)
-    gain = made_with.get("controller", {}).get("orientation_gain", cfg.controller.orientation_gain)
+    fov_deg, gain = targets_made_with(meta, cfg.camera.fov_deg, cfg.controller.orientation_gain)
     response = shift_response(cfg.model.n_outputs, cfg.model.input_size, math.radians(fov_deg), gain)
     data = GradientDataModule(dataset_dir, cfg.train.batch_size, cfg.model.input_size, cfg.train.jitter_px,
                               cfg.train.seed, cfg.model.n_outputs, response)

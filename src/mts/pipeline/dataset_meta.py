@@ -1,0 +1,59 @@
+"""dataset.json read as data: what a dataset folder says of itself (its fingerprint, the scene
+seeds it was drawn from, the config it was made with), checked field by field, since a
+train.dataset_dir may be anybody's folder. Light on purpose: the training process reads it too."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from mts.config.checks import ConfigError, require, unit_interval
+from mts.config.world import FOV_DEG_RANGE
+from mts.core.errors import UserError
+
+
+def read_dataset_meta(dataset_dir: Path) -> dict:
+    """dataset.json of a dataset folder, or one line naming the field that is not what this
+    project writes (the folder is then not a dataset training can use)."""
+    try:
+        meta = json.loads((dataset_dir / "dataset.json").read_text())
+    except (OSError, ValueError) as err:
+        raise UserError(f"{dataset_dir} is not a dataset folder (dataset.json: {err.__class__.__name__})") from None
+    try:
+        _check_fields(meta)
+    except ConfigError as err:
+        raise UserError(f"{dataset_dir}: dataset.json's {err} (not a dataset this project wrote)") from None
+    return meta
+
+
+def targets_made_with(meta: dict, fov_deg: float, orientation_gain: float) -> tuple[float, float]:
+    """(camera.fov_deg, controller.orientation_gain) the dataset's orientation targets were made
+    with; a dataset that does not record one was made with the values it is given here."""
+    made_with = meta.get("config", {})
+    return (made_with.get("camera", {}).get("fov_deg", fov_deg),
+            made_with.get("controller", {}).get("orientation_gain", orientation_gain))
+
+
+def _is_number(value: Any) -> bool:
+    return type(value) in (int, float)  # bool is an int subclass, and no number here
+
+
+def _check_fields(meta: Any) -> None:
+    require(isinstance(meta, dict), "content", type(meta).__name__, "must be a JSON object")
+    require(isinstance(meta.get("fingerprint"), str), "fingerprint", meta.get("fingerprint"), "must be a string")
+    seeds = meta.get("scene_seeds")
+    # The evaluation refuses trials on these seeds: a folder without them would switch that off.
+    require(isinstance(seeds, list), "scene_seeds", seeds, "must be a list of integers")
+    require(all(type(s) is int for s in seeds), "scene_seeds",
+            next((s for s in seeds if type(s) is not int), None), "must hold integers only")
+    made_with = meta.get("config", {})
+    require(isinstance(made_with, dict), "config", made_with, "must be a JSON object")
+    for group in ("camera", "controller"):
+        require(isinstance(made_with.get(group, {}), dict), f"config.{group}", made_with.get(group), "must be a JSON object")
+    fov = made_with.get("camera", {}).get("fov_deg", FOV_DEG_RANGE[0])  # absent: the run's (targets_made_with)
+    low, high = FOV_DEG_RANGE
+    require(_is_number(fov) and low <= fov <= high, "config.camera.fov_deg", fov, f"must lie in [{low}, {high}]")
+    gain = made_with.get("controller", {}).get("orientation_gain", 0.0)  # absent: the run's
+    require(_is_number(gain), "config.controller.orientation_gain", gain, "must be a number")
+    unit_interval(gain, "config.controller.orientation_gain")
