@@ -60,7 +60,8 @@ def test_imagenet_weights_with_a_pickle_payload_are_refused_without_running_it(t
 
 @pytest.mark.parametrize("content, fragment", [
     ("[1, 2]", "content='list' is invalid: must be a JSON object"),
-    ('{"scene_seeds": [1]}', "fingerprint=None is invalid: must be a string"),
+    ('{"scene_seeds": [1]}', "fingerprint=None is invalid: must be one folder name"),
+    ('{"fingerprint": "../x", "scene_seeds": [1]}', "fingerprint='../x' is invalid: must be one folder name"),
     ('{"fingerprint": "abc"}', "scene_seeds=None is invalid: must be a list of integers"),
     ('{"fingerprint": "abc", "scene_seeds": [1, true]}', "scene_seeds=True is invalid: must hold integers only"),
     ('{"fingerprint": "abc", "scene_seeds": [], "config": []}', "config=[] is invalid: must be a JSON object"),
@@ -123,3 +124,40 @@ def test_weights_of_another_network_are_refused_before_any_tensor_is_copied():
     with pytest.raises(ValueError, match="25 tensor"):
         net.load_imagenet(short)
     assert all(torch.equal(before[k], v) for k, v in net.state_dict().items())
+
+
+def _checkpoint(path: Path, **run_config_changes) -> Path:
+    """A checkpoint as training writes it (an untrained network), with its stored run config changed."""
+    run_config = {"model": {"n_outputs": 3, "pretrained": "auto", "weights_path": None, "input_size": 64},
+                  "train": {}, "dataset_fingerprint": "0123abcd", "dataset_scene_seeds": [7, 8],
+                  "precision": "32-true", "pretrained": False, "weights_file": None}
+    for key, value in run_config_changes.items():
+        group, _, field = key.partition("__")
+        if field:
+            run_config[group] = {**run_config[group], field: value}
+        elif value is None:
+            del run_config[group]
+        else:
+            run_config[group] = value
+    state = {f"net.{k}": v for k, v in GradientRegressor(run_config["model"]["n_outputs"]).state_dict().items()} \
+        if type(run_config["model"]["n_outputs"]) is int else {}
+    torch.save({"hyper_parameters": {"run_config": run_config}, "state_dict": state}, path)
+    return path
+
+
+@pytest.mark.parametrize("changes, reason", [
+    ({"model__input_size": "big"}, "model.input_size='big' is invalid: must lie in [32, 1024]"),
+    ({"model__input_size": 5000}, "model.input_size=5000 is invalid: must lie in [32, 1024]"),
+    ({"model__n_outputs": 9}, "model.n_outputs=9 is invalid: must lie in [1, 6]"),
+    ({"precision": 16}, "precision=16 is invalid: must be bf16-mixed or 32-true"),
+    ({"dataset_fingerprint": "../../elsewhere"}, "dataset_fingerprint='../../elsewhere' is invalid: must be one folder name"),
+    ({"dataset_scene_seeds": "1-50"}, "dataset_scene_seeds='1-50' is invalid: must be a list of integers"),
+    ({"dataset_scene_seeds": [1, 2.5]}, "dataset_scene_seeds=2.5 is invalid"),
+    ({"dataset_fingerprint": None}, "it has no 'dataset_fingerprint'"),
+])
+def test_a_checkpoint_whose_stored_config_is_off_is_refused_naming_the_field(tmp_path, changes, reason):
+    with pytest.raises(UserError, match=re.escape(f"this version can load ({reason}")):
+        load_regressor(_checkpoint(tmp_path / "model.ckpt", **changes))
+    net, run_config = load_regressor(_checkpoint(tmp_path / "intact.ckpt"))
+    assert run_config["dataset_scene_seeds"] == [7, 8] and net.backbone.fc.out_features == 3
+

@@ -22,6 +22,19 @@ def require(ok: bool, key: str, value: Any, rule: str) -> None:
         raise ConfigError(f"{key}={value!r} is invalid: {rule}")
 
 
+def in_range(value: Any, bounds: tuple[float, float], key: str) -> None:
+    """value a number (not a bool) in [low, high]: for values read from files too, whose type is not checked."""
+    low, high = bounds
+    require(type(value) in (int, float) and low <= value <= high, key, value, f"must lie in [{low}, {high}]")
+
+
+def one_name(value: Any, key: str) -> None:
+    """value a string usable as one file or folder name: a cache key read from a file is joined to
+    a cache path, and must not lead out of it."""
+    require(isinstance(value, str) and value not in ("", ".", "..") and not set(value) & set("/\\\0"), key, value,
+            "must be one folder name (a cache key)")
+
+
 def positive(value: float, key: str) -> None:
     require(value > 0, key, value, "must be > 0")
 

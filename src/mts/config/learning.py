@@ -6,10 +6,12 @@ from dataclasses import dataclass, field
 from typing import Any
 from pathlib import Path
 
-from mts.config.checks import ConfigError, creatable_dir, interval, require, unit_interval, workers_in_range
+from mts.config.checks import ConfigError, creatable_dir, in_range, interval, require, unit_interval, workers_in_range
 from mts.config.files import available_options
 
 MAX_JITTER_PX = 64  # train.jitter_px's range: [0, MAX_JITTER_PX] input pixels
+N_OUTPUTS_RANGE = (1, 6)  # model.n_outputs: a run's, and a checkpoint's (mts.models.checkpoint)
+INPUT_SIZE_RANGE = (32, 1024)  # model.input_size, px: likewise
 
 
 @dataclass
@@ -79,10 +81,10 @@ class ModelConfig:
         self.pretrained = str(self.pretrained).lower()
 
     def check(self, key: str) -> None:
-        require(1 <= self.n_outputs <= 6, f"{key}.n_outputs", self.n_outputs, "must lie in [1, 6]")
+        in_range(self.n_outputs, N_OUTPUTS_RANGE, f"{key}.n_outputs")
         require(self.pretrained in ("auto", "true", "false"), f"{key}.pretrained", self.pretrained,
                  "must be auto, true or false")
-        require(32 <= self.input_size <= 1024, f"{key}.input_size", self.input_size, "must lie in [32, 1024]")
+        in_range(self.input_size, INPUT_SIZE_RANGE, f"{key}.input_size")
         if self.pretrained == "true":
             from mts.core.weights_files import find_weights, missing_weights_message
 

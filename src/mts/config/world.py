@@ -10,7 +10,7 @@ from typing import Any
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from mts.config.checks import ConfigError, importable, interval, positive, require, unit_interval, vector
+from mts.config.checks import ConfigError, importable, in_range, interval, positive, require, unit_interval, vector
 
 
 @dataclass
@@ -134,8 +134,7 @@ class CameraConfig:
         positive(self.radius, f"{key}.radius")
         require(0 < self.angle_step_deg < 90, f"{key}.angle_step_deg", self.angle_step_deg, "must lie in (0, 90)")
         require(32 <= self.image_size <= 2048, f"{key}.image_size", self.image_size, "must lie in [32, 2048]")
-        low, high = FOV_DEG_RANGE
-        require(low <= self.fov_deg <= high, f"{key}.fov_deg", self.fov_deg, f"must lie in [{low}, {high}]")
+        in_range(self.fov_deg, FOV_DEG_RANGE, f"{key}.fov_deg")
         positive(self.near, f"{key}.near")
         require(self.far > self.near, f"{key}.far", self.far, f"must exceed {key}.near")
 

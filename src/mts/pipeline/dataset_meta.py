@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from mts.config.checks import ConfigError, require, unit_interval
+from mts.config.checks import ConfigError, in_range, one_name, require
 from mts.config.world import FOV_DEG_RANGE
 from mts.core.errors import UserError
 
@@ -35,13 +35,9 @@ def targets_made_with(meta: dict, fov_deg: float, orientation_gain: float) -> tu
             made_with.get("controller", {}).get("orientation_gain", orientation_gain))
 
 
-def _is_number(value: Any) -> bool:
-    return type(value) in (int, float)  # bool is an int subclass, and no number here
-
-
 def _check_fields(meta: Any) -> None:
     require(isinstance(meta, dict), "content", type(meta).__name__, "must be a JSON object")
-    require(isinstance(meta.get("fingerprint"), str), "fingerprint", meta.get("fingerprint"), "must be a string")
+    one_name(meta.get("fingerprint"), "fingerprint")  # part of the model key, and of the cache paths read by it
     seeds = meta.get("scene_seeds")
     # The evaluation refuses trials on these seeds: a folder without them would switch that off.
     require(isinstance(seeds, list), "scene_seeds", seeds, "must be a list of integers")
@@ -51,9 +47,6 @@ def _check_fields(meta: Any) -> None:
     require(isinstance(made_with, dict), "config", made_with, "must be a JSON object")
     for group in ("camera", "controller"):
         require(isinstance(made_with.get(group, {}), dict), f"config.{group}", made_with.get(group), "must be a JSON object")
-    fov = made_with.get("camera", {}).get("fov_deg", FOV_DEG_RANGE[0])  # absent: the run's (targets_made_with)
-    low, high = FOV_DEG_RANGE
-    require(_is_number(fov) and low <= fov <= high, "config.camera.fov_deg", fov, f"must lie in [{low}, {high}]")
-    gain = made_with.get("controller", {}).get("orientation_gain", 0.0)  # absent: the run's
-    require(_is_number(gain), "config.controller.orientation_gain", gain, "must be a number")
-    unit_interval(gain, "config.controller.orientation_gain")
+    # An absent value is the run's (targets_made_with), checked with the run's config.
+    in_range(made_with.get("camera", {}).get("fov_deg", FOV_DEG_RANGE[0]), FOV_DEG_RANGE, "config.camera.fov_deg")
+    in_range(made_with.get("controller", {}).get("orientation_gain", 0.0), (0, 1), "config.controller.orientation_gain")
