@@ -68,7 +68,7 @@ def test_missing_baseline_rows_are_an_error(hand_made):
         build_table3(hand_made[~((hand_made.trial == 1) & (hand_made.method == "3dmts"))], "deep_3dmts", "3dmts")
 
 
-def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache):
+def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache, capsys):
     from mts.experiments.run import run
 
     out = tmp_path / "run"
@@ -93,6 +93,16 @@ def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache):
     assert redraw_videos([str(out), "1"]) == 0  # redrawn from the run's files and the scene seed
     assert (out / "videos" / "trial_01.gif").read_bytes() == drawn
     assert redraw_videos([str(tmp_path / "nowhere")]) == 1 and redraw_videos([str(out), "7"]) == 1  # one line each
+    from mts.analysis.redraw import main as redraw_tables
+
+    table = (out / "table3.csv").read_bytes()
+    assert redraw_tables([str(out)]) == 0 and (out / "table3.csv").read_bytes() == table
+    damaged = tmp_path / "damaged"
+    shutil.copytree(out, damaged)
+    (damaged / "settings.json").write_text("{")  # a run folder somebody's editor cut short
+    capsys.readouterr()
+    assert redraw_tables([str(damaged)]) == 1
+    assert capsys.readouterr().err.strip().startswith(f"mts: {damaged} holds a file this version cannot read")
     # a second run reuses both caches and only evaluates; its trials run in two worker
     # processes, which must not change a byte of what they record. Its folder holds an earlier
     # run's record, and its cache path comes from a resolver that only this process has: the

@@ -25,6 +25,7 @@ from mts.analysis.markdown import markdown_table
 from mts.analysis.plotting import save_figure
 from mts.analysis.run_methods import read_run_methods
 from mts.analysis.table3 import GRADIENT_CONVERGED, SIZE_REACHED, table3_criteria
+from mts.core.errors import exit_status_of
 from mts.core.files import write_csv, write_text
 
 SIZE_BINS = (0.0, 0.25, 0.28, 0.30, 0.33, 0.36, 1.0)  # fruit-size bands of the gradient table
@@ -178,9 +179,12 @@ def main(argv: list[str]) -> int:
         print("usage: python -m mts.analysis.overshoot OUT_DIR LABEL=RUN_DIR [LABEL=RUN_DIR ...]"
               "  (series run folders holding trials.csv)", file=sys.stderr)
         return 2
-    table = write_overshoot_report({k: Path(v) for k, v in runs.items()}, Path(argv[0]))
-    print(markdown_table(table, float_format="{:.2f}"))
-    return 0
+
+    def report() -> None:
+        table = write_overshoot_report({k: Path(v) for k, v in runs.items()}, Path(argv[0]))
+        print(markdown_table(table, float_format="{:.2f}"))
+
+    return exit_status_of(report, " or ".join(runs.values()))
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from mts.analysis.series_report import write_series_outputs
+from mts.core.errors import exit_status_of
 
 
 def main(argv: list[str]) -> int:
@@ -13,9 +14,10 @@ def main(argv: list[str]) -> int:
         print("usage: python -m mts.analysis.redraw RUN_DIR  (a series run folder holding trials.csv)",
               file=sys.stderr)
         return 2
-    write_series_outputs(Path(argv[0]))
-    print(f"redrew tables and figures in {argv[0]}")
-    return 0
+    status = exit_status_of(lambda: write_series_outputs(Path(argv[0])), argv[0])
+    if status == 0:
+        print(f"redrew tables and figures in {argv[0]}")
+    return status
 
 
 if __name__ == "__main__":

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import errno
+import sys
+from typing import Callable
 
 
 class UserError(Exception):
@@ -31,3 +33,20 @@ class CacheDamaged(UserError):
     """A cache entry's file is missing or differs from its manifest."""
 
     exit_code = 3
+
+
+def exit_status_of(action: Callable[[], None], what: str) -> int:
+    """Run a command-line tool's `action` over files others may have written or damaged (a run
+    folder): 0, or the one-line message of what stopped it on stderr and its status (1 for a
+    file this version cannot read)."""
+    try:
+        action()
+    except UserError as err:
+        print(f"mts: {err}", file=sys.stderr)
+        return err.exit_code
+    except (KeyError, ValueError, TypeError, IndexError) as err:  # a missing column, a damaged table
+        text = str(err).strip().splitlines()[0][:200] if str(err).strip() else ""
+        print(f"mts: {what} holds a file this version cannot read ({type(err).__name__}: {text})", file=sys.stderr)
+        return 1
+    return 0
+
