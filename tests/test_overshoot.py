@@ -79,3 +79,16 @@ def test_replaying_a_stop_rule_cuts_each_trajectory_where_the_rule_fires():
     np.testing.assert_allclose([single.final_size_pct, single.final_position_delta_mm], [27.0, 2.0])  # z 2 mm on
     pair = replay_stop_rule(trials, steps, window=2, grad_stop=1.5, method="deep_3dmts", reference="3dmts").iloc[0]
     assert pair.stop_reason == "size_reached"  # (1.2 + 2.4) / 2 and (2.4 + 1.4) / 2 are 1.8 and 1.9
+
+
+def test_the_report_of_a_run_folder_it_cannot_read_is_one_line(tmp_path, capsys):
+    from mts.analysis.overshoot import main
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "trials.csv").write_text("trial,method\n0,3dmts\n")  # cut short: no steps, no stop reasons
+    assert main([str(tmp_path / "report"), f"cut={run}"]) == 1
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines == [f"mts: {run / 'trials.csv'} is not a run's trials.csv: it lacks the column(s) steps, "
+                     "final_x, final_y, final_z"], lines
+    assert not (tmp_path / "report").exists()

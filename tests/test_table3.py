@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 from conftest import compose_config, compose_raw
+from mts.analysis.run_files import NEEDED_COLUMNS
 from mts.analysis.table3 import build_table3, table3_criteria, vs_paper_markdown
 from mts.core.errors import UserError
 
@@ -97,12 +98,19 @@ def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache, capsys)
 
     table = (out / "table3.csv").read_bytes()
     assert redraw_tables([str(out)]) == 0 and (out / "table3.csv").read_bytes() == table
+    for name in NEEDED_COLUMNS:  # what the tables read is what the run wrote
+        assert set(NEEDED_COLUMNS[name]) <= set(pd.read_csv(out / name).columns), name
     damaged = tmp_path / "damaged"
-    shutil.copytree(out, damaged)
-    (damaged / "settings.json").write_text("{")  # a run folder somebody's editor cut short
-    capsys.readouterr()
-    assert redraw_tables([str(damaged)]) == 1
-    assert capsys.readouterr().err.strip().startswith(f"mts: {damaged} holds a file this version cannot read")
+    for name, edit, message in [("settings.json", "{", "cannot read {path}: Expecting property name"),
+                                ("trials.csv", "garbage\n", "{path} is not a run's trials.csv: it lacks the column(s) trial,"),
+                                ("trajectories.csv", "", "cannot read {path}: No columns to parse")]:
+        shutil.rmtree(damaged, ignore_errors=True)
+        shutil.copytree(out, damaged)
+        (damaged / name).write_text(edit)  # a file cut short, or not the run's
+        capsys.readouterr()
+        assert redraw_tables([str(damaged)]) == 1
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("mts: " + message.format(path=damaged / name)), lines
     # a second run reuses both caches and only evaluates; its trials run in two worker
     # processes, which must not change a byte of what they record. Its folder holds an earlier
     # run's record, and its cache path comes from a resolver that only this process has: the

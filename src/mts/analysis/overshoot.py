@@ -23,6 +23,7 @@ import pandas as pd
 
 from mts.analysis.markdown import markdown_table
 from mts.analysis.plotting import save_figure
+from mts.analysis.run_files import read_table
 from mts.analysis.run_methods import read_run_methods
 from mts.analysis.table3 import GRADIENT_CONVERGED, SIZE_REACHED, table3_criteria
 from mts.core.errors import exit_status_of
@@ -40,7 +41,7 @@ def overshooting_trials(trials: pd.DataFrame, method: str) -> list[int]:
 def run_summary(run_dir: Path) -> dict:
     """One run's overshoots, largest final size and Table 3 criteria of the studied method (the
     first compared one: Deep-3DMTS by default)."""
-    trials = pd.read_csv(run_dir / "trials.csv")
+    trials = read_table(run_dir / "trials.csv")
     names = read_run_methods(run_dir)
     deep = trials[trials.method == names.studied]
     criteria = table3_criteria(trials, names.studied, names.reference)
@@ -89,8 +90,8 @@ def replay_stop_rule(trials: pd.DataFrame, trajectories: pd.DataFrame, window: i
 
 
 def _panel(ax, run_dir: Path, title: str, grad_stop: float) -> None:
-    trials = pd.read_csv(run_dir / "trials.csv")
-    paths = pd.read_csv(run_dir / "trajectories.csv")
+    trials = read_table(run_dir / "trials.csv")
+    paths = read_table(run_dir / "trajectories.csv")
     names = read_run_methods(run_dir)
     over = set(overshooting_trials(trials, names.studied))
     base = paths[paths.method == names.reference]
@@ -135,7 +136,7 @@ def past_optimum_figure(probes: dict[str, Path], out_dir: Path) -> list[Path]:
     fig, (ax_z, ax_size) = plt.subplots(1, 2, figsize=(11, 4))
     colours = plt.cm.tab10(np.arange(len(probes) + 1) % 10)
     for n, (label, path) in enumerate(probes.items()):
-        ray = pd.read_csv(path)
+        ray = read_table(path)
         by = ray.groupby("offset_cm")
         sources = [("array_z", "3DMTS array", "tab:gray")] if n == 0 else []
         for column, name, colour in [*sources, ("cnn_z", f"CNN: {label}", colours[n + 1])]:
@@ -160,8 +161,8 @@ def past_optimum_figure(probes: dict[str, Path], out_dir: Path) -> list[Path]:
 
 
 def write_overshoot_report(runs: dict[str, Path], out_dir: Path) -> pd.DataFrame:
-    out_dir.mkdir(parents=True, exist_ok=True)
     table = pd.DataFrame([{"run": label, **run_summary(run_dir)} for label, run_dir in runs.items()])
+    out_dir.mkdir(parents=True, exist_ok=True)  # after the runs were read: a folder it cannot read leaves none
     write_csv(table, out_dir / "overshoot.csv")
     write_text("# Deep-3DMTS overshoots (trials ending by the size stop) and the Table 3 criteria\n\n"
                + markdown_table(table, float_format="{:.2f}"), out_dir / "overshoot.md")
@@ -184,7 +185,7 @@ def main(argv: list[str]) -> int:
         table = write_overshoot_report({k: Path(v) for k, v in runs.items()}, Path(argv[0]))
         print(markdown_table(table, float_format="{:.2f}"))
 
-    return exit_status_of(report, " or ".join(runs.values()))
+    return exit_status_of(report)
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ def main(argv: list[str]) -> int:
         print("usage: python -m mts.analysis.redraw RUN_DIR  (a series run folder holding trials.csv)",
               file=sys.stderr)
         return 2
-    status = exit_status_of(lambda: write_series_outputs(Path(argv[0])), argv[0])
+    status = exit_status_of(lambda: write_series_outputs(Path(argv[0])))
     if status == 0:
         print(f"redrew tables and figures in {argv[0]}")
     return status

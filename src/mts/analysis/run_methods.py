@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from mts.analysis.run_files import read_json
 from mts.core.errors import UserError
 
 
@@ -37,4 +37,4 @@ def from_settings(settings: dict) -> RunMethodNames:
 
 
 def read_run_methods(run_dir: Path) -> RunMethodNames:
-    return from_settings(json.loads((Path(run_dir) / "settings.json").read_text()))
+    return from_settings(read_json(Path(run_dir) / "settings.json"))

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from mts.analysis.plotting import draw_fruit, save_figure, set_equal_3d
+from mts.analysis.run_files import read_table
 from mts.analysis.run_methods import RunMethodNames
 
 FURTHER_STYLES = (":", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 3)))
@@ -41,7 +42,7 @@ def _fruit(trials: pd.DataFrame) -> np.ndarray:
 
 
 def _load(run_dir: Path) -> tuple[pd.DataFrame, pd.DataFrame]:
-    return pd.read_csv(run_dir / "trials.csv"), pd.read_csv(run_dir / "trajectories.csv")
+    return read_table(run_dir / "trials.csv"), read_table(run_dir / "trajectories.csv")
 
 
 def _paths_and_sizes(figsize: tuple[float, float], vertical: bool):

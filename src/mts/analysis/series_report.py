@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from mts.analysis.run_files import read_json, read_table
 from mts.analysis.series_figures import fig4_series1, fig5_series2, fig6_variation
 from mts.analysis.markdown import markdown_table
 from mts.analysis.run_methods import from_settings
@@ -42,10 +43,10 @@ def write_series_outputs(run_dir: Path) -> dict:
     """table3.csv is the paper's table: the studied method (the first compared one, Deep-3DMTS by
     default) against the reference. table3.md holds one such table per compared method, after
     table3_methods.csv/.md (one row of means per compared method)."""
-    settings = json.loads((run_dir / "settings.json").read_text())
+    settings = read_json(run_dir / "settings.json")
     names = from_settings(settings)
     series = settings["series"]
-    trials = pd.read_csv(run_dir / "trials.csv")
+    trials = read_table(run_dir / "trials.csv")
     examples = settings["examples"] if series == "series1" else []
     summary = method_summary(trials)
     sections = []
@@ -60,7 +61,7 @@ def write_series_outputs(run_dir: Path) -> dict:
         if method == names.studied:
             write_csv(table.reset_index(), run_dir / "table3.csv")
             write_text(vs_paper_markdown(table, series), run_dir / "table3_vs_paper.md")
-    measures = pd.read_csv(run_dir / "trial_measures.csv")
+    measures = read_table(run_dir / "trial_measures.csv")
     methods = methods_table(trials, measures, [(m, names.labels[m]) for m in names.names], names.reference)
     write_csv(methods, run_dir / "table3_methods.csv")
     overview = (f"# Methods against {names.labels[names.reference]}, {series} (means over the trials; clear: final "

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from mts.analysis.bootstrap import mean_ci
+from mts.analysis.run_files import read_table
 from mts.analysis.run_methods import read_run_methods
 from mts.analysis.table3 import SIZE_REACHED, WRONG_FRUIT, cleared, paired_rows
 
@@ -57,7 +58,7 @@ def trial_figures(job_dir: Path) -> dict[str, float]:
     """Flat figures of a job folder that holds trials.csv; {} when it holds none."""
     if not (job_dir / "trials.csv").exists():
         return {}
-    trials = pd.read_csv(job_dir / "trials.csv")
+    trials = read_table(job_dir / "trials.csv")
     out: dict[str, float] = {}
     for method, rows in trials.groupby("method"):
         out[f"{method}.trials"] = float(len(rows))
@@ -70,7 +71,7 @@ def trial_figures(job_dir: Path) -> dict[str, float]:
             if method == names.studied:  # also as "paired", the key the older study files plot
                 out.update(_with_ci("paired", measures))
     if (job_dir / "timings.csv").exists():
-        timings = pd.read_csv(job_dir / "timings.csv")
+        timings = read_table(job_dir / "timings.csv")
         for method, rows in timings[timings.stage == "total"].groupby("method"):
             out[f"{method}.step_ms_median"] = float(rows.ms.median())
     return out

@@ -35,18 +35,18 @@ class CacheDamaged(UserError):
     exit_code = 3
 
 
-def exit_status_of(action: Callable[[], None], what: str) -> int:
-    """Run a command-line tool's `action` over files others may have written or damaged (a run
-    folder): 0, or the one-line message of what stopped it on stderr and its status (1 for a
-    file this version cannot read)."""
+def one_line(err: BaseException) -> str:
+    """The first line of an exception's message, short enough for a one-line error."""
+    text = str(err).strip()
+    return text.splitlines()[0][:200] if text else type(err).__name__
+
+
+def exit_status_of(action: Callable[[], None]) -> int:
+    """Run a command-line tool's `action`: 0, or the one-line message of the UserError that
+    stopped it on stderr and its status."""
     try:
         action()
     except UserError as err:
         print(f"mts: {err}", file=sys.stderr)
         return err.exit_code
-    except (KeyError, ValueError, TypeError, IndexError) as err:  # a missing column, a damaged table
-        text = str(err).strip().splitlines()[0][:200] if str(err).strip() else ""
-        print(f"mts: {what} holds a file this version cannot read ({type(err).__name__}: {text})", file=sys.stderr)
-        return 1
     return 0
-
