@@ -275,7 +275,7 @@ FILE_ROWS = [
     ("finetune", "train.dataset_dir={edited_csv}", 3, "edited_csv: samples.csv has"),
     ("finetune", "train.dataset_dir={missing_column}", 1, "lacks the column(s) grad_y"),
     ("finetune", "train.dataset_dir={foreign_meta}", 1,
-     "dataset.json's scene_seeds='1-50' is invalid: must be a list of integers (not a dataset this project wrote)"),
+     "dataset.json's scene_seeds='1-50' is invalid: must be a non-empty list of integers (not a dataset this project wrote)"),
     ("finetune", "train.dataset_dir={text_target}", 1, "samples.csv: grad_x on line 3 is 'abc'"),
     ("finetune", "model.pretrained=true model.weights_path={notes_weights}", 1,
      "notes.pth is not torchvision's ResNet18 ImageNet weights"),

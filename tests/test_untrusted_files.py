@@ -62,13 +62,14 @@ def test_imagenet_weights_with_a_pickle_payload_are_refused_without_running_it(t
     ("[1, 2]", "content='list' is invalid: must be a JSON object"),
     ('{"scene_seeds": [1]}', "fingerprint=None is invalid: must be one folder name"),
     ('{"fingerprint": "../x", "scene_seeds": [1]}', "fingerprint='../x' is invalid: must be one folder name"),
-    ('{"fingerprint": "abc"}', "scene_seeds=None is invalid: must be a list of integers"),
-    ('{"fingerprint": "abc", "scene_seeds": [1, true]}', "scene_seeds=True is invalid: must hold integers only"),
-    ('{"fingerprint": "abc", "scene_seeds": [], "config": []}', "config=[] is invalid: must be a JSON object"),
-    ('{"fingerprint": "abc", "scene_seeds": [], "config": {"camera": 60}}', "config.camera=60 is invalid"),
-    ('{"fingerprint": "abc", "scene_seeds": [], "config": {"camera": {"fov_deg": "60"}}}',
-     "config.camera.fov_deg='60' is invalid: must lie in [1, 170]"),
-    ('{"fingerprint": "abc", "scene_seeds": [], "config": {"controller": {"orientation_gain": 3}}}',
+    ('{"fingerprint": "abc"}', "scene_seeds=None is invalid: must be a non-empty list of integers"),
+    ('{"fingerprint": "abc", "scene_seeds": []}', "scene_seeds=[] is invalid: must be a non-empty list of integers"),
+    ('{"fingerprint": "abc", "scene_seeds": [1, true]}', "scene_seeds=True is invalid: must be an integer"),
+    ('{"fingerprint": "abc", "scene_seeds": [1], "config": []}', "config=[] is invalid: must be a JSON object"),
+    ('{"fingerprint": "abc", "scene_seeds": [1], "config": {"camera": 60}}', "config.camera=60 is invalid"),
+    ('{"fingerprint": "abc", "scene_seeds": [1], "config": {"camera": {"fov_deg": "60"}}}',
+     "config.camera.fov_deg='60' is invalid: must be a number in [1, 170]"),
+    ('{"fingerprint": "abc", "scene_seeds": [1], "config": {"controller": {"orientation_gain": 3}}}',
      "config.controller.orientation_gain=3 is invalid: must lie in [0, 1]"),
 ])
 def test_a_dataset_json_with_fields_training_cannot_use_is_refused_naming_the_field(tmp_path, content, fragment):
@@ -98,12 +99,14 @@ def _write_samples(folder: Path, rows: list[list[str]]) -> Path:
     (lambda rows: rows[1].__setitem__(1, "../other/00001.png"), "image on line 3 is '../other/00001.png', not a path inside"),
     (lambda rows: rows[1].__setitem__(1, ""), "image on line 3 is empty or NA, not a path inside"),
     (lambda rows: rows[1].__setitem__(1, "linked/00001.png"), "image on line 3 is 'linked/00001.png', not a path inside"),
+    (lambda rows: rows[1].__setitem__(1, "loop/00001.png"), "image on line 3 is 'loop/00001.png', not a path inside"),
     (lambda rows: rows[1].__setitem__(0, "train"), "has no val rows: it needs both splits"),
     (lambda rows: rows.extend([["", "images/00002.png", "1", "1", "1"], ["test", "images/00003.png", "1", "1", "1"]]),
      "split must be 'train' or 'val', found ['nan', 'test']"),
 ])
 def test_samples_training_cannot_use_are_refused_naming_the_line(tmp_path, edit, fragment):
     (tmp_path / "linked").symlink_to(tmp_path.parent)  # a folder outside, through a link
+    (tmp_path / "loop").symlink_to(tmp_path / "loop")  # a link to itself
     rows = [["train", "images/00000.png", "0.5", "1", "-2"], ["val", "images/00001.png", "0.25", "3", "4"]]
     edit(rows)
     with pytest.raises(UserError, match=re.escape(fragment)):
@@ -146,12 +149,15 @@ def _checkpoint(path: Path, **run_config_changes) -> Path:
 
 
 @pytest.mark.parametrize("changes, reason", [
-    ({"model__input_size": "big"}, "model.input_size='big' is invalid: must lie in [32, 1024]"),
+    ({"model__input_size": "big"}, "model.input_size='big' is invalid: must be an integer in [32, 1024]"),
     ({"model__input_size": 5000}, "model.input_size=5000 is invalid: must lie in [32, 1024]"),
     ({"model__n_outputs": 9}, "model.n_outputs=9 is invalid: must lie in [1, 6]"),
     ({"precision": 16}, "precision=16 is invalid: must be bf16-mixed or 32-true"),
     ({"dataset_fingerprint": "../../elsewhere"}, "dataset_fingerprint='../../elsewhere' is invalid: must be one folder name"),
-    ({"dataset_scene_seeds": "1-50"}, "dataset_scene_seeds='1-50' is invalid: must be a list of integers"),
+    ({"dataset_fingerprint": ".0123abcd.partial"}, "dataset_fingerprint='.0123abcd.partial' is invalid: must be one folder name"),
+    ({"model__input_size": 224.0}, "model.input_size=224.0 is invalid: must be an integer in [32, 1024]"),
+    ({"dataset_scene_seeds": "1-50"}, "dataset_scene_seeds='1-50' is invalid: must be a non-empty list of integers"),
+    ({"dataset_scene_seeds": []}, "dataset_scene_seeds=[] is invalid"),
     ({"dataset_scene_seeds": [1, 2.5]}, "dataset_scene_seeds=2.5 is invalid"),
     ({"dataset_fingerprint": None}, "it has no 'dataset_fingerprint'"),
 ])

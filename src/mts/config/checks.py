@@ -22,17 +22,29 @@ def require(ok: bool, key: str, value: Any, rule: str) -> None:
         raise ConfigError(f"{key}={value!r} is invalid: {rule}")
 
 
-def in_range(value: Any, bounds: tuple[float, float], key: str) -> None:
-    """value a number (not a bool) in [low, high]: for values read from files too, whose type is not checked."""
+def in_range(value: Any, bounds: tuple[float, float], key: str, integer: bool = False) -> None:
+    """value a number (an int if `integer`; never a bool) in [low, high]: for values read from
+    files too, whose type nothing else has checked."""
     low, high = bounds
-    require(type(value) in (int, float) and low <= value <= high, key, value, f"must lie in [{low}, {high}]")
+    require(type(value) in ((int,) if integer else (int, float)), key, value,
+            f"must be {'an integer' if integer else 'a number'} in [{low}, {high}]")
+    require(low <= value <= high, key, value, f"must lie in [{low}, {high}]")
+
+
+def integers(value: Any, key: str) -> None:
+    """value a non-empty list of ints (scene seeds read from a file: an empty or missing list would
+    switch off the check that keeps evaluation seeds off the training data)."""
+    require(isinstance(value, list) and len(value) > 0, key, value, "must be a non-empty list of integers")
+    require(all(type(v) is int for v in value), key, next((v for v in value if type(v) is not int), None),
+            "must be an integer (in a list of them)")
 
 
 def one_name(value: Any, key: str) -> None:
     """value a string usable as one file or folder name: a cache key read from a file is joined to
     a cache path, and must not lead out of it."""
-    require(isinstance(value, str) and value not in ("", ".", "..") and not set(value) & set("/\\\0"), key, value,
-            "must be one folder name (a cache key)")
+    require(isinstance(value, str) and not value.startswith(".") and not set(value) & set("/\\\0")
+            and 0 < len(value.encode()) <= 255, key, value,
+            "must be one folder name (a cache key; no leading '.', which marks unfinished entries)")
 
 
 def positive(value: float, key: str) -> None:

@@ -12,6 +12,7 @@ from mts.config.files import available_options
 MAX_JITTER_PX = 64  # train.jitter_px's range: [0, MAX_JITTER_PX] input pixels
 N_OUTPUTS_RANGE = (1, 6)  # model.n_outputs: a run's, and a checkpoint's (mts.models.checkpoint)
 INPUT_SIZE_RANGE = (32, 1024)  # model.input_size, px: likewise
+PRECISIONS = ("bf16-mixed", "32-true")  # what train.precision=auto resolves to, and a checkpoint stores
 
 
 @dataclass
@@ -81,10 +82,10 @@ class ModelConfig:
         self.pretrained = str(self.pretrained).lower()
 
     def check(self, key: str) -> None:
-        in_range(self.n_outputs, N_OUTPUTS_RANGE, f"{key}.n_outputs")
+        in_range(self.n_outputs, N_OUTPUTS_RANGE, f"{key}.n_outputs", integer=True)
         require(self.pretrained in ("auto", "true", "false"), f"{key}.pretrained", self.pretrained,
                  "must be auto, true or false")
-        in_range(self.input_size, INPUT_SIZE_RANGE, f"{key}.input_size")
+        in_range(self.input_size, INPUT_SIZE_RANGE, f"{key}.input_size", integer=True)
         if self.pretrained == "true":
             from mts.core.weights_files import find_weights, missing_weights_message
 
@@ -117,8 +118,8 @@ class TrainConfig:
         require(self.lr_decay_epoch >= 1, f"{key}.lr_decay_epoch", self.lr_decay_epoch, "must be >= 1")
         unit_interval(self.lr_decay_factor, f"{key}.lr_decay_factor", open_low=True)
         require(0 <= self.jitter_px <= MAX_JITTER_PX, f"{key}.jitter_px", self.jitter_px, f"must lie in [0, {MAX_JITTER_PX}]")
-        require(self.precision in ("auto", "bf16-mixed", "32-true"), f"{key}.precision", self.precision,
-                 "must be auto, bf16-mixed or 32-true")
+        require(self.precision in ("auto", *PRECISIONS), f"{key}.precision", self.precision,
+                 f"must be auto, {' or '.join(PRECISIONS)}")
         require(self.seed >= 0, f"{key}.seed", self.seed, "must be >= 0")
         if self.dataset_dir is not None:
             require((Path(self.dataset_dir) / "samples.csv").is_file(), f"{key}.dataset_dir", self.dataset_dir,

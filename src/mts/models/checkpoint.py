@@ -11,9 +11,9 @@ from pathlib import Path
 
 import torch
 
-from mts.config.checks import in_range, one_name, require
-from mts.config.learning import INPUT_SIZE_RANGE, N_OUTPUTS_RANGE
-from mts.core.errors import UserError
+from mts.config.checks import in_range, integers, one_name, require
+from mts.config.learning import INPUT_SIZE_RANGE, N_OUTPUTS_RANGE, PRECISIONS
+from mts.core.errors import UserError, one_line
 from mts.core.weights_files import RESNET18_FILE
 from mts.models.network import GradientRegressor
 
@@ -35,15 +35,13 @@ def load_regressor(path: Path) -> tuple[GradientRegressor, dict]:
 def _check_run_config(run_config: dict) -> None:
     """The fields of the stored run config that the servo, the seed check and the reports read,
     in the ranges a run's config has (a ConfigError, and so a ValueError, names the field)."""
-    in_range(run_config["model"]["n_outputs"], N_OUTPUTS_RANGE, "model.n_outputs")
-    in_range(run_config["model"]["input_size"], INPUT_SIZE_RANGE, "model.input_size")
-    require(run_config["precision"] in ("bf16-mixed", "32-true"), "precision", run_config["precision"],
-            "must be bf16-mixed or 32-true")
+    in_range(run_config["model"]["n_outputs"], N_OUTPUTS_RANGE, "model.n_outputs", integer=True)
+    in_range(run_config["model"]["input_size"], INPUT_SIZE_RANGE, "model.input_size", integer=True)
+    require(run_config["precision"] in PRECISIONS, "precision", run_config["precision"],
+            f"must be {' or '.join(PRECISIONS)}")
     one_name(run_config["dataset_fingerprint"], "dataset_fingerprint")
-    seeds = run_config.get("dataset_scene_seeds", [])  # absent in older checkpoints: the dataset's are read
-    require(isinstance(seeds, list) and all(type(s) is int for s in seeds), "dataset_scene_seeds",
-            seeds if not isinstance(seeds, list) else next((s for s in seeds if type(s) is not int), None),
-            "must be a list of integers")
+    if "dataset_scene_seeds" in run_config:  # absent in older checkpoints: their dataset's are read
+        integers(run_config["dataset_scene_seeds"], "dataset_scene_seeds")
 
 
 def load_imagenet_weights(net: GradientRegressor, path: Path) -> None:
@@ -57,8 +55,7 @@ def load_imagenet_weights(net: GradientRegressor, path: Path) -> None:
 
 
 def _reason(err: Exception) -> str:
-    """The first line of what a foreign file made torch raise, short enough for one line."""
-    if isinstance(err, KeyError):
+    """What a foreign file made torch or the checks raise, in a few words."""
+    if isinstance(err, KeyError) and err.args:
         return f"it has no {err.args[0]!r}"
-    text = str(err).strip()
-    return text.splitlines()[0][:200] if text else type(err).__name__
+    return one_line(err)

@@ -52,9 +52,17 @@ def read_samples(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
     # An image outside the folder, by its path or through a link, would escape the folder's digest
     # and so the model key.
     folder = path.parent.resolve()
-    refuse_first("image", np.array([not isinstance(rel, str) or not (path.parent / rel).resolve().is_relative_to(folder)
-                                    for rel in samples.image], dtype=bool), "not a path inside the dataset folder")
+    refuse_first("image", np.array([not _inside(folder, rel) for rel in samples.image], dtype=bool),
+                 "not a path inside the dataset folder")
     return samples
+
+
+def _inside(folder: Path, rel) -> bool:
+    """Whether `rel` names a path inside `folder` once links are followed."""
+    try:
+        return isinstance(rel, str) and (folder / rel).resolve().is_relative_to(folder)
+    except (OSError, RuntimeError, ValueError):  # a link loop, a NUL byte
+        return False
 
 
 def load_images(dataset_dir: Path, relative_paths: list[str], size: int) -> torch.Tensor:

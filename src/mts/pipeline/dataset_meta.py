@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from mts.config.checks import ConfigError, in_range, one_name, require
+from mts.config.checks import ConfigError, in_range, integers, one_name, require
 from mts.config.world import FOV_DEG_RANGE
 from mts.core.errors import UserError
 
@@ -38,11 +38,7 @@ def targets_made_with(meta: dict, fov_deg: float, orientation_gain: float) -> tu
 def _check_fields(meta: Any) -> None:
     require(isinstance(meta, dict), "content", type(meta).__name__, "must be a JSON object")
     one_name(meta.get("fingerprint"), "fingerprint")  # part of the model key, and of the cache paths read by it
-    seeds = meta.get("scene_seeds")
-    # The evaluation refuses trials on these seeds: a folder without them would switch that off.
-    require(isinstance(seeds, list), "scene_seeds", seeds, "must be a list of integers")
-    require(all(type(s) is int for s in seeds), "scene_seeds",
-            next((s for s in seeds if type(s) is not int), None), "must hold integers only")
+    integers(meta.get("scene_seeds"), "scene_seeds")  # the evaluation refuses trials on them
     made_with = meta.get("config", {})
     require(isinstance(made_with, dict), "config", made_with, "must be a JSON object")
     for group in ("camera", "controller"):
