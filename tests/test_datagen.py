@@ -136,9 +136,12 @@ def test_split_by_trajectory_keeps_trajectories_whole(tmp_path):
     ("dataset.n_early=20", "dataset.n_early"),  # more than the 14 steps of the early window
     ("dataset.n_last=9", "dataset.samples_per_trajectory"),  # windows add up to more than 6
     ("dataset.workers=-1", "dataset.workers"),
+    ("dataset.val_fraction=0.01", "dataset.val_fraction=0.01 is invalid: leaves a split empty: 0 of 18 samples"),
+    ("dataset.val_fraction=0.99", "dataset.val_fraction=0.99 is invalid: leaves a split empty: 18 of 18 samples"),
+    ("dataset.split_by=trajectory dataset.n_trajectories=1", "leaves a split empty: 1 of 1 trajectories"),
 ])
 def test_bad_dataset_values_fail_before_simulating(tmp_path, override, key):
-    result = run_command_line(tmp_path, [*TINY_DATA, override, f"paths.cache_dir={tmp_path}/cache"])
+    result = run_command_line(tmp_path, [*TINY_DATA, *override.split(), f"paths.cache_dir={tmp_path}/cache"])
     assert result.returncode == 2
     message = result.stderr.strip()
     assert "\n" not in message and key in message, message

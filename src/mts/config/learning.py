@@ -41,6 +41,12 @@ class DatasetConfig:
         """Fewest recorded steps a trajectory needs for the sampling rule: 30 for the paper."""
         return max(self.samples_per_trajectory, self.early_steps[1] + self.n_middle + self.n_last)
 
+    def val_count(self, n: int) -> int:
+        """How many of n items go to the validation split: samples (split_by=sample) or whole
+        trajectories (at least one)."""
+        count = round(self.val_fraction * n)
+        return count if self.split_by == "sample" else max(1, count)
+
     def check(self, key: str) -> None:
         require(1 <= self.n_trajectories <= 100000, f"{key}.n_trajectories", self.n_trajectories,
                  "must lie in [1, 100000]")
@@ -60,6 +66,13 @@ class DatasetConfig:
         unit_interval(self.val_fraction, f"{key}.val_fraction", open_low=True, open_high=True)
         require(self.split_by in ("sample", "trajectory"), f"{key}.split_by", self.split_by,
                  "must be 'sample' or 'trajectory'")
+        # Training needs both splits. Checked at the fewest items the data can have: more (the views
+        # beyond the best view) only move both counts further from empty.
+        unit = "samples" if self.split_by == "sample" else "trajectories"
+        fewest = self.n_trajectories * (self.samples_per_trajectory if self.split_by == "sample" else 1)
+        require(0 < self.val_count(fewest) < fewest, f"{key}.val_fraction", self.val_fraction,
+                f"leaves a split empty: {self.val_count(fewest)} of {fewest} {unit} to validation "
+                f"(split_by={self.split_by}, n_trajectories={self.n_trajectories})")
         workers_in_range(self.workers, f"{key}.workers")
         for offset in self.beyond_best_view:
             require(0 < offset <= 0.1, f"{key}.beyond_best_view", list(self.beyond_best_view),

@@ -57,11 +57,11 @@ def assign_splits(samples: pd.DataFrame, cfg: RootConfig) -> list[str]:
     """'train' / 'val' per sample: at random over samples (paper) or by whole trajectories."""
     rng = np.random.default_rng(np.random.SeedSequence([cfg.dataset.seed, 2]))
     if cfg.dataset.split_by == "sample":
-        n_val = round(cfg.dataset.val_fraction * len(samples))
+        n_val = cfg.dataset.val_count(len(samples))
         val = set(rng.permutation(len(samples))[:n_val].tolist())
         return ["val" if i in val else "train" for i in range(len(samples))]
     ids = samples.trajectory_id.unique()
-    n_val = max(1, round(cfg.dataset.val_fraction * len(ids)))
+    n_val = cfg.dataset.val_count(len(ids))
     val = set(rng.permutation(ids)[:n_val].tolist())
     return ["val" if t in val else "train" for t in samples.trajectory_id]
 
