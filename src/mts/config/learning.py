@@ -70,8 +70,9 @@ class DatasetConfig:
         # beyond the best view) only move both counts further from empty.
         unit = "samples" if self.split_by == "sample" else "trajectories"
         fewest = self.n_trajectories * (self.samples_per_trajectory if self.split_by == "sample" else 1)
-        require(0 < self.val_count(fewest) < fewest, f"{key}.val_fraction", self.val_fraction,
-                f"leaves a split empty: {self.val_count(fewest)} of {fewest} {unit} to validation "
+        n_val = self.val_count(fewest)
+        require(0 < n_val < fewest, f"{key}.val_fraction", self.val_fraction,
+                f"leaves a split empty: {n_val} of {fewest} {unit} to validation "
                 f"(split_by={self.split_by}, n_trajectories={self.n_trajectories})")
         workers_in_range(self.workers, f"{key}.workers")
         for offset in self.beyond_best_view:

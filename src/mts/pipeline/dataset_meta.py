@@ -43,6 +43,9 @@ def _check_fields(meta: Any) -> None:
     require(isinstance(made_with, dict), "config", made_with, "must be a JSON object")
     for group in ("camera", "controller"):
         require(isinstance(made_with.get(group, {}), dict), f"config.{group}", made_with.get(group), "must be a JSON object")
-    # An absent value is the run's (targets_made_with), checked with the run's config.
-    in_range(made_with.get("camera", {}).get("fov_deg", FOV_DEG_RANGE[0]), FOV_DEG_RANGE, "config.camera.fov_deg")
-    in_range(made_with.get("controller", {}).get("orientation_gain", 0.0), (0, 1), "config.controller.orientation_gain")
+    # A value it does not record is the run's (targets_made_with), checked with the run's config.
+    camera, controller = made_with.get("camera", {}), made_with.get("controller", {})
+    if "fov_deg" in camera:
+        in_range(camera["fov_deg"], FOV_DEG_RANGE, "config.camera.fov_deg")
+    if "orientation_gain" in controller:
+        in_range(controller["orientation_gain"], (0, 1), "config.controller.orientation_gain")
