@@ -247,3 +247,30 @@ def test_a_trial_that_ends_on_another_fruit_is_a_failure_however_clear_its_view(
     measures = per_trial_measures(rows)
     assert list(measures["success"]) == [1.0, 0.0, 0.0]
     assert list(measures["wrong_fruit"]) == [0.0, 1.0, 0.0] and list(measures["overshoot"]) == [0.0, 0.0, 1.0]
+
+
+def test_the_last_candidate_seed_may_give_the_last_trial_and_too_few_is_one_line():
+    """trials.max_candidates == n_trials is allowed, so a run whose every candidate is eligible
+    must end with its trials instead of reporting too few scenes."""
+    from collections import Counter
+
+    from mts.core.errors import UserError
+    from mts.sim.scenarios import eligibility, eligible_trials
+
+    cfg = compose_config(["camera.image_size=128", "trials.n_trials=1", "trials.max_candidates=1"])
+    setting = evaluation_setting(cfg)
+    segmenter = FruitSegmenter(setting.segmentation)
+    seed = 1000
+    while True:  # the first eligible seed from 1000
+        scene = scene_for_seed(setting, seed)
+        reason, _ = eligibility(cfg, scene, segmenter)
+        scene.close()
+        if reason is None:
+            break
+        seed += 1
+    (trial,) = eligible_trials(cfg, setting, seed, Counter(), 1)
+    assert trial.scene.layout.seed == seed
+    trial.scene.close()
+    with pytest.raises(UserError, match=r"only 1 of 2 eligible scenes among trials.max_candidates=1 seeds"):
+        for trial in eligible_trials(cfg, setting, seed, Counter(), 2):
+            trial.scene.close()

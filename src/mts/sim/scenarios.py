@@ -20,6 +20,10 @@ class SeedCollision(UserError):
     """An evaluation scene seed is one the training data was made from."""
 
 
+class TooFewScenes(UserError):
+    """trials.max_candidates seeds gave fewer eligible scenes than the trials asked for."""
+
+
 @dataclass
 class Trial:
     index: int
@@ -60,13 +64,13 @@ def eligible_trials(cfg: RootConfig, setting: Setting, first_seed: int, skipped:
     is partly occluded (the bounds: cfg.trials).
 
     Ineligible seeds are counted in `skipped` by reason. The caller closes each trial's scene.
-    Raises RuntimeError on a seed in `forbidden` (the training data's), and after
+    Raises SeedCollision on a seed in `forbidden` (the training data's), and TooFewScenes after
     trials.max_candidates seeds, so a bad calibration cannot spin forever.
     """
     segmenter = FruitSegmenter(setting.segmentation)
     index = 0
     for seed in range(first_seed, first_seed + cfg.trials.max_candidates):
-        if index == count:
+        if index == count:  # before the next seed, so the last candidate may give the last trial
             return
         if seed in forbidden:
             raise SeedCollision(f"evaluation scene seed {seed} was used to make the training data; "
@@ -79,9 +83,11 @@ def eligible_trials(cfg: RootConfig, setting: Setting, first_seed: int, skipped:
         else:
             skipped[reason] += 1
             scene.close()
-    raise RuntimeError(
-        f"only {index} eligible scenes among {cfg.trials.max_candidates} seeds from {first_seed} "
-        f"(skipped: {dict(skipped)}); raise trials.max_candidates or check the scene sizes")
+    if index == count:
+        return
+    raise TooFewScenes(
+        f"only {index} of {count} eligible scenes among trials.max_candidates={cfg.trials.max_candidates} "
+        f"seeds from {first_seed} (skipped: {dict(skipped)}); raise trials.max_candidates or check the scene sizes")
 
 
 def eligible_specs(cfg: RootConfig, setting: Setting, first_seed: int, skipped: Counter, count: int,
