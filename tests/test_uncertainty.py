@@ -38,6 +38,11 @@ def test_a_calibration_reads_back_as_it_was_written_and_nothing_else_does(tmp_pa
         assert back.record() == fit.record() and type(back) is type(fit)
     assert read_calibration(tmp_path / "ensemble") == ensemble
     assert np.array_equal(read_calibration(tmp_path / "laplace").laplace.covariance, laplace.laplace.covariance)
+    loose = EnsembleCalibration(0.5, 0.8, 0.25, 0.2, ("/cache/models/b/best.ckpt",))
+    ensemble.write(tmp_path / "hybrid_tol0.05")  # method names may hold a dot: each keeps its own file
+    loose.write(tmp_path / "hybrid_tol0.10")
+    assert read_calibration(tmp_path / "hybrid_tol0.05") == ensemble
+    assert read_calibration(tmp_path / "hybrid_tol0.10") == loose
     good_npz, good_json = (tmp_path / "laplace.npz").read_bytes(), (tmp_path / "ensemble.json").read_text()
     np.save(tmp_path / "objects.npy", np.array([{"code": 1}], dtype=object), allow_pickle=True)
     damaged = [("laplace.npz", (tmp_path / "objects.npy").read_bytes()),  # pickled objects

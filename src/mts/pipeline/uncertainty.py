@@ -34,6 +34,12 @@ from mts.core.files import write_bytes, write_text
 QUANTILES = (0.75, 0.80, 0.85, 0.90, 0.95)
 
 
+def beside(path: Path, suffix: str) -> Path:
+    """`path` with `suffix` appended: a method's name may hold a dot (hybrid_tol0.05), which
+    with_suffix would cut, so that two methods' calibrations shared one file."""
+    return path.with_name(path.name + suffix)
+
+
 @dataclass(frozen=True)
 class Calibration:
     """A fitted estimator and its threshold. `estimator(predictor, device)` gives the servo's
@@ -52,7 +58,7 @@ class Calibration:
     def write(self, path: Path) -> None:
         """`path`.json (and the estimator's arrays in `path`.npz): what trial workers read back
         (read_calibration) from the run folder, so they get the fit without refitting it."""
-        write_text(json.dumps({**self.record(), **self._own()}, indent=2) + "\n", path.with_suffix(".json"))
+        write_text(json.dumps({**self.record(), **self._own()}, indent=2) + "\n", beside(path, ".json"))
 
     def _own(self) -> dict:
         return {}
@@ -66,7 +72,7 @@ class LaplaceCalibration(Calibration):
         super().write(path)
         buffer = io.BytesIO()
         np.savez(buffer, covariance=self.laplace.covariance)
-        write_bytes(buffer.getvalue(), path.with_suffix(".npz"))
+        write_bytes(buffer.getvalue(), beside(path, ".npz"))
 
     def estimator(self, predictor, device: str):
         def predict(rgb):
@@ -105,7 +111,7 @@ def read_calibration(path: Path) -> Calibration:
         return UserError(f"{path}: not a calibration written by the run ({why})")
 
     try:
-        fields = json.loads(path.with_suffix(".json").read_text())
+        fields = json.loads(beside(path, ".json").read_text())
         common = {k: fields[k] for k in ("threshold", "quantile", "spearman", "validation_fallback")}
         for key, value in common.items():  # a wrong type would fail only inside a trial
             if not (isinstance(value, (int, float)) and not isinstance(value, bool)
@@ -116,7 +122,7 @@ def read_calibration(path: Path) -> Calibration:
                 raise bad("members must be checkpoint paths")
             return EnsembleCalibration(**common, members=tuple(fields["members"]))
         if fields["estimator"] == "LaplaceCalibration":
-            with np.load(path.with_suffix(".npz"), allow_pickle=False) as arrays:
+            with np.load(beside(path, ".npz"), allow_pickle=False) as arrays:
                 covariance = arrays["covariance"]
             if covariance.ndim != 2 or covariance.shape[0] != covariance.shape[1] or covariance.dtype.kind != "f":
                 raise bad(f"covariance is {covariance.dtype} {covariance.shape}, not a square float matrix")
