@@ -95,6 +95,10 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,overturned]"],
      "method.overturned.train.jitter_deg"),  # a recipe's jitter angle past half the field of view
     ([f"hydra.searchpath=[file://{USER_METHODS.parent / 'shadow'}]"], "evaluation.methods='deep_3dmts' is ambiguous"),
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,mistyped]"],
+     "method.mistyped.start_shfit"),  # a key its factory does not take
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,one_seed]"],
+     "method.one_seed.ensemble_seeds=1 is invalid: must be a list of integers or null"),  # its factory's type
 ]
 
 COMPOSITION = [  # Hydra's own errors, in one line too: (overrides, fragment)

@@ -20,6 +20,7 @@ from mts.config.setting import data_setting, evaluation_setting
 
 USER = Path(__file__).parent / "user_method"
 FOLDERS = [CONF_DIR, USER / "conf"]
+DROP = object()  # a key taken out of a method file
 
 
 def _tiny_cache(tmp_path, tiny_dataset, tiny_model):
@@ -45,8 +46,8 @@ def test_the_default_methods_are_the_papers_pair_from_their_files():
 
 @pytest.mark.parametrize("overrides, fragment", [
     (["evaluation.methods=[3dmts,nope]"], "no such method file method/nope.yaml; available: 3dmts, 3dmts_noise_floor, "
-                                          "centroid_approach, deep_3dmts, deep_3dmts_full, hybrid, hybrid_laplace, misspelt, overjittered, "
-                                          "overturned, untrained"),
+                                          "centroid_approach, deep_3dmts, deep_3dmts_full, hybrid, hybrid_laplace, misspelt, mistyped, "
+                                          "one_seed, overjittered, overturned, untrained"),
     (["evaluation.methods=[deep_3dmts,deep_3dmts]"], "deep_3dmts twice"),
     (["evaluation.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid"),
     (["evaluation.methods=[3dmts,untrained]"], "needs a checkpoint or a recipe"),
@@ -62,6 +63,40 @@ def test_a_method_file_whose_name_is_not_its_own_is_refused(tmp_path):
     (tmp_path / "method" / "mine.yaml").write_text((CONF_DIR / "method" / "3dmts.yaml").read_text())
     with pytest.raises(ConfigError, match="method.mine.name='3dmts' is invalid: must be the file's name"):
         load_methods(compose_config(["evaluation.methods=[3dmts,mine]"]), [CONF_DIR, tmp_path])
+
+
+@pytest.mark.parametrize("shipped, change, fragment", [
+    ("hybrid", {"error_tolerance": DROP}, "method.mine.error_tolerance is missing: mts.pipeline.methods.hybrid_method "
+                                          "needs it"),
+    ("hybrid", {"error_tolerance": 3}, "method.mine.error_tolerance=3 is invalid: must lie in [0.0, 2.0]"),
+    ("hybrid", {"error_tolerance": "0.05"}, "method.mine.error_tolerance='0.05' is invalid: must be a number"),
+    ("hybrid", {"ensemble_seeds": []}, "method.mine.ensemble_seeds=[] is invalid: must hold at least one item"),
+    ("hybrid", {"ensemble_seeds": [1, "2"]}, "method.mine.ensemble_seeds=[1, '2'] is invalid: must be a list of integers"),
+    ("3dmts_noise_floor", {"start_shift": 0.1}, "method.mine.start_shift=0.1 is invalid: must lie in [0.0, 0.05]"),
+    ("deep_3dmts", {"threshold": 0.5}, "method.mine.threshold=0.5 is invalid: not a key of mts.pipeline.methods.cnn_method"),
+])
+def test_a_method_files_keys_are_checked_against_its_factory_before_anything_runs(tmp_path, shipped, change,
+                                                                                   fragment):
+    """The factory's keyword parameters are the file's schema: a key it does not take, one it
+    needs, and the types and ranges its annotations give are one line at load time."""
+    (tmp_path / "method").mkdir()
+    node = {**yaml.safe_load((CONF_DIR / "method" / f"{shipped}.yaml").read_text()), "name": "mine", **change}
+    (tmp_path / "method" / "mine.yaml").write_text(yaml.safe_dump({k: v for k, v in node.items() if v is not DROP}))
+    with pytest.raises(ConfigError, match=fragment.replace("[", r"\[").replace(".", r"\.")):
+        load_methods(compose_config(["evaluation.methods=[3dmts,mine]"]), [tmp_path, CONF_DIR])
+
+
+@pytest.mark.parametrize("seeds", [[0, 1], [1, 1]])
+def test_the_ensembles_members_need_training_seeds_of_their_own(seeds):
+    """A member at the first member's seed (train.seed 0), or one seed twice, is the same network
+    twice: the spread would read 0 and the hybrid never fall back."""
+    from mts.pipeline.uncertainty import ensemble_for
+
+    cfg = compose_config(["evaluation.methods=[3dmts,hybrid]"])
+    (_, hybrid) = load_methods(cfg, FOLDERS)
+    spec = type(hybrid)(**{**hybrid.__dict__, "node": {**hybrid.node, "ensemble_seeds": seeds}})
+    with pytest.raises(ConfigError, match=r"method\.hybrid\.ensemble_seeds=.* each once and none the first member's \(0\)"):
+        ensemble_for(cfg, spec, Path("unused.ckpt"))
 
 
 def test_a_prepare_hook_needs_its_reader_for_the_trial_workers(tmp_path):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib
 import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -93,3 +94,23 @@ def importable(path: Any, key: str) -> Any:
     except Exception as err:  # noqa: BLE001 - whatever importing a user's module raises
         reason = " ".join(str(err).split()) or type(err).__name__
         raise ConfigError(f"{key}={path!r} is invalid: cannot import it ({type(err).__name__}: {reason[:200]})") from None
+
+
+@dataclass(frozen=True)
+class Within:
+    """The range of a method factory's number key, as its annotation: `Annotated[float,
+    Within(0.0, 0.05)]`; the method file is checked against it before anything runs."""
+
+    low: float
+    high: float
+
+    def check(self, value: Any, key: str) -> None:
+        require(self.low <= value <= self.high, key, value, f"must lie in [{self.low}, {self.high}]")
+
+
+@dataclass(frozen=True)
+class NonEmpty:
+    """A method factory's list key that must hold at least one item: `Annotated[list[int], NonEmpty()]`."""
+
+    def check(self, value: Any, key: str) -> None:
+        require(len(value) > 0, key, value, "must hold at least one item")

@@ -26,7 +26,8 @@ import yaml
 from omegaconf import OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
-from mts.config.checks import ConfigError, require
+from mts.config.checks import ConfigError, importable, require
+from mts.config.factory_keys import check_factory_keys
 from mts.config.files import CONF_DIR
 from mts.config.learning import MAX_JITTER_PX
 
@@ -170,6 +171,10 @@ def read_method(name: str, folders: list[Path], run_config: Any) -> MethodSpec:
             require(Path(spec.checkpoint).is_file(), f"{key}.checkpoint", spec.checkpoint,
                     "must be an existing checkpoint file")
         recipe_changes(spec_node, run_config, key)  # checked before any work
+    check_factory_keys(spec_node["_target_"], spec.own_keys(), key)  # a misspelt factory or key fails now
+    for hook in ("prepare", "read_prepared"):  # as does a misspelt hook, not after a training
+        if spec_node.get(hook) is not None:
+            importable(spec_node[hook], f"{key}.{hook}")
     return spec
 
 

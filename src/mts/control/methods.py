@@ -10,12 +10,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 
-from mts.config.checks import ConfigError
+from mts.config.checks import ConfigError, Within
 from mts.config.methods import MethodSpec
 from mts.config.schema import RootConfig, SegmentationConfig
 from mts.config.setting import data_setting
@@ -46,11 +46,10 @@ def array_source(cfg: RootConfig, segmentation: SegmentationConfig) -> ArraySour
                        reference=reference_index(camera.layout))
 
 
-def array_method(context: MethodContext, name: str, label: str, grad_window: int, start_shift: float = 0.0) -> Method:
+def array_method(context: MethodContext, name: str, label: str, grad_window: int,
+                 start_shift: Annotated[float, Within(0.0, 0.05)] = 0.0) -> Method:
     """3DMTS: the camera array's least-squares gradient; with `start_shift` [m] it starts that far
     from the trial's start in a seeded direction (3DMTS against itself: its noise floor)."""
-    if not 0.0 <= start_shift <= 0.05:
-        raise ConfigError(f"method.{name}.start_shift={start_shift!r} is invalid: must lie in [0, 0.05] m")
     return Method(name, label, array_source(context.cfg, context.segmentation), grad_window, start_shift)
 
 

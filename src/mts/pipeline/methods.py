@@ -7,10 +7,10 @@ import logging
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 
-from mts.config.checks import ConfigError, importable, locate
+from mts.config.checks import ConfigError, NonEmpty, Within, locate
 from mts.config.methods import MethodSpec, load_methods, methods_record, read_methods_record, recipe_changes, running_search_path
 from mts.config.record import METHODS_FILE, PREPARED
 from mts.config.schema import RootConfig
@@ -114,10 +114,6 @@ def resolve_checkpoint(cfg: RootConfig, spec: MethodSpec, stages: dict) -> Path:
     return model_dir / "checkpoints" / "best.ckpt"
 
 
-def _importable(spec: MethodSpec, key: str) -> None:
-    importable(spec.node[key], f"method.{spec.name}.{key}")
-
-
 def prepared_record(value: Any) -> Any:
     """What a run's files keep of a `prepare` result: its own `record()` if it has one, else its text."""
     return value.record() if hasattr(value, "record") else str(value)
@@ -126,11 +122,7 @@ def prepared_record(value: Any) -> Any:
 def run_methods(cfg: RootConfig, stages: dict, folders: list[Path] | None = None,
                 key: str = "evaluation.methods") -> RunMethods:
     """The methods at `key` of the run's config resolved and every learned method's checkpoint ready."""
-    specs = load_methods(cfg, folders or running_search_path(), key)
-    for spec in specs:  # a misspelt factory fails now, not after a training
-        for hook in ("_target_", "prepare", "read_prepared"):
-            if spec.node.get(hook) is not None:
-                _importable(spec, hook)
+    specs = load_methods(cfg, folders or running_search_path(), key)  # its hooks and keys checked
     checkpoints = {s.name: resolve_checkpoint(cfg, s, stages) for s in specs if s.learned}
     prepared = {}
     for spec in specs:
@@ -146,8 +138,8 @@ def run_methods(cfg: RootConfig, stages: dict, folders: list[Path] | None = None
 
 
 def hybrid_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
-                  recipe: str | None, error_tolerance: float,
-                  ensemble_seeds: list[int] | None = None) -> Method:
+                  recipe: str | None, error_tolerance: Annotated[float, Within(0.0, 2.0)],
+                  ensemble_seeds: Annotated[list[int], NonEmpty()] | None = None) -> Method:
     """Deep-3DMTS that knows when it does not know: where the network's uncertainty (the estimator
     its `prepare` hook fitted, context.prepared) passes the threshold calibrated on validation
     data, the step is the 3DMTS array's instead."""

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from mts.config.checks import ConfigError
 from mts.core.errors import UserError
 from mts.core.files import write_bytes, write_text
 
@@ -231,8 +232,12 @@ def ensemble_for(cfg, spec, checkpoint: Path) -> Calibration:
     from mts.pipeline.training import ensure_model
 
     base = recipe_config(cfg, spec)
-    members = [ensure_model(replace(base, train=replace(base.train, seed=int(seed))))[0] / "checkpoints" / "best.ckpt"
-               for seed in spec.node["ensemble_seeds"]]
+    seeds = spec.node.get("ensemble_seeds")  # its type was checked with the file (hybrid_method's annotation)
+    if seeds is None or len(set(seeds)) < len(seeds) or base.train.seed in seeds:
+        raise ConfigError(f"method.{spec.name}.ensemble_seeds={seeds!r} is invalid: the ensemble needs train.seed "
+                          f"values of their own, each once and none the first member's ({base.train.seed})")
+    members = [ensure_model(replace(base, train=replace(base.train, seed=seed)))[0] / "checkpoints" / "best.ckpt"
+               for seed in seeds]
     return calibrate_ensemble(checkpoint, members, _trained_on(cfg, spec, checkpoint), float(spec.node["error_tolerance"]))
 
 
