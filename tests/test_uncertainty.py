@@ -109,3 +109,21 @@ def test_the_hybrid_takes_the_arrays_step_exactly_where_it_is_unsure():
     np.testing.assert_array_equal(fell_back.record.grad, base.record.grad)  # the 3DMTS step, bit for bit
     assert fell_back.record.fruit_size == base.record.fruit_size == sure.record.fruit_size
     assert isinstance(Method("h", "H", hybrid, 3).source, HybridSource)
+
+
+def test_the_ensembles_members_are_among_the_networks_whose_training_seeds_the_run_avoids():
+    """A hybrid given evaluation.checkpoint trains its members on the run's own dataset: their
+    scene seeds must be kept off the evaluation as the first member's are."""
+    from pathlib import Path
+
+    from mts.pipeline.evaluation import forbidden_seeds
+    from mts.pipeline.methods import RunMethods
+
+    ensemble = EnsembleCalibration(0.5, 0.8, 0.3, 0.2, ("/cache/models/m1/best.ckpt", "/cache/models/m2/best.ckpt"))
+    run = RunMethods([], "3dmts", {"hybrid": Path("/given.ckpt")}, {"hybrid": ensemble})
+    networks = run.networks()
+    assert networks == {"hybrid": Path("/given.ckpt"), "hybrid/member1": Path("/cache/models/m1/best.ckpt"),
+                        "hybrid/member2": Path("/cache/models/m2/best.ckpt")}
+    configs = {"hybrid": {"dataset_scene_seeds": [1, 2]}, "hybrid/member1": {"dataset_scene_seeds": [7, 8]},
+               "hybrid/member2": {"dataset_scene_seeds": [7, 8]}}
+    assert forbidden_seeds({name: configs[name] for name in networks}, Path("/nonexistent")) == {1, 2, 7, 8}

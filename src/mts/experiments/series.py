@@ -34,7 +34,7 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     device = resolve_device(cfg.evaluation.device)
     setting = evaluation_setting(cfg)
     built = methods.build(cfg, setting, device)  # a factory that fails, fails here, before any trial
-    run_configs = checkpoint_run_configs(methods.checkpoints)
+    run_configs = checkpoint_run_configs(methods.networks())
     forbidden = forbidden_seeds(run_configs, Path(cfg.paths.cache_dir))
 
     log.info("stage evaluate: %s, %d trials from seed %d, start offset %s m, methods %s", cfg.evaluation.series,

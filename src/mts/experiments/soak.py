@@ -50,7 +50,7 @@ def episode_row(episode: int, record) -> dict:
 
 def run_soak(cfg: RootConfig, out_dir: Path) -> float:
     run = run_methods(cfg, {})
-    forbidden = forbidden_seeds(checkpoint_run_configs(run.checkpoints), Path(cfg.paths.cache_dir))
+    forbidden = forbidden_seeds(checkpoint_run_configs(run.networks()), Path(cfg.paths.cache_dir))
     setting = evaluation_setting(cfg)
     methods = run.build(cfg, setting, resolve_device(cfg.evaluation.device))
     write_text(methods_record(run.specs, run.reference), out_dir / "methods.yaml")

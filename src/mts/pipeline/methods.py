@@ -62,6 +62,14 @@ class RunMethods:
                                               self.prepared.get(s.name)))
                 for s in self.specs]
 
+    def networks(self) -> dict[str, Path]:
+        """Every checkpoint the run's methods steer by: each learned method's own, then those its
+        `prepare` result names in a `checkpoints` attribute (the ensemble's other members, as
+        '<name>/member<i>'), so that the evaluation seeds are kept off all their training data."""
+        extra = {f"{name}/member{i}": Path(path) for name, value in self.prepared.items()
+                 for i, path in enumerate(getattr(value, "checkpoints", ()), start=1)}
+        return {**self.checkpoints, **extra}
+
     @property
     def compared(self) -> list[MethodSpec]:
         return [s for s in self.specs if s.name != self.reference]

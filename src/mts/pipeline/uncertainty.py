@@ -90,6 +90,11 @@ class EnsembleCalibration(Calibration):
     def _own(self) -> dict:
         return {"members": list(self.members)}
 
+    @property
+    def checkpoints(self) -> tuple[str, ...]:
+        """The networks it steers by besides the method's own (their training seeds are the run's to avoid)."""
+        return self.members
+
     def estimator(self, predictor, device: str):
         from mts.models.predictor import CnnPredictor
 
