@@ -164,6 +164,7 @@ def test_paper_experiment_reports_both_series(tmp_path, smoke_cache):
     for name in ("table3_series1/fig4_series1.png", "table3_series2/fig5_series2.png", "fig3_loss.png"):
         assert (out / name).stat().st_size > 0, name
     assert len(pd.read_csv(out / "table3_series1" / "trials.csv")) == 4  # the override reached both series
+    _assert_the_report_stands_without_fig3(out, tmp_path / "report_copy")
     # The trials start where their series' evaluation.start_offset says (the data's is 0 in both),
     # whichever of the two workers ran them.
     start = np.array(compose_config(["+experiment=table3_series2"]).scene.start_position)
@@ -177,6 +178,28 @@ def test_paper_experiment_reports_both_series(tmp_path, smoke_cache):
     rerun(out / "table3_series1", again)
     for name in ("trials.csv", "trajectories.csv", "table3.csv", "trial_measures.csv", "settings.json"):
         assert (again / name).read_bytes() == (out / "table3_series1" / name).read_bytes(), name
+
+
+def _assert_the_report_stands_without_fig3(out, copy):
+    """A studied method that learns nothing, or a checkpoint trained elsewhere (no metrics.json
+    beside it), gives a report without Fig. 3 and says why, instead of failing after both series."""
+    import json
+    import shutil
+
+    from mts.analysis.paper_report import write_report
+
+    series = ["table3_series1", "table3_series2"]
+    shutil.copytree(out, copy)
+    (copy / "report.md").unlink()
+    assert write_report(copy, series).read_bytes() == (out / "report.md").read_bytes()  # a function of the files
+    settings_file = copy / "table3_series1" / "settings.json"
+    settings = json.loads(settings_file.read_text())
+    for models, says in (({"deep_3dmts": {"checkpoint": str(copy / "elsewhere" / "checkpoints" / "best.ckpt"),
+                                          "precision": "32-true", "pretrained": False}}, "trained elsewhere"),
+                         ({}, "deep_3dmts learns nothing")):
+        settings_file.write_text(json.dumps({**settings, "models": models}))
+        report = write_report(copy, series).read_text()
+        assert says in report and "## Fig. 3" not in report and "## series2" in report
 
 
 def assert_videos_outline_the_fruit(run_dir, trials):

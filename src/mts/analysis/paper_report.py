@@ -15,23 +15,8 @@ def write_report(out_dir: Path, series_dirs: list[str]) -> Path:
     """report.md: settings, Fig. 3 against the paper, and each series' Table 3 and figures."""
     lines = ["# Deep-3DMTS reproduction report", ""]
     first = json.loads((out_dir / series_dirs[0] / "settings.json").read_text())
-    studied = from_settings(first).studied
-    checkpoint = first["models"][studied]["checkpoint"]
-    model_dir = Path(checkpoint).parent.parent
-    metrics = json.loads((model_dir / "metrics.json").read_text())
-    for name in ("fig3_loss.png", "fig3_loss.pdf", "metrics.json"):
-        copy_file(model_dir / name, out_dir / name)
-    final = metrics["final"]
-    lines += ["## Settings", "",
-              f"- CNN: ResNet18, {'ImageNet-pretrained' if metrics['pretrained'] else 'random initialisation (no ImageNet weights on this machine)'}, "
-              f"precision {metrics['precision']}, checkpoint `{checkpoint}`",
-              f"- renderer: {first['renderer']}", ""]
-    lines += ["## Fig. 3: fine-tuning", "", "![Fig. 3](fig3_loss.png)", "",
-              "| | ours | paper |", "|---|---|---|",
-              f"| final train MSE | {final['train/mse']:.3f} | {FINAL_TRAIN_MSE} |",
-              f"| final validation MSE | {final['val/mse']:.3f} | {FINAL_VAL_MSE} |",
-              f"| validation R² x / y / z | {final['val/r2_x']:.2f} / {final['val/r2_y']:.2f} / {final['val/r2_z']:.2f} | |",
-              f"| validation median cosine | {final['val/median_cos']:.3f} | |", ""]
+    network, fig3 = _network_sections(out_dir, first)
+    lines += ["## Settings", "", *network, f"- renderer: {first['renderer']}", "", *fig3]
     for name in series_dirs:
         folder = out_dir / name
         settings = json.loads((folder / "settings.json").read_text())
@@ -49,3 +34,30 @@ def write_report(out_dir: Path, series_dirs: list[str]) -> Path:
         for figure in sorted(folder.glob("fig*.png")):
             lines += [f"![{figure.stem}]({name}/{figure.name})", ""]
     return write_text("\n".join(lines) + "\n", out_dir / "report.md")
+
+
+def _network_sections(out_dir: Path, settings: dict) -> tuple[list[str], list[str]]:
+    """The studied method's network (settings lines) and Fig. 3 (copied beside the report); a line
+    saying why there is no Fig. 3 where the studied method learns nothing or its checkpoint was
+    trained elsewhere (no metrics.json beside it)."""
+    studied = from_settings(settings).studied
+    model = settings["models"].get(studied)
+    if model is None:
+        return [f"- {studied} learns nothing: no network, no Fig. 3"], []
+    checkpoint = model["checkpoint"]
+    model_dir = Path(checkpoint).parent.parent
+    if not (model_dir / "metrics.json").is_file():
+        return [f"- CNN: precision {model['precision']}, checkpoint `{checkpoint}`, trained elsewhere: no "
+                "metrics.json beside it, so no Fig. 3"], []
+    metrics = json.loads((model_dir / "metrics.json").read_text())
+    for name in ("fig3_loss.png", "fig3_loss.pdf", "metrics.json"):
+        copy_file(model_dir / name, out_dir / name)
+    final = metrics["final"]
+    network = [f"- CNN: ResNet18, {'ImageNet-pretrained' if metrics['pretrained'] else 'random initialisation (no ImageNet weights on this machine)'}, "
+               f"precision {metrics['precision']}, checkpoint `{checkpoint}`"]
+    return network, ["## Fig. 3: fine-tuning", "", "![Fig. 3](fig3_loss.png)", "",
+                     "| | ours | paper |", "|---|---|---|",
+                     f"| final train MSE | {final['train/mse']:.3f} | {FINAL_TRAIN_MSE} |",
+                     f"| final validation MSE | {final['val/mse']:.3f} | {FINAL_VAL_MSE} |",
+                     f"| validation R² x / y / z | {final['val/r2_x']:.2f} / {final['val/r2_y']:.2f} / {final['val/r2_z']:.2f} | |",
+                     f"| validation median cosine | {final['val/median_cos']:.3f} | |", ""]
