@@ -65,7 +65,7 @@ def test_the_criteria_judge_deep_3dmts_against_the_baseline(hand_made):
 
 
 def test_missing_baseline_rows_are_an_error(hand_made):
-    with pytest.raises(ValueError, match="3dmts row"):
+    with pytest.raises(UserError, match="3dmts row"):
         build_table3(hand_made[~((hand_made.trial == 1) & (hand_made.method == "3dmts"))], "deep_3dmts", "3dmts")
 
 
@@ -101,9 +101,17 @@ def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache, capsys)
     for name in NEEDED_COLUMNS:  # what the tables read is what the run wrote
         assert set(NEEDED_COLUMNS[name]) <= set(pd.read_csv(out / name).columns), name
     damaged = tmp_path / "damaged"
-    for name, edit, message in [("settings.json", "{", "cannot read {path}: Expecting property name"),
-                                ("trials.csv", "garbage\n", "{path} is not a run's trials.csv: it lacks the column(s) trial,"),
-                                ("trajectories.csv", "", "cannot read {path}: No columns to parse")]:
+    trials_text = (out / "trials.csv").read_text()
+    for name, edit, message in [
+            ("settings.json", "{", "cannot read {path}: Expecting property name"),
+            ("settings.json", '{"methods": [{"name": "3dmts"}], "reference": "3dmts"}',
+             "{path} is not a run's settings: its methods must be a list of {{name, label}} entries"),
+            ("trials.csv", "garbage\n", "{path} is not a run's trials.csv: it lacks the column(s) trial,"),
+            ("trials.csv", trials_text + trials_text.splitlines()[-1] + "\n",  # a row pasted twice
+             "{path} is not a run's trials.csv: it has trial 1, method "),
+            ("trials.csv", "".join(line for line in trials_text.splitlines(keepends=True) if ",3dmts," not in line),
+             "trials.csv lacks a 3dmts row for trials [0, 1]"),
+            ("trajectories.csv", "", "cannot read {path}: No columns to parse")]:
         shutil.rmtree(damaged, ignore_errors=True)
         shutil.copytree(out, damaged)
         (damaged / name).write_text(edit)  # a file cut short, or not the run's

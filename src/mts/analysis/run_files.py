@@ -21,6 +21,8 @@ NEEDED_COLUMNS = {
                            "fallback_steps"),
     "trajectories.csv": ("trial", "method", "step"),
 }
+# Columns that name one row: a file holding a key twice (two runs' rows pasted together) is not a run's.
+ROW_KEYS = {"trials.csv": ("trial", "method"), "trial_measures.csv": ("trial", "method")}
 
 
 def read_table(path: Path) -> pd.DataFrame:
@@ -32,6 +34,11 @@ def read_table(path: Path) -> pd.DataFrame:
     missing = [c for c in NEEDED_COLUMNS.get(Path(path).name, ()) if c not in table.columns]
     if missing:
         raise UserError(f"{path} is not a run's {Path(path).name}: it lacks the column(s) {', '.join(missing)}")
+    key = list(ROW_KEYS.get(Path(path).name, ()))
+    if key and table.duplicated(key).any():
+        row = table[table.duplicated(key)].iloc[0]
+        raise UserError(f"{path} is not a run's {Path(path).name}: it has {', '.join(f'{k} {row[k]}' for k in key)} "
+                        "more than once")
     return table
 
 

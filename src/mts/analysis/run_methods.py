@@ -28,13 +28,22 @@ class RunMethodNames:
         return self.compared[0]
 
 
-def from_settings(settings: dict) -> RunMethodNames:
-    if "methods" not in settings:
-        raise UserError("settings.json names no methods: the run was written before method files; rerun it")
+def from_settings(settings: dict, where: str = "settings.json") -> RunMethodNames:
+    """The methods a run's settings name, or one line saying what `where` lacks (a run folder
+    that someone sent may hold any file under that name)."""
+    if not isinstance(settings, dict) or "methods" not in settings:
+        raise UserError(f"{where} names no methods: the run was written before method files; rerun it")
     methods = settings["methods"]
-    return RunMethodNames([m["name"] for m in methods], {m["name"]: m["label"] for m in methods},
-                          settings["reference"])
+    if not (isinstance(methods, list) and methods and all(
+            isinstance(m, dict) and isinstance(m.get("name"), str) and isinstance(m.get("label"), str) for m in methods)):
+        raise UserError(f"{where} is not a run's settings: its methods must be a list of {{name, label}} entries")
+    names = [m["name"] for m in methods]
+    if settings.get("reference") not in names or len(set(names)) < len(names):
+        raise UserError(f"{where} is not a run's settings: its reference {settings.get('reference')!r} must be "
+                        f"one of its methods, each named once ({', '.join(names)})")
+    return RunMethodNames(names, {m["name"]: m["label"] for m in methods}, settings["reference"])
 
 
 def read_run_methods(run_dir: Path) -> RunMethodNames:
-    return from_settings(read_json(Path(run_dir) / "settings.json"))
+    path = Path(run_dir) / "settings.json"
+    return from_settings(read_json(path), str(path))

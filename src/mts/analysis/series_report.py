@@ -44,7 +44,7 @@ def write_series_outputs(run_dir: Path) -> dict:
     default) against the reference. table3.md holds one such table per compared method, after
     table3_methods.csv/.md (one row of means per compared method)."""
     settings = read_json(run_dir / "settings.json")
-    names = from_settings(settings)
+    names = from_settings(settings, str(run_dir / "settings.json"))
     series = settings["series"]
     trials = read_table(run_dir / "trials.csv")
     examples = settings["examples"] if series == "series1" else []

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from mts.analysis.markdown import markdown_table
+from mts.core.errors import UserError
 from mts.paper_numbers import TABLE3, TABLE3_CRITERIA, UNOCCLUDED_FINAL
 
 COLUMNS = ("steps_deep", "steps_delta", "final_position_delta_mm", "start_size_pct", "final_size_deep_pct",
@@ -42,7 +43,7 @@ def per_trial(trials: pd.DataFrame, method: str, reference: str) -> pd.DataFrame
     """The six Table 3 quantities for every trial that has both methods."""
     deep, base = paired_rows(trials, method, reference)
     if base.steps.isna().any():
-        raise ValueError(f"trials.csv lacks a {reference} row for trials " + str(list(deep.index[base.steps.isna()])))
+        raise UserError(f"trials.csv lacks a {reference} row for trials " + str(list(deep.index[base.steps.isna()])))
     xyz = ["final_x", "final_y", "final_z"]
     return pd.DataFrame({
         "steps_deep": deep.steps,

@@ -91,7 +91,7 @@ def main(argv: list[str]) -> int:
             raise UserError(f"{run_dir} is not a series run folder (needs .hydra/config.yaml and settings.json)")
         cfg = validate_config(OmegaConf.load(run_dir / ".hydra" / "config.yaml"))
         settings = json.loads((run_dir / "settings.json").read_text())
-        names = from_settings(settings)
+        names = from_settings(settings, str(run_dir / "settings.json"))
         if names.studied not in settings["models"]:
             raise UserError(f"{run_dir}: its studied method {names.studied} has no network to probe")
         checkpoint = Path(settings["models"][names.studied]["checkpoint"])
