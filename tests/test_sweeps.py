@@ -112,6 +112,19 @@ def test_a_study_narrowed_to_one_value_of_its_x_key_draws_against_the_key_that_v
     assert (tmp_path / "sweep.png").stat().st_size > 0 and (tmp_path / "sweep.pdf").stat().st_size > 0
 
 
+def test_a_swept_list_groups_the_figure_when_another_key_is_its_x(tmp_path):
+    """study_start_offset's evaluation.start_offset values are lists: a figure drawn against
+    another key gets a line per offset instead of failing on an unhashable value."""
+    from mts.analysis.sweep import write_sweep
+
+    for number, (offset, window) in enumerate([(0.05, 3), (0.05, 5), (0.1, 3), (0.1, 5)]):
+        _job(tmp_path, number, ["+experiment=study_start_offset", f"evaluation.start_offset=[-{offset},{offset}]",
+                                f"controller.grad_window={window}"], {"deep_3dmts": {"final_size_pct": 20.0 + window}})
+    frame = write_sweep(tmp_path, ["deep_3dmts.final_size_pct"], x="controller.grad_window", title="lists")
+    assert len(frame) == 4 and isinstance(frame["evaluation.start_offset"].iloc[0], list)
+    assert (tmp_path / "sweep.png").stat().st_size > 0
+
+
 def test_a_failing_sweep_callback_is_one_mts_line(capsys):
     from mts.cli.callbacks import SweepWriter, report_failure
 

@@ -118,7 +118,9 @@ def draw_sweep_figure(frame: pd.DataFrame, swept: list[str], metrics: list[str],
     metrics = [m for m in metrics if m in done] or ["wall_s"]
     fig, axes = plt.subplots(len(metrics), 1, figsize=(6.5, 2.3 * len(metrics) + 0.6), squeeze=False)
     others = [k for k in swept if k != x]
-    groups = done.groupby(others, sort=False) if others else [((), done)]
+    # grouped by the values' text: a swept list (evaluation.start_offset) is not hashable, and a
+    # legend shows the text anyway
+    groups = done.groupby([done[k].astype(str) for k in others], sort=False) if others else [((), done)]
     numeric = pd.api.types.is_numeric_dtype(done[x]) if x in done else False
     ticks = list(dict.fromkeys(done[x].astype(str))) if x in done else []
     for ax, metric in zip(axes[:, 0], metrics):
