@@ -127,3 +127,17 @@ def test_the_ensembles_members_are_among_the_networks_whose_training_seeds_the_r
     configs = {"hybrid": {"dataset_scene_seeds": [1, 2]}, "hybrid/member1": {"dataset_scene_seeds": [7, 8]},
                "hybrid/member2": {"dataset_scene_seeds": [7, 8]}}
     assert forbidden_seeds({name: configs[name] for name in networks}, Path("/nonexistent")) == {1, 2, 7, 8}
+
+
+def test_the_uncertainty_study_refuses_a_checkpoint_outside_a_cache_in_one_line(tmp_path, tiny_model, capsys):
+    """Its dataset is found beside the checkpoint in the cache: a copy elsewhere (however short
+    its path) is one line, not an IndexError."""
+    import shutil
+
+    from mts.pipeline.uncertainty_study import main
+
+    shutil.copy(tiny_model / "checkpoints" / "best.ckpt", tmp_path / "best.ckpt")
+    assert main([str(tmp_path / "out"), str(tmp_path / "best.ckpt")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"mts: {tmp_path / 'best.ckpt'}: not a checkpoint in a cache"), err
+    assert not (tmp_path / "out").exists()

@@ -42,9 +42,11 @@ def run_study(out_dir: Path, checkpoint: Path, members: list[Path], tolerance: f
     from mts.models.checkpoint import load_regressor
 
     run_config = load_regressor(checkpoint)[1]
-    dataset_dir = checkpoint.parents[3] / "datasets" / run_config["dataset_fingerprint"]
-    if not (dataset_dir / "samples.csv").is_file():
-        raise UserError(f"{checkpoint}: its dataset {dataset_dir} is not in the cache beside it")
+    parents = checkpoint.absolute().parents  # a cache's models/<key>/checkpoints/best.ckpt: the cache is the 4th
+    dataset_dir = parents[3] / "datasets" / run_config["dataset_fingerprint"] if len(parents) > 3 else None
+    if dataset_dir is None or not (dataset_dir / "samples.csv").is_file():
+        raise UserError(f"{checkpoint}: not a checkpoint in a cache (models/<key>/checkpoints/) whose dataset "
+                        f"is beside it{f' ({dataset_dir} is not there)' if dataset_dir else ''}")
     grads, features, true = split_outputs(checkpoint, dataset_dir, "val")  # every split's forward once
     error = cosine_error(grads, true)
     laplace = laplace_calibration(split_outputs(checkpoint, dataset_dir, "train")[1], features, error, tolerance)
