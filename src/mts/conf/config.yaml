@@ -1,5 +1,5 @@
 # Primary config. Each group holds one component's values (its schema and ranges live in
-# src/mts/schema.py); an experiment is added on top with +experiment=NAME (conf/experiment/).
+# src/mts/config/: schema.py, world.py, learning.py); an experiment is added on top with +experiment=NAME (conf/experiment/).
 defaults:
   - scene: table1
   - camera: array9

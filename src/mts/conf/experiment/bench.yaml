@@ -1,6 +1,6 @@
 # @package _global_
-# Speed of everything, side by side in one run: per-step servo stage times and rates of both
-# methods, the render limit and data generation's throughput against it (serial, 2 workers),
+# Speed of everything, side by side in one run: per-step servo stage times and rates of every
+# method of bench.methods, the render limit and data generation's throughput against it (serial, 2 workers),
 # Lightning against a bare training loop, and table3_series2's stage times. Uses (and if
 # needed builds) the pipeline's cached model. Writes bench.csv and bench.md.
 task: bench

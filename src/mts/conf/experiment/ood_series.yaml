@@ -3,7 +3,7 @@
 # each variant (conf/ood/), Series 2's protocol otherwise. The models are trained on the run's
 # scene (Table 1, the paper's data); each variant changes only the evaluation's scene,
 # segmentation or starts. sweep.csv/.md and sweep.png/.pdf: per variant and method, success
-# (final occlusion <= 5 %) with its 95 % bootstrap interval, the paired final-position Δ, the
+# (final occlusion <= 5 %, not ended on another fruit) with its 95 % bootstrap interval, the paired final-position Δ, the
 # final size, overshoots and wrong-fruit endings.
 defaults:
   - table3_series2

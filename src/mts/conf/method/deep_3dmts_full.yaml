@@ -6,7 +6,7 @@ _target_: mts.pipeline.methods.full_cnn_method
 name: deep_3dmts_full
 label: Deep-3DMTS, no segmentation
 grad_window: 3
-checkpoint: null   # a trained 6-output .ckpt; null = the recipe
+checkpoint: null   # a trained 6-output .ckpt; null = evaluation.checkpoint (which must then regress 6 values), else the recipe
 recipe: run        # trained by this run's dataset and train settings, with the model keys below
 model:
   n_outputs: 6     # (grad_x, grad_y, grad_z, drot_x, drot_y, fruit_size): its own model key
