@@ -57,3 +57,22 @@ def test_a_changed_value_changes_the_keys_the_list_says(name):
     makes_weights = makes_data or (group in MODEL_GROUPS and name not in NOT_CONTENT)
     assert (data != base_data) == makes_data, name
     assert (model != base_model) == makes_weights, name
+
+
+def test_a_cpu_trainings_thread_count_is_part_of_its_models_key():
+    """The CPU kernels split their reductions by thread, so a training's weights follow its
+    thread count: a job of a parallel sweep (a share of the CPUs) trains a model of its own
+    instead of taking, or leaving, one under a single run's key. Two threads (a single run on
+    the 2-core machines the caches were made on) keep the keys models had; a GPU training its own."""
+    from mts.core.cpus import machine_cpus, share_with_parallel_jobs
+    from mts.pipeline.training_run import cpu_threads
+
+    cfg = compose_config(BASE)
+    assert model_key(cfg, "data", None, "32-true", 2) == model_key(cfg, "data", None, "32-true")
+    assert len({model_key(cfg, "data", None, "32-true", threads) for threads in (1, 2, 4, None)}) == 4
+    try:
+        share_with_parallel_jobs(machine_cpus())  # as many jobs side by side as CPUs
+        assert cpu_threads(cfg) == 1
+    finally:
+        share_with_parallel_jobs(1)
+    assert cpu_threads(cfg) == machine_cpus()

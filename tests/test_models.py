@@ -47,7 +47,8 @@ def test_one_epoch_writes_the_metrics_and_the_model_cache_is_reused(tiny_dataset
 def test_training_resumes_from_the_last_checkpoint(tiny_dataset, tmp_path):
     work = tmp_path / "work"
     one = _config(tiny_dataset, tmp_path, "train.epochs=1")
-    train_model(one, tiny_dataset, "tiny", None, "32-true", work)
+    train_model(one, tiny_dataset, "tiny", None, "32-true", work, threads=1)
+    assert torch.get_num_threads() == 1  # the count its key holds, not this process's share
     first = pd.read_csv(work / "csv" / "metrics.csv")
     assert torch.are_deterministic_algorithms_enabled() and not torch.utils.deterministic.fill_uninitialized_memory
     train_model(_config(tiny_dataset, tmp_path, "train.epochs=2"), tiny_dataset, "tiny", None, "32-true", work)

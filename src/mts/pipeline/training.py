@@ -24,7 +24,7 @@ from mts.core.weights_files import find_weights
 from mts.models.targets import moves_with_image
 from mts.pipeline.dataset import ensure_dataset
 from mts.pipeline.dataset_meta import read_dataset_meta
-from mts.pipeline.training_run import fit_in_best_process, resolve_precision
+from mts.pipeline.training_run import cpu_threads, fit_in_best_process, resolve_precision
 
 log = logging.getLogger(__name__)
 
@@ -34,9 +34,15 @@ MODEL_FILES = ("metrics.json", "fig3_loss.png", "fig3_loss.pdf", "csv/metrics.cs
                "checkpoints/best.ckpt", "checkpoints/last.ckpt")
 
 
-def model_key(cfg: RootConfig, dataset_key: str, weights: Path | None, precision: str) -> str:
+# CPU trainings on this many intra-op threads keep the keys they had before the count was keyed:
+# a single run on the 2-core machines this project's caches were made on always had 2.
+KEYLESS_CPU_THREADS = 2
+
+
+def model_key(cfg: RootConfig, dataset_key: str, weights: Path | None, precision: str,
+              threads: int | None = KEYLESS_CPU_THREADS) -> str:
     """Every value that changes the weights (mts.config.content), the dataset's key, the ImageNet
-    file's name and the resolved precision."""
+    file's name, the resolved precision and a CPU training's thread count (None: on a GPU)."""
     groups = {name: content_of(_plain(getattr(cfg, name)), name) for name in MODEL_GROUPS}
     groups["model"]["weights_path"] = None  # as the key has held it since the path was a key: models keep their keys
     # Jittered images move the orientation targets with them since this entry was added; named only
@@ -44,7 +50,9 @@ def model_key(cfg: RootConfig, dataset_key: str, weights: Path | None, precision
     moved = cfg.train.jitter_px > 0 and moves_with_image(cfg.model.n_outputs)
     return fingerprint({"format": FORMAT_VERSION, "dataset": dataset_key, **groups,
                         "weights": weights.name if weights else None, "precision": precision,
-                        **({"targets_follow_jitter": True} if moved else {})})
+                        **({"targets_follow_jitter": True} if moved else {}),
+                        **({} if threads == KEYLESS_CPU_THREADS else
+                           {"trained_on": "gpu"} if threads is None else {"cpu_threads": threads})})
 
 
 def _plain(values) -> dict:
@@ -97,19 +105,20 @@ def ensure_model(cfg: RootConfig, stages: dict | None = None) -> tuple[Path, boo
     dataset_dir, _ = _timed(stages, "dataset", lambda: resolve_dataset(cfg))
     dataset_key = dataset_identity(dataset_dir)
     weights = find_weights(cfg.model.pretrained, cfg.model.weights_path)
-    precision = resolve_precision(cfg.train.precision)
-    entry = CacheEntry(Path(cfg.paths.cache_dir), "models", model_key(cfg, dataset_key, weights, precision),
+    precision, threads = resolve_precision(cfg.train.precision), cpu_threads(cfg)
+    entry = CacheEntry(Path(cfg.paths.cache_dir), "models", model_key(cfg, dataset_key, weights, precision, threads),
                        REBUILD)
 
     def build() -> tuple[Path, bool]:
         if not entry.is_complete():
             with entry.locked():
                 if not entry.is_complete():
-                    log.info("stage train: training model %s (%s, %s)", entry.key, precision,
-                             "ImageNet weights" if weights else "random init")
+                    log.info("stage train: training model %s (%s, %s%s)", entry.key, precision,
+                             "ImageNet weights" if weights else "random init",
+                             f", {threads} CPU threads" if threads else "")
                     work, _ = entry.start()
                     try:
-                        fit_in_best_process(cfg, dataset_dir, dataset_key, weights, precision, work)
+                        fit_in_best_process(cfg, dataset_dir, dataset_key, weights, precision, threads, work)
                     except UserError:
                         if not (work / "checkpoints" / "last.ckpt").exists():  # nothing to resume
                             entry.discard_unfinished()

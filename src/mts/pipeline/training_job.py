@@ -18,7 +18,8 @@ def main(job_file: str) -> int:
     try:
         try:
             train_model(validate_config(job["cfg"]), Path(job["dataset_dir"]), job["dataset_key"],
-                        Path(job["weights"]) if job["weights"] else None, job["precision"], Path(job["work"]))
+                        Path(job["weights"]) if job["weights"] else None, job["precision"], Path(job["work"]),
+                        job["threads"])
         except OSError as err:
             raise (user_error_of(err) or err) from None
     except UserError as err:  # the parent reports it, in one line

@@ -47,6 +47,18 @@ def resolve_precision(choice: str) -> str:
     return "bf16-mixed" if has_fast_bf16() else "32-true"
 
 
+def cpu_threads(cfg: RootConfig) -> int | None:
+    """The intra-op threads a CPU training runs on: this job's CPU share (mts.core.cpus), None
+    where it trains on a GPU. On the CPU the count changes the weights (the kernels' reductions
+    split by thread), so it is part of the model's key and the child process is given it."""
+    import torch
+
+    from mts.core.cpus import available_cpus
+
+    on_gpu = torch.cuda.is_available() and str(cfg.trainer.get("accelerator", "auto")) in ("auto", "gpu", "cuda")
+    return None if on_gpu else available_cpus()
+
+
 def cpu_bf16(precision: str) -> bool:
     import torch
 
@@ -54,14 +66,15 @@ def cpu_bf16(precision: str) -> bool:
 
 
 def fit_in_best_process(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: Path | None,
-                        precision: str, work: Path) -> None:
+                        precision: str, threads: int | None, work: Path) -> None:
     """`train_model` here, or for CPU bf16 training in a child process under mimalloc (same
-    results bit for bit, 1.1-1.5x faster; see mts.core.allocator)."""
+    results bit for bit, 1.1-1.5x faster; see mts.core.allocator), on `threads` either way."""
     if not (cpu_bf16(precision) and mimalloc_wanted()):
-        train_model(cfg, dataset_dir, dataset_key, weights, precision, work)
+        train_model(cfg, dataset_dir, dataset_key, weights, precision, work, threads)
         return
     job = {"cfg": asdict(cfg), "dataset_dir": str(dataset_dir), "dataset_key": dataset_key,
-           "weights": str(weights) if weights else None, "precision": precision, "work": str(work)}
+           "weights": str(weights) if weights else None, "precision": precision, "work": str(work),
+           "threads": threads}
     with tempfile.TemporaryDirectory(prefix="mts-train-") as tmp:
         job_file = Path(tmp) / "job.json"
         job_file.write_text(json.dumps(job))
@@ -120,8 +133,9 @@ def quiet_lightning():
 
 
 def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: Path | None,
-                precision: str, work: Path) -> dict:
-    """Train in `work` (resuming from work/checkpoints/last.ckpt); write metrics.json and Fig. 3."""
+                precision: str, work: Path, threads: int | None = None) -> dict:
+    """Train in `work` (resuming from work/checkpoints/last.ckpt) on `threads` intra-op threads
+    (None: this job's CPU share); write metrics.json and Fig. 3."""
     with quiet_lightning():  # importing Lightning warns about a deprecation inside it
         import lightning as L
         import torch
@@ -135,7 +149,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     from mts.models.targets import shift_response
     from mts.pipeline.dataset_meta import read_dataset_meta, targets_made_with
 
-    torch.set_num_threads(available_cpus())
+    torch.set_num_threads(threads or available_cpus())
     L.seed_everything(cfg.train.seed, workers=True, verbose=False)
     net = GradientRegressor(cfg.model.n_outputs)
     if weights is not None:
