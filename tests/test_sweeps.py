@@ -84,11 +84,40 @@ def test_a_two_value_sweep_gathers_one_row_per_job(tmp_path, launcher):
 
 
 def test_a_failing_job_is_a_failed_row_and_the_sweep_goes_on(tmp_path):
-    proc, table = sweep(tmp_path, "controller.max_steps=25,0")
+    """Scene seed 1002 is eligible, 1000 is not (fully hidden): with one candidate seed a job, the
+    second job finds no scene, which only running it can tell."""
+    proc, table = sweep(tmp_path, "trials.max_candidates=1", "trials.seed=1002,1000")
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert list(table.status) == ["ok", "failed"]
-    assert "controller.max_steps" in table.error[1] and pd.isna(table.error[0])
+    assert "trials.max_candidates" in table.error[1] and pd.isna(table.error[0])
     assert "Failed jobs" in (tmp_path / "sweep" / "sweep.md").read_text()
+
+
+@pytest.mark.parametrize("swept, key", [
+    (["controller.max_steps=25,0"], "controller.max_steps=0"),  # the command line's second value
+    (["camera.radius=0.05,0.07", "controller.w1=0.5,0.6"], "controller.w2"),  # across keys, in one job of the grid
+])
+def test_a_bad_swept_value_is_refused_before_any_job_runs(tmp_path, swept, key):
+    proc, _ = sweep(tmp_path, *swept)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr[-2000:]
+    assert lines[-1].startswith("mts: config error: sweep job ") and key in lines[-1], lines[-1:]
+    assert not (tmp_path / "sweep").exists() and not (tmp_path / "cache").exists()
+
+
+def test_the_jobs_checked_are_the_grid_with_intervals_at_both_ends(monkeypatch):
+    """What the sweep check composes: every combination of the command line's and the sweeper's
+    value lists (an optuna interval at its two ends); beyond the cap, each value alone."""
+    import mts.cli.callbacks as callbacks
+
+    config = OmegaConf.create({"hydra": {
+        "sweeper": {"params": {"camera.radius": "interval(0.05, 2)", "train.epochs": "int(interval(1, 3))"}},
+        "overrides": {"task": ["controller.w1=0.5,0.6", "trials.n_trials=1"]}}})
+    jobs = callbacks.sweep_jobs(config)
+    assert len(jobs) == 8 and ["camera.radius=2.0", "train.epochs=3", "controller.w1=0.6"] in jobs
+    monkeypatch.setattr(callbacks, "MAX_JOBS_CHECKED_TOGETHER", 4)
+    alone = callbacks.sweep_jobs(config)
+    assert len(alone) == 6 and ["camera.radius=0.05", "train.epochs=1", "controller.w1=0.6"] in alone
 
 
 def _job(sweep_dir, number: int, overrides: list[str], summary: dict) -> None:

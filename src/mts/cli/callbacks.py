@@ -15,8 +15,8 @@ from mts.config.methods import load_methods, search_path
 from mts.config.schema import ConfigError, validate_config
 
 
-def exit_on_config_error(cfg: DictConfig, output_key: str) -> None:
-    """Validate, or report the reason in one line and exit with status 2."""
+def exit_on_config_error(cfg: DictConfig, output_key: str, where: str = "") -> None:
+    """Validate, or report the reason in one line (after `where`) and exit with status 2."""
     try:
         root = validate_config(cfg)
         sources = OmegaConf.select(cfg, "hydra.runtime.config_sources")
@@ -24,7 +24,7 @@ def exit_on_config_error(cfg: DictConfig, output_key: str) -> None:
         folder = OmegaConf.select(cfg, output_key)
         require(creatable_dir(Path(folder)), output_key, folder, "must be a writable folder (or creatable inside one)")
     except ConfigError as err:
-        exit_with(err)
+        exit_with(ConfigError(f"{where}{err}") if where else err)
 
 
 class ValidateOnStart(Callback):
@@ -35,7 +35,59 @@ class ValidateOnStart(Callback):
 
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         exit_on_config_error(config, "hydra.sweep.dir")
+        check_sweep_jobs(config)
         check_launcher(config.hydra.launcher)
+
+
+MAX_JOBS_CHECKED_TOGETHER = 256  # a larger grid is checked a swept value at a time
+
+
+def check_sweep_jobs(config: DictConfig) -> None:
+    """Every job's config checked as the sweeper will compose it, before the sweep folder exists:
+    the master config holds none of the swept values, so a bad one (model.input_size=128,5000)
+    would fail only when its job ran, after the jobs before it. A grid's every job is checked (a
+    value at a time beyond MAX_JOBS_CHECKED_TOGETHER jobs); an interval the sweeper draws from
+    is checked at both ends."""
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.errors import HydraException
+
+    from mts.cli.app import _one_line
+
+    loader = GlobalHydra.instance().config_loader()
+    try:
+        for job in sweep_jobs(config):
+            exit_on_config_error(loader.load_sweep_config(config, job), "hydra.sweep.dir", f"sweep job {' '.join(job)}: ")
+    except HydraException as err:
+        exit_with(ConfigError(_one_line(err)))
+
+
+def sweep_jobs(config: DictConfig) -> list[list[str]]:
+    """The swept overrides of the jobs to check: each combination of the command line's and the
+    sweeper's value lists (intervals at their two ends), or each value alone with the others at
+    their first where the combinations are too many."""
+    import itertools
+    import math
+
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.core.override_parser.types import IntervalSweep
+
+    params = config.hydra.sweeper.get("params") or {}
+    lines = [*(f"{k}={v}" for k, v in params.items()), *config.hydra.overrides.task]
+    choices: dict[str, list[str]] = {}
+    for override in OverridesParser.create().parse_overrides(lines):
+        if not override.is_sweep_override():
+            continue
+        key, value = override.get_key_element(), override.value()
+        values = ([value.start, value.end] if isinstance(value, IntervalSweep)
+                  else list(override.sweep_string_iterator()))
+        choices[key] = [f"{key}={v}" for v in values]
+    if not choices:
+        return []
+    lists = list(choices.values())
+    if math.prod(map(len, lists)) <= MAX_JOBS_CHECKED_TOGETHER:
+        return [list(job) for job in itertools.product(*lists)]
+    firsts = [values[0] for values in lists]
+    return [[*firsts[:i], value, *firsts[i + 1:]] for i, values in enumerate(lists) for value in values]
 
 
 def check_launcher(node: DictConfig) -> None:
