@@ -84,6 +84,8 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["bench.recipes=[paper,quick]"], "bench.recipes"),
     (["executor=ray", "executor.cpus_per_task=0"], "executor.cpus_per_task"),
     (["soak.episodes=20"], "soak.episodes"),  # fewer than its warm-up and window
+    (["task=soak", "soak.episodes=6000"], "soak.episodes=6000 is invalid: must be <= trials.max_candidates"),
+    (["task=bench", "bench.trials=3", "trials.max_candidates=2"], "bench.trials=3 is invalid: must be <= trials.max"),
     (["~logger.csv"], "logger"),
     (["+callbacks.extra=5"], "callbacks.extra"),
     (["train.dataset_dir=/nonexistent/dataset"], "train.dataset_dir"),

@@ -106,9 +106,13 @@ class RootConfig:
         require(self.trials.max_candidates >= n_trials, "trials.max_candidates", self.trials.max_candidates,
                 f"must be >= trials.n_trials={n_trials} (each trial is a candidate scene)")
         timed = self.bench.datagen_trajectories
+        candidates = f"must be <= trials.max_candidates={self.trials.max_candidates} (each is a candidate seed)"
         if self.task == "bench" and timed is not None:
-            require(timed <= self.trials.max_candidates, "bench.datagen_trajectories", timed,
-                    f"must be <= trials.max_candidates={self.trials.max_candidates} (each is a candidate seed)")
+            require(timed <= self.trials.max_candidates, "bench.datagen_trajectories", timed, candidates)
+        if self.task == "bench":  # each timed trial is an eligible scene
+            require(self.bench.trials <= self.trials.max_candidates, "bench.trials", self.bench.trials, candidates)
+        if self.task == "soak":  # each episode is a fresh eligible scene
+            require(self.soak.episodes <= self.trials.max_candidates, "soak.episodes", self.soak.episodes, candidates)
         if self.task not in TASKS_WITH_DATA or self.train.dataset_dir or self.evaluation.checkpoint:
             return  # no training data is made (a given dataset or checkpoint stands in for it)
         need = self.dataset.shortest_trajectory()
