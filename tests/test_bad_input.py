@@ -76,6 +76,7 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["train.batch_size=0"], "train.batch_size"),
     (["train.lr=-1e-5"], "train.lr"),
     (["train.precision=fp8"], "train.precision"),
+    (["train.limit_val_batches=0.4"], "train.limit_val_batches=0.4 is invalid: must be >= 0.5"),  # of 2 val batches
     (["evaluation.workers=-1"], "evaluation.workers"),
     (["evaluation.series=series3"], "evaluation.series"),
     (["bench.trials=0"], "bench.trials"),
@@ -147,7 +148,7 @@ def files(cache, tmp_path_factory):
     folder = tmp_path_factory.mktemp("bad_files")
     (dataset,) = (cache / "datasets").iterdir()
     (model,) = (p for p in (cache / "models").iterdir() if not p.name.startswith("."))
-    made = {"best": model / "checkpoints" / "best.ckpt", "empty_folder": folder / "empty"}
+    made = {"best": model / "checkpoints" / "best.ckpt", "empty_folder": folder / "empty", "dataset": dataset}
     made["empty_folder"].mkdir()
     for name in ("truncated_png", "edited_csv", "missing_column", "foreign_meta", "text_target"):
         shutil.copytree(dataset, folder / name)
@@ -283,6 +284,8 @@ FILE_ROWS = [
     ("finetune", "train.dataset_dir={foreign_meta}", 1,
      "dataset.json's scene_seeds='1-50' is invalid: must be a non-empty list of integers (not a dataset this project wrote)"),
     ("finetune", "train.dataset_dir={text_target}", 1, "samples.csv: grad_x on line 3 is 'abc'"),
+    ("finetune", "train.dataset_dir={dataset} train.limit_train_batches=0.2", 2,  # 13 samples: 4 batches of 4
+     "train.limit_train_batches=0.2 is invalid: must be >= 0.25"),
     ("finetune", "model.pretrained=true model.weights_path={notes_weights}", 1,
      "notes.pth is not torchvision's ResNet18 ImageNet weights"),
     ("finetune", "model.pretrained=true model.weights_path={other_network_weights}", 1,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 from pathlib import Path
@@ -46,6 +47,14 @@ class DatasetConfig:
         trajectories (at least one)."""
         count = round(self.val_fraction * n)
         return count if self.split_by == "sample" else max(1, count)
+
+    def fewest_split_sizes(self) -> tuple[int, int]:
+        """(training, validation) samples of the smallest dataset this config makes (the views
+        beyond the best view only add to both)."""
+        per = self.samples_per_trajectory
+        total = self.n_trajectories * per
+        val = self.val_count(total) if self.split_by == "sample" else self.val_count(self.n_trajectories) * per
+        return total - val, val
 
     def check(self, key: str) -> None:
         require(1 <= self.n_trajectories <= 100000, f"{key}.n_trajectories", self.n_trajectories,
@@ -140,6 +149,16 @@ class TrainConfig:
                      "must be a dataset folder holding samples.csv")
         unit_interval(self.limit_train_batches, f"{key}.limit_train_batches", open_low=True)
         unit_interval(self.limit_val_batches, f"{key}.limit_val_batches", open_low=True)
+
+    def check_batch_limits(self, train_samples: int, val_samples: int, key: str = "train") -> None:
+        """Each limit_*_batches keeps at least one batch of its split: Lightning takes
+        int(batches x fraction) of them and refuses none, after the data was made."""
+        for split, samples in (("train", train_samples), ("val", val_samples)):
+            fraction = getattr(self, f"limit_{split}_batches")
+            batches = math.ceil(samples / self.batch_size)
+            require(fraction >= 1 or int(batches * fraction) >= 1, f"{key}.limit_{split}_batches", fraction,
+                    f"must be >= {1 / batches:.3g}: it keeps int({batches} x it) of the {batches} {split} batches "
+                    f"({samples} samples at batch_size {self.batch_size}), and none would be left")
 
 
 @dataclass
