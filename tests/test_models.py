@@ -1,6 +1,7 @@
 """The ResNet18 regressor and its Lightning training, on the tiny real dataset."""
 
 import json
+import math
 
 import lightning as L
 import pandas as pd
@@ -114,6 +115,10 @@ def test_metrics_and_jitter():
     assert perfect["mse"] == 0 and perfect["median_cos"] == pytest.approx(1.0)
     assert perfect["r2_x"] == pytest.approx(1.0) and perfect["r2_z"] == pytest.approx(1.0)
     assert regression_metrics(-target, target)["median_cos"] == pytest.approx(-1.0)
+    constant_y = target.clone()
+    constant_y[:, 1] = 0.5  # a target that does not vary: its R² is undefined, the others' are not
+    r2 = regression_metrics(target, constant_y)
+    assert math.isnan(r2["r2_y"]) and r2["r2_x"] == pytest.approx(1.0)
     image = torch.arange(2 * 3 * 5 * 5, dtype=torch.uint8).view(2, 3, 5, 5)
     shifted = shift_images(image, torch.tensor([1, 0]), torch.tensor([0, -2]))
     assert torch.equal(shifted[0, :, :, 1:], image[0, :, :, :-1])  # one pixel right

@@ -20,8 +20,11 @@ def regression_metrics(pred: torch.Tensor, target: torch.Tensor) -> dict[str, fl
     pred, target = pred.float(), target.float()
     out = {"mse": float(((pred - target) ** 2).mean())}
     residual = ((pred - target) ** 2).sum(0)
-    total = ((target - target.mean(0)) ** 2).sum(0).clamp_min(1e-12)
-    for name, r2 in zip(TARGETS, (1 - residual / total).tolist()):
+    total = ((target - target.mean(0)) ** 2).sum(0)
+    # R² is undefined for a target that does not vary (one validation sample, or zero rotation
+    # targets at orientation_gain 0): NaN, not the -1e8 a clamped denominator gave
+    r2 = torch.where(total > 1e-12, 1 - residual / total.clamp_min(1e-12), torch.nan)
+    for name, r2 in zip(TARGETS, r2.tolist()):
         out[r2_name(name)] = r2
     cosine = nn.functional.cosine_similarity(pred[:, :3], target[:, :3], dim=1, eps=1e-12)
     out["median_cos"] = float(cosine.median())
