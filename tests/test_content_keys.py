@@ -2,6 +2,8 @@
 changed in any group changes the dataset's key exactly when the list says it makes the data, and
 the model's key exactly when it makes the data or the weights."""
 
+import hashlib
+
 import pytest
 from omegaconf import OmegaConf
 
@@ -76,3 +78,19 @@ def test_a_cpu_trainings_thread_count_is_part_of_its_models_key():
     finally:
         share_with_parallel_jobs(1)
     assert cpu_threads(cfg) == machine_cpus()
+
+
+def test_weights_enter_the_key_by_their_content_not_their_name(tmp_path):
+    """Two files under one name are two keys; a file under torchvision's name that is not
+    torchvision's file is keyed by its digest too (the real one keeps the name it was keyed by)."""
+    from mts.core.weights_files import RESNET18_FILE, weights_identity
+
+    cfg = compose_config(BASE)
+    first, second = tmp_path / "a" / "weights.pth", tmp_path / "b" / "weights.pth"
+    for path, content in ((first, b"one"), (second, b"two")):
+        path.parent.mkdir()
+        path.write_bytes(content)
+    assert model_key(cfg, "data", first, "32-true") != model_key(cfg, "data", second, "32-true")
+    impostor = tmp_path / RESNET18_FILE
+    impostor.write_bytes(b"one")
+    assert weights_identity(impostor) == weights_identity(first) == f"sha256:{hashlib.sha256(b'one').hexdigest()}"

@@ -13,7 +13,7 @@ MODEL_GROUPS = ("model", "train", "trainer", "callbacks", "logger")
 NOT_CONTENT = (
     "dataset.workers",  # any number of workers gives the same bytes
     "train.dataset_dir",  # a given folder enters by its identity (its key and digest), not its path
-    "model.weights_path",  # the ImageNet weights enter by their file name
+    "model.weights_path",  # the ImageNet weights enter by their identity (their digest), not their path
 )
 
 

@@ -7,10 +7,13 @@ import logging
 import os
 from pathlib import Path
 
+from mts.core.cache import file_digest
+
 log = logging.getLogger(__name__)
 
 # torchvision's ResNet18_Weights.IMAGENET1K_V1 file, as the torch hub cache names it.
 RESNET18_FILE = "resnet18-f37072fd.pth"
+RESNET18_SHA256_PREFIX = "f37072fd"  # torch hub names a file by the first digits of its SHA-256
 
 
 def torch_hub_dir() -> Path:
@@ -38,6 +41,16 @@ def find_weights(mode: str, weights_path: str | None) -> Path | None:
                 "(put %s there or set model.weights_path to use them)",
                 ", ".join(map(str, candidate_paths(weights_path))), RESNET18_FILE)
     return None
+
+
+def weights_identity(path: Path) -> str:
+    """What a model's key says of its ImageNet weights: torchvision's file by its name (which
+    carries the first digits of its SHA-256, checked here), any other file by its SHA-256, so
+    that another file under a used name never reuses a model trained from the first."""
+    digest = file_digest(path)
+    if path.name == RESNET18_FILE and digest.startswith(RESNET18_SHA256_PREFIX):
+        return path.name  # as the key has named it since weights were keyed
+    return f"sha256:{digest}"
 
 
 def missing_weights_message(weights_path: str | None) -> str:

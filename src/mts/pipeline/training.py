@@ -20,7 +20,7 @@ from mts.config.content import MODEL_GROUPS, content_of
 from mts.config.schema import RootConfig
 from mts.core.cache import MANIFEST, CacheEntry, fingerprint, folder_digest, verify_folder
 from mts.core.errors import UserError
-from mts.core.weights_files import find_weights
+from mts.core.weights_files import find_weights, weights_identity
 from mts.models.targets import moves_with_image
 from mts.pipeline.dataset import ensure_dataset
 from mts.pipeline.dataset_meta import read_dataset_meta
@@ -42,14 +42,14 @@ KEYLESS_CPU_THREADS = 2
 def model_key(cfg: RootConfig, dataset_key: str, weights: Path | None, precision: str,
               threads: int | None = KEYLESS_CPU_THREADS) -> str:
     """Every value that changes the weights (mts.config.content), the dataset's key, the ImageNet
-    file's name, the resolved precision and a CPU training's thread count (None: on a GPU)."""
+    file's identity (weights_identity), the resolved precision and a CPU training's thread count (None: on a GPU)."""
     groups = {name: content_of(_plain(getattr(cfg, name)), name) for name in MODEL_GROUPS}
     groups["model"]["weights_path"] = None  # as the key has held it since the path was a key: models keep their keys
     # Jittered images move the orientation targets with them since this entry was added; named only
     # where that happens, so that every other model keeps its key.
     moved = cfg.train.jitter_px > 0 and moves_with_image(cfg.model.n_outputs)
     return fingerprint({"format": FORMAT_VERSION, "dataset": dataset_key, **groups,
-                        "weights": weights.name if weights else None, "precision": precision,
+                        "weights": weights_identity(weights) if weights else None, "precision": precision,
                         **({"targets_follow_jitter": True} if moved else {}),
                         **({} if threads == KEYLESS_CPU_THREADS else
                            {"trained_on": "gpu"} if threads is None else {"cpu_threads": threads})})
