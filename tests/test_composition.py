@@ -91,3 +91,22 @@ def test_the_cluster_launcher_examples_compose():
     assert slurm.hydra.launcher.max_num_timeout == 3 and slurm.hydra.launcher.cpus_per_task == 8
     assert ray.hydra.launcher._target_.endswith("RayLauncher") and ray.hydra.launcher.address == "head:6379"
     assert ray.hydra.launcher.cpus_per_job == 2
+
+
+def test_a_config_dir_is_composed_with_in_either_form(capsys):
+    """`--config-dir DIR` and `--config-dir=DIR` both add the user's folder before anything runs:
+    its scene composes, an unknown one is one line listing it, its experiments are known."""
+    import pytest
+
+    from mts.cli.app import check_composition, check_experiment_names, config_dirs
+    from pathlib import Path
+
+    folder = str(Path(__file__).parent / "user_method" / "conf")
+    for given in (["--config-dir", folder], [f"--config-dir={folder}"], ["-cd", folder]):
+        assert config_dirs([*given, "scene=lone_fruit"]) == [folder]
+        check_composition([*given, "scene=lone_fruit", "+experiment=scene_preview"])
+        check_experiment_names([*given, "+experiment=scene_preview"])
+        with pytest.raises(SystemExit) as stopped:
+            check_composition([*given, "scene=nope"])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert stopped.value.code == 2 and len(err) == 1 and "lone_fruit" in err[0] and "table1" in err[0], err

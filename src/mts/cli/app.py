@@ -94,8 +94,8 @@ def exit_with(err: UserError) -> NoReturn:
 
 def check_experiment_names(argv: list[str]) -> None:
     """Fail in one line, listing what exists, when +experiment= names an unknown experiment."""
-    known = available_experiments()
-    for arg in argv:
+    known = available_experiments(tuple(Path(d) for d in config_dirs(argv)))
+    for arg in _overrides(argv):
         key, value = split_override(arg)
         if key != "experiment" or not value:
             continue
@@ -106,8 +106,25 @@ def check_experiment_names(argv: list[str]) -> None:
 
 
 _HYDRA_OWN_FLAGS = ("-h", "--help", "--hydra-help", "-i", "--info", "-c", "--cfg", "-p", "--package", "-sc",
-                    "--shell-completion", "-cn", "--config-name", "-cp", "--config-path", "-cd", "--config-dir",
-                    "--resolve", "--version")
+                    "--shell-completion", "-cn", "--config-name", "-cp", "--config-path", "--resolve", "--version")
+_CONFIG_DIR_FLAGS = ("-cd", "--config-dir")  # a folder of the user's configs: composed with, not skipped
+
+
+def config_dirs(argv: list[str]) -> list[str]:
+    """The folders -cd/--config-dir add to the search path, given as `--config-dir DIR` or
+    `--config-dir=DIR`."""
+    dirs = []
+    for i, arg in enumerate(argv):
+        flag, eq, value = arg.partition("=")
+        if flag in _CONFIG_DIR_FLAGS:
+            dirs.append(value if eq else argv[i + 1] if i + 1 < len(argv) else "")
+    return dirs
+
+
+def _overrides(argv: list[str]) -> list[str]:
+    """The overrides among the arguments: not a flag, nor the folder after a spaced --config-dir."""
+    return [arg for i, arg in enumerate(argv)
+            if not arg.startswith("-") and not (i > 0 and argv[i - 1] in _CONFIG_DIR_FLAGS)]
 
 
 def _first_of_each_sweep(overrides: list[str]) -> list[str]:
@@ -146,16 +163,18 @@ def check_composition(argv: list[str]) -> None:
     """Compose the config as Hydra is about to, so that an unknown key, an unknown group option
     (a sweeper or launcher too) or a malformed value fails in one line with status 2 instead of
     Hydra's several lines; nothing is written."""
-    if any(arg in _HYDRA_OWN_FLAGS for arg in argv):
-        return
+    overrides, dirs = _overrides(argv), config_dirs(argv)
+    if any(arg.partition("=")[0] in _HYDRA_OWN_FLAGS for arg in argv) or (
+            dirs and any(split_override(o)[0] == "hydra.searchpath" for o in overrides)):
+        return  # Hydra's own flags, or two search paths to merge: Hydra reports those itself
     from hydra import compose, initialize_config_dir
     from hydra.errors import HydraException
     from hydra.types import RunMode
 
     multirun = any(arg in ("-m", "--multirun") for arg in argv)
-    overrides = [arg for arg in argv if not arg.startswith("-")]
+    searched = [f"hydra.searchpath=[{','.join('file://' + str(Path(d).absolute()) for d in dirs)}]"] if dirs else []
     try:
-        single = _first_of_each_sweep(overrides) if multirun else overrides
+        single = [*(_first_of_each_sweep(overrides) if multirun else overrides), *searched]
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
             cfg = compose(config_name="config", overrides=single, return_hydra_config=True)
     except HydraException as err:

@@ -20,13 +20,14 @@ def split_override(override: str) -> tuple[str, str]:
     return key.lstrip("+~"), value
 
 
-def available_options(group: str) -> list[str]:
-    """The options of a config group: the names of its YAML files."""
-    return sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+def available_options(group: str, extra_dirs: tuple[Path, ...] = ()) -> list[str]:
+    """The options of a config group: the names of its YAML files, shipped or in `extra_dirs`
+    (a --config-dir)."""
+    return sorted({p.stem for folder in (CONF_DIR, *extra_dirs) for p in (Path(folder) / group).glob("*.yaml")})
 
 
-def available_experiments() -> list[str]:
-    return available_options("experiment")
+def available_experiments(extra_dirs: tuple[Path, ...] = ()) -> list[str]:
+    return available_options("experiment", extra_dirs)
 
 
 @contextlib.contextmanager
