@@ -326,3 +326,20 @@ def test_a_full_disk_is_reported_in_one_line_and_resumes(tmp_path, cache):
     assert lines[-1].startswith("mts: cannot write") and "File too large" in lines[-1], lines[-1]
     assert not (tmp_path / "outputs").exists() and _snapshot(cache) == before
     assert not [p for p in (fresh / "datasets").iterdir() if not p.name.startswith(".")]  # no entry published
+
+
+def test_a_rerun_of_a_record_with_a_bad_value_writes_nothing(tmp_path, capsys):
+    """python -m mts.experiments.record checks the recorded config, its methods too, before the
+    new folder gets a record: one line, status 2, no folder."""
+    from conftest import compose_raw
+    from mts.config.record import write_record
+    from mts.experiments.record import main
+
+    for number, bad in enumerate((["train.lr=5.0"], ["evaluation.methods=[3dmts,nope]"])):
+        record = tmp_path / f"record_{number}"
+        write_record(compose_raw(["+experiment=smoke", *bad]), bad, record)
+        with pytest.raises(SystemExit) as stopped:
+            main([str(record), str(tmp_path / "again")])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert stopped.value.code == 2 and len(err) == 1 and err[0].startswith("mts: "), err
+        assert not (tmp_path / "again").exists()

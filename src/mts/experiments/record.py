@@ -15,15 +15,16 @@ import argparse
 import sys
 from pathlib import Path
 
-from mts.config.record import read_record, write_record
+from mts.config.record import read_record
 from mts.core.errors import UserError
 
 
 def rerun(folder: Path, out_dir: Path) -> float:
+    """The recorded config run into `out_dir`, which gets its record from `run` once the config
+    (its methods too) has passed the checks: a bad record writes nothing."""
     from mts.experiments.run import run
 
     cfg, overrides = read_record(folder)
-    write_record(cfg, overrides, out_dir)
     return run(cfg, out_dir, overrides)
 
 
@@ -32,11 +33,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("run_folder", type=Path)
     parser.add_argument("out_folder", type=Path)
     args = parser.parse_args(argv)
+    from mts.cli.app import Stopped, stops_as_exceptions
+
     try:
-        rerun(args.run_folder, args.out_folder)
+        with stops_as_exceptions():  # Ctrl-C and SIGTERM unwind the run as on the command line
+            rerun(args.run_folder, args.out_folder)
     except UserError as err:
         print(f"mts: {err}", file=sys.stderr)
         sys.exit(err.exit_code)
+    except Stopped as stop:
+        print(f"mts: {stop.said}; finished work is kept, rerun the same command to resume", file=sys.stderr)
+        sys.exit(stop.exit_code)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
+from mts.config.methods import load_methods, running_search_path
 from mts.config.record import RECORD, write_record, write_resolved
 from mts.config.schema import validate_config
 
@@ -36,6 +37,7 @@ def _recorded_by_hydra(out_dir: Path) -> bool:
 
 def run(cfg: DictConfig, out_dir: Path, overrides: list[str] = ()) -> float:
     root = validate_config(cfg)
+    load_methods(root, running_search_path())  # checked as the command line checks them, before any file
     out_dir.mkdir(parents=True, exist_ok=True)
     if _recorded_by_hydra(out_dir):
         write_resolved(cfg, out_dir)
