@@ -73,7 +73,12 @@ def test_same_config_gives_the_same_bytes_and_the_cache_is_reused(reference, tmp
 
 
 def test_two_workers_give_the_serial_bytes(reference, tmp_path):
-    path, _ = ensure_dataset(_config(tmp_path, "dataset.workers=2"))
+    """Even at the fewest candidate seeds the serial run needed: the last seed's result is
+    counted before running short is decided, however many seeds are still running."""
+    meta = json.loads((reference / "dataset.json").read_text())
+    needed = max(meta["scene_seeds"]) - _config(tmp_path).dataset.seed + 1
+    path, _ = ensure_dataset(_config(tmp_path, "dataset.workers=2", "trials.n_trials=1",
+                                     f"trials.max_candidates={needed}"))
     _assert_same_dataset(reference, path)
 
 

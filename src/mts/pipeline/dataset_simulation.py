@@ -159,14 +159,19 @@ class SeedSelector:
         self.chosen: list[dict] = []
         self.skipped: Counter = Counter()
 
-    def take_seed(self) -> int:
+    def take_seed(self) -> int | None:
+        """The next candidate seed, None once all trials.max_candidates are handed out."""
         if self.next_seed >= self.limit:
-            raise UserError(
-                f"only {len(self.chosen)} of {self.target} eligible trajectories among "
-                f"{self.limit - self.first} seeds (skipped: {dict(self.skipped)}); "
-                "raise trials.max_candidates or check the scene sizes")
+            return None
         self.next_seed += 1
         return self.next_seed - 1
+
+    def too_few(self) -> UserError:
+        """Every candidate ran and the prefix still lacks trajectories (whatever the workers)."""
+        return UserError(
+            f"only {len(self.chosen)} of {self.target} eligible trajectories among "
+            f"trials.max_candidates={self.limit - self.first} seeds (skipped: {dict(self.skipped)}); "
+            "raise trials.max_candidates or check the scene sizes")
 
     def add(self, summary: dict) -> None:
         self.results[summary["seed"]] = summary
@@ -199,10 +204,11 @@ def simulate(cfg: RootConfig, work: Path) -> SeedSelector:
         with cfg.executor.pool(cfg.dataset.workers, cfg.trials.max_candidates, _start_data_worker, (work,)) as pool:
             pending = set()
             while not selector.done:
-                while len(pending) < pool.workers:
-                    seed = selector.take_seed()
+                while len(pending) < pool.workers and (seed := selector.take_seed()) is not None:
                     pending.add(pool.submit(partial(record_candidate, cfg), seed, work) if pool.inline
                                 else pool.submit(_record_job, seed, work))
+                if not pending:  # the last candidates are counted before this is decided
+                    raise selector.too_few()
                 finished, pending = pool.wait_any(pending)
                 for future in finished:
                     selector.add(future.result())
