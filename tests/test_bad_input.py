@@ -77,6 +77,7 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["train.lr=-1e-5"], "train.lr"),
     (["train.precision=fp8"], "train.precision"),
     (["train.limit_val_batches=0.4"], "train.limit_val_batches=0.4 is invalid: must be >= 0.5"),  # of 2 val batches
+    (["model.input_size=32", "train.batch_size=3"], "train.batch_size=3 is invalid: leaves a training batch of one"),
     (["evaluation.workers=-1"], "evaluation.workers"),
     (["evaluation.series=series3"], "evaluation.series"),
     (["bench.trials=0"], "bench.trials"),

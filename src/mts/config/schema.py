@@ -121,7 +121,7 @@ class RootConfig:
         require(self.trials.max_candidates >= self.dataset.n_trajectories, "trials.max_candidates",
                 self.trials.max_candidates,
                 f"must be >= dataset.n_trajectories={self.dataset.n_trajectories} (each is a candidate seed)")
-        self.train.check_batch_limits(*self.dataset.fewest_split_sizes())
+        self.train.check_batches(*self.dataset.fewest_split_sizes(), self.model.input_size)
 
 
 def validate_config(cfg: DictConfig | dict) -> RootConfig:

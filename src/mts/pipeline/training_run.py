@@ -169,7 +169,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     data = GradientDataModule(dataset_dir, cfg.train.batch_size, cfg.model.input_size, cfg.train.jitter_px,
                               cfg.train.seed, cfg.model.n_outputs, response)
     data.setup("fit")  # a given dataset's splits are known only now
-    cfg.train.check_batch_limits(len(data.train_set), len(data.val_set))
+    cfg.train.check_batches(len(data.train_set), len(data.val_set), cfg.model.input_size)
     last = work / "checkpoints" / "last.ckpt"
     earlier = _set_aside_metrics(work) if last.exists() else None
     timer = TrainTimer()
