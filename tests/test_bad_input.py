@@ -38,6 +38,7 @@ CONFIG_ON_THE_COMMAND_LINE = [  # (overrides, key the message names); all exit w
     (["evaluation.methods=[3dmts,nope]"], "evaluation.methods='nope'"),  # method files
     ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,misspelt]"],
      "method.misspelt._target_"),  # a user's method folder
+    (["task=bench", "scene.leaf.length=0.12"], "bench: "),  # a bench scene that cannot take the override
 ]
 
 CONFIG = [  # (overrides, key the message names); all refused with status 2, checked in this process
@@ -88,6 +89,8 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["soak.episodes=20"], "soak.episodes"),  # fewer than its warm-up and window
     (["task=soak", "soak.episodes=6000"], "soak.episodes=6000 is invalid: must be <= trials.max_candidates"),
     (["task=bench", "bench.trials=3", "trials.max_candidates=2"], "bench.trials=3 is invalid: must be <= trials.max"),
+    (["task=bench", "bench.methods=[3dmts,nosuch]"], "bench.methods='nosuch' is invalid: no such method file"),
+    (["task=bench", "bench.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid: must be one of bench.methods"),
     (["~logger.csv"], "logger"),
     (["+callbacks.extra=5"], "callbacks.extra"),
     (["train.dataset_dir=/nonexistent/dataset"], "train.dataset_dir"),

@@ -20,7 +20,10 @@ def exit_on_config_error(cfg: DictConfig, output_key: str, where: str = "") -> N
     try:
         root = validate_config(cfg)
         sources = OmegaConf.select(cfg, "hydra.runtime.config_sources")
-        load_methods(root, search_path(OmegaConf.to_container(sources) if sources is not None else None))
+        folders = search_path(OmegaConf.to_container(sources) if sources is not None else None)
+        load_methods(root, folders)
+        if root.task == "bench":  # the methods it times
+            load_methods(root, folders, "bench.methods")
         folder = OmegaConf.select(cfg, output_key)
         require(creatable_dir(Path(folder)), output_key, folder, "must be a writable folder (or creatable inside one)")
     except ConfigError as err:

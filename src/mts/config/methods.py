@@ -109,7 +109,7 @@ def available_methods(folders: list[Path]) -> list[str]:
     return sorted({p.stem for folder in folders for p in (folder / GROUP).glob("*.yaml")})
 
 
-def _find(name: str, folders: list[Path]) -> Path:
+def _find(name: str, folders: list[Path], listed_in: str = "evaluation.methods") -> Path:
     """The one file method/<name>.yaml on the search path. Hydra puts the shipped configs before a
     `--config-dir`, so a user's file of a shipped method's name would silently lose: refused."""
     found: dict[Path, Path] = {}  # real path -> the path as the search path names it (one entry per file)
@@ -117,12 +117,12 @@ def _find(name: str, folders: list[Path]) -> Path:
         if candidate.is_file():
             found.setdefault(candidate.resolve(), candidate)
     if len(found) > 1:
-        raise ConfigError(f"evaluation.methods={name!r} is ambiguous: method/{name}.yaml is in "
+        raise ConfigError(f"{listed_in}={name!r} is ambiguous: method/{name}.yaml is in "
                           f"{' and '.join(str(c.parent.parent) for c in found.values())}; give your copy a name "
                           "of its own (its `name` key too)")
     if found:
         return next(iter(found.values()))
-    raise ConfigError(f"evaluation.methods={name!r} is invalid: no such method file method/{name}.yaml; "
+    raise ConfigError(f"{listed_in}={name!r} is invalid: no such method file method/{name}.yaml; "
                       f"available: {', '.join(available_methods(folders))}")
 
 
@@ -139,8 +139,8 @@ def _resolve(node: Any, run_config: Any, where: str) -> dict[str, Any]:
     return resolved
 
 
-def read_method(name: str, folders: list[Path], run_config: Any) -> MethodSpec:
-    path = _find(name, folders)
+def read_method(name: str, folders: list[Path], run_config: Any, listed_in: str = "evaluation.methods") -> MethodSpec:
+    path = _find(name, folders, listed_in)
     try:
         node = yaml.safe_load(path.read_text())
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
@@ -229,7 +229,7 @@ def load_methods(run_config: Any, folders: list[Path], key: str = "evaluation.me
     twice = sorted({n for n in names if names.count(n) > 1})
     require(not twice, key, names, f"must name each method once ({', '.join(twice)} twice)")
     require(reference in names, "evaluation.reference", reference, f"must be one of {key} ({', '.join(names)})")
-    specs = [read_method(name, folders, run_config) for name in names]
+    specs = [read_method(name, folders, run_config, key) for name in names]
     for spec in specs:
         if spec.learned:
             require(spec.checkpoint is not None or spec.recipe is not None or evaluation.checkpoint is not None,

@@ -145,6 +145,27 @@ def render_limit(cfg: RootConfig, results: Results) -> float:
     return rate
 
 
+def check_sub_runs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfig]:
+    """Each recipe's series config (its methods and bench.methods too) and each of bench.scenes,
+    composed and checked as the bench will run them, so that a bad one is one line before the
+    first pipeline instead of after it; returns the scenes' configs."""
+    from hydra.errors import HydraException
+
+    from mts.config.methods import load_methods, running_search_path
+    from mts.config.schema import ConfigError, validate_config
+    from mts.experiments.compose import compose_overrides
+
+    unused_cache = Path(tempfile.gettempdir()) / "mts-bench-check" / "cache"  # never created
+    try:
+        for name in cfg.bench.recipes:
+            recipe = validate_config(compose_overrides(recipe_overrides(name, overrides, unused_cache)))
+            for key in ("evaluation.methods", "bench.methods"):
+                load_methods(recipe, running_search_path(), key)
+        return scene_configs(cfg, overrides)
+    except HydraException as err:
+        raise ConfigError(f"bench: {' '.join(str(err).split())[:300]}") from None
+
+
 def scene_configs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfig]:
     """Each scene of `bench.scenes`: this command line with `scene=` set to it."""
     from mts.config.schema import validate_config
@@ -242,6 +263,7 @@ def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
     from mts.pipeline.training import resolve_dataset
     from mts.pipeline.training_run import resolve_precision
 
+    scenes = check_sub_runs(cfg, overrides)  # every config the bench runs, before anything is written
     results = Results()
     precision = resolve_precision(cfg.train.precision)
     machine(results, precision)
@@ -263,7 +285,7 @@ def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
                            setting=replace(setting, renderer=replace(setting.renderer, backend="egl")))
         first = next(iter(built.values()))
         limit = render_limit(first, results)
-        other_scenes(scene_configs(cfg, overrides), limit, runs[next(iter(built))], results, next(iter(built)))
+        other_scenes(scenes, limit, runs[next(iter(built))], results, next(iter(built)))
         datagen_throughput(cfg, overrides, limit, results)
         training_speed(first, resolve_dataset(first)[0], precision, results)
 
