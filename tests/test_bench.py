@@ -67,7 +67,7 @@ def test_bench_produces_every_figure(tmp_path, narrowed):
 
 
 def test_each_recipe_is_the_command_line_with_its_recipe(tmp_path):
-    from mts.experiments.bench import recipe_overrides
+    from mts.experiments.bench_configs import recipe_overrides
 
     overrides = ["+experiment=bench", "recipe=fast", "trials.n_trials=2", "renderer=egl"]
     configs = {name: validate_config(compose_raw(recipe_overrides(name, overrides, tmp_path / name)))

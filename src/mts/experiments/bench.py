@@ -29,6 +29,7 @@ from mts.config.setting import Setting, data_setting, evaluation_setting
 from mts.core.allocator import active_allocator
 from mts.core.cpus import available_cpus
 from mts.core.files import write_csv, write_text
+from mts.experiments.bench_configs import check_sub_runs, recipe_overrides
 from mts.pipeline.methods import RunMethods, run_methods
 
 log = logging.getLogger(__name__)
@@ -145,35 +146,6 @@ def render_limit(cfg: RootConfig, results: Results) -> float:
     return rate
 
 
-def check_sub_runs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfig]:
-    """Each recipe's series config (its methods and bench.methods too) and each of bench.scenes,
-    composed and checked as the bench will run them, so that a bad one is one line before the
-    first pipeline instead of after it; returns the scenes' configs."""
-    from hydra.errors import HydraException
-
-    from mts.config.methods import load_methods, running_search_path
-    from mts.config.schema import ConfigError, validate_config
-    from mts.experiments.compose import compose_overrides
-
-    unused_cache = Path(tempfile.gettempdir()) / "mts-bench-check" / "cache"  # never created
-    try:
-        for name in cfg.bench.recipes:
-            recipe = validate_config(compose_overrides(recipe_overrides(name, overrides, unused_cache)))
-            for key in ("evaluation.methods", "bench.methods"):
-                load_methods(recipe, running_search_path(), key)
-        return scene_configs(cfg, overrides)
-    except HydraException as err:
-        raise ConfigError(f"bench: {' '.join(str(err).split())[:300]}") from None
-
-
-def scene_configs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfig]:
-    """Each scene of `bench.scenes`: this command line with `scene=` set to it."""
-    from mts.config.schema import validate_config
-    from mts.experiments.compose import compose_config
-
-    return {name: validate_config(compose_config(overrides, "scene", name)) for name in cfg.bench.scenes}
-
-
 def other_scenes(scenes: dict[str, RootConfig], limit: float, run: RunMethods, results: Results,
                  recipe: str) -> None:
     """Each of bench.scenes beside the run's: its render rate (measured right after the run's
@@ -183,14 +155,6 @@ def other_scenes(scenes: dict[str, RootConfig], limit: float, run: RunMethods, r
         results.add("render", f"scene {name}: renders per second", rate, "renders/s")
         results.add("render", f"scene {name}: render time over the run's scene", limit / rate, "x")
         servo_rate(scfg, run, results, "cpu", recipe, section=f"servo-cpu-{name}")
-
-
-def recipe_overrides(name: str, overrides: list[str], cache: Path) -> list[str]:
-    """A recipe's pipeline run: the command line with that recipe, as a series, quiet, in `cache`."""
-    from mts.experiments.compose import changed_overrides
-
-    return changed_overrides(overrides, {"recipe": name, "task": "series", "progress": "false",
-                                         "paths.cache_dir": str(cache)})
 
 
 def pipeline_stages(name: str, overrides: list[str], work_dir: Path, run_dir: Path, results: Results) -> RootConfig:
