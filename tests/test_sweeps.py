@@ -113,11 +113,33 @@ def test_the_jobs_checked_are_the_grid_with_intervals_at_both_ends(monkeypatch):
     config = OmegaConf.create({"hydra": {
         "sweeper": {"params": {"camera.radius": "interval(0.05, 2)", "train.epochs": "int(interval(1, 3))"}},
         "overrides": {"task": ["controller.w1=0.5,0.6", "trials.n_trials=1"]}}})
-    jobs = callbacks.sweep_jobs(config)
-    assert len(jobs) == 8 and ["camera.radius=2.0", "train.epochs=3", "controller.w1=0.6"] in jobs
+    jobs = callbacks.sweep_jobs(config)  # every override in every job, as the basic sweeper gives them
+    assert len(jobs) == 8 and ["camera.radius=2.0", "train.epochs=3", "controller.w1=0.6", "trials.n_trials=1"] in jobs
     monkeypatch.setattr(callbacks, "MAX_JOBS_CHECKED_TOGETHER", 4)
     alone = callbacks.sweep_jobs(config)
-    assert len(alone) == 6 and ["camera.radius=0.05", "train.epochs=1", "controller.w1=0.6"] in alone
+    assert len(alone) == 4 and ["camera.radius=0.05", "train.epochs=1", "controller.w1=0.6", "trials.n_trials=1"] in alone
+
+
+@pytest.mark.parametrize("task", [["+experiment=ood_series"], ["+experiment=study_start_offset"],
+                                  ["trials.max_candidates=5000", "trials.n_trials=3000,12"], ["scene=glob(table1*)"]],
+                         ids=["ood_series", "study_start_offset", "a-key-the-other-needs", "glob"])
+def test_a_valid_sweep_passes_the_check_of_every_job(task):
+    """Each job is composed with all the command line's overrides (the experiment, the keys a
+    swept value depends on), as Hydra's sweeper composes it: the shipped sweeps pass."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import open_dict
+
+    from mts.cli.app import _first_of_each_sweep
+    from mts.cli.callbacks import check_sweep_jobs, sweep_jobs
+    from mts.config.files import CONF_DIR
+
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        master = compose(config_name="config", overrides=_first_of_each_sweep(task), return_hydra_config=True)
+        with open_dict(master):
+            master.hydra.overrides.task = task
+        assert len(sweep_jobs(master, GlobalHydra.instance().config_loader())) > 1
+        check_sweep_jobs(master)  # a refusal exits with status 2
 
 
 def _job(sweep_dir, number: int, overrides: list[str], summary: dict) -> None:

@@ -185,20 +185,38 @@ def check_composition(argv: list[str]) -> None:
         os.environ[SWEEP_JOBS] = str(_grid_size([*overrides, *(f"{k}={v}" for k, v in params.items())]))
 
 
-def _grid_size(overrides: list[str]) -> int:
-    """Jobs of a grid sweep over these overrides (the last value list of a key wins, as in
-    Hydra); interval sweeps count as one (their sweeper draws the values)."""
+def sweep_values(overrides: list[str], config_loader=None, for_checking: bool = False) -> dict[str, list[str]]:
+    """Each key of a sweep's overrides with its jobs' values, as `key=value` lines, split as
+    Hydra's basic sweeper splits them (every override in every job; the last value list of a key
+    wins): a plain override is one line as given, a choice, range or glob its values (a glob
+    needs the config loader). An interval, which its sweeper draws from, is its two ends
+    `for_checking`, else one line; so is a glob without a loader, unless `for_checking`."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException
 
-    counts = {}
-    for override in OverridesParser.create().parse_overrides(overrides):
-        try:
-            counts[override.get_key_element()] = (len(list(override.sweep_string_iterator()))
-                                                  if override.is_sweep_override() else 1)
-        except HydraException:
-            counts[override.get_key_element()] = 1
-    return max(1, math.prod(counts.values()))
+    values = {}
+    for override in OverridesParser.create(config_loader=config_loader).parse_overrides(overrides):
+        key = override.get_key_element()
+        if not override.is_sweep_override():
+            values[key] = [override.input_line]
+        elif not override.is_discrete_sweep():  # interval(...)
+            interval = override.value()
+            values[key] = ([f"{key}={interval.start}", f"{key}={interval.end}"] if for_checking
+                           else [override.input_line])
+        else:
+            try:
+                values[key] = [f"{key}={v}" for v in override.sweep_string_iterator()]
+            except HydraException:
+                if for_checking:
+                    raise
+                values[key] = [override.input_line]  # glob(...) before Hydra has a config loader
+    return values
+
+
+def _grid_size(overrides: list[str]) -> int:
+    """Jobs of a grid sweep over these overrides; interval sweeps count as one (their sweeper
+    draws the values)."""
+    return max(1, math.prod(len(v) for v in sweep_values(overrides).values()))
 
 
 def parallel_jobs(launcher: DictConfig) -> int:

@@ -58,39 +58,33 @@ def check_sweep_jobs(config: DictConfig) -> None:
 
     loader = GlobalHydra.instance().config_loader()
     try:
-        for job in sweep_jobs(config):
+        for job in sweep_jobs(config, loader):
             exit_on_config_error(loader.load_sweep_config(config, job), "hydra.sweep.dir", f"sweep job {' '.join(job)}: ")
     except HydraException as err:
         exit_with(ConfigError(_one_line(err)))
 
 
-def sweep_jobs(config: DictConfig) -> list[list[str]]:
-    """The swept overrides of the jobs to check: each combination of the command line's and the
-    sweeper's value lists (intervals at their two ends), or each value alone with the others at
-    their first where the combinations are too many."""
+def sweep_jobs(config: DictConfig, config_loader=None) -> list[list[str]]:
+    """The overrides of the jobs to check, each job with every override as the sweeper gives it
+    (mts.cli.app.sweep_values, intervals at their two ends): every combination, or each swept
+    value alone with the others at their first where the combinations are too many. None for a
+    sweep without a swept key (its one job is the master config, checked already)."""
     import itertools
     import math
 
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-    from hydra.core.override_parser.types import IntervalSweep
+    from mts.cli.app import sweep_values
 
     params = config.hydra.sweeper.get("params") or {}
     lines = [*(f"{k}={v}" for k, v in params.items()), *config.hydra.overrides.task]
-    choices: dict[str, list[str]] = {}
-    for override in OverridesParser.create().parse_overrides(lines):
-        if not override.is_sweep_override():
-            continue
-        key, value = override.get_key_element(), override.value()
-        values = ([value.start, value.end] if isinstance(value, IntervalSweep)
-                  else list(override.sweep_string_iterator()))
-        choices[key] = [f"{key}={v}" for v in values]
-    if not choices:
+    lists = list(sweep_values(lines, config_loader, for_checking=True).values())
+    if all(len(values) == 1 for values in lists):
         return []
-    lists = list(choices.values())
     if math.prod(map(len, lists)) <= MAX_JOBS_CHECKED_TOGETHER:
         return [list(job) for job in itertools.product(*lists)]
     firsts = [values[0] for values in lists]
-    return [[*firsts[:i], value, *firsts[i + 1:]] for i, values in enumerate(lists) for value in values]
+    alone = dict.fromkeys(tuple([*firsts[:i], value, *firsts[i + 1:]]) for i, values in enumerate(lists)
+                          for value in values)
+    return [list(job) for job in alone]
 
 
 def check_launcher(node: DictConfig) -> None:
