@@ -93,7 +93,7 @@ def test_the_cluster_launcher_examples_compose():
     assert ray.hydra.launcher.cpus_per_job == 2
 
 
-def test_a_config_dir_is_composed_with_in_either_form(capsys):
+def test_a_config_dir_is_composed_with_in_either_form(tmp_path, capsys):
     """`--config-dir DIR` and `--config-dir=DIR` both add the user's folder before anything runs:
     its scene composes, an unknown one is one line listing it, its experiments are known."""
     import pytest
@@ -101,9 +101,13 @@ def test_a_config_dir_is_composed_with_in_either_form(capsys):
     from mts.cli.app import check_composition, check_experiment_names, config_dirs
     from pathlib import Path
 
+    import shutil
+
     folder = str(Path(__file__).parent / "user_method" / "conf")
-    for given in (["--config-dir", folder], [f"--config-dir={folder}"], ["-cd", folder]):
-        assert config_dirs([*given, "scene=lone_fruit"]) == [folder]
+    odd = tmp_path / "my conf, 'copy'"  # a folder name Hydra's grammar must see quoted
+    shutil.copytree(folder, odd)
+    for given in (["--config-dir", folder], [f"--config-dir={folder}"], ["-cd", folder], ["--config-dir", str(odd)]):
+        assert config_dirs([*given, "scene=lone_fruit"]) == [given[-1].removeprefix("--config-dir=")]
         check_composition([*given, "scene=lone_fruit", "+experiment=scene_preview"])
         check_experiment_names([*given, "+experiment=scene_preview"])
         with pytest.raises(SystemExit) as stopped:

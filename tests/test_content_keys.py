@@ -69,7 +69,7 @@ def test_a_cpu_trainings_thread_count_is_part_of_its_models_key():
     from mts.core.cpus import machine_cpus, share_with_parallel_jobs
     from mts.pipeline.training_run import cpu_threads
 
-    cfg = compose_config(BASE)
+    cfg = compose_config([*BASE, "trainer.accelerator=cpu"])  # a CPU training on a machine with a GPU too
     assert model_key(cfg, "data", None, "32-true", 2) == model_key(cfg, "data", None, "32-true")
     assert len({model_key(cfg, "data", None, "32-true", threads) for threads in (1, 2, 4, None)}) == 4
     try:

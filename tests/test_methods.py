@@ -86,17 +86,17 @@ def test_a_method_files_keys_are_checked_against_its_factory_before_anything_run
         load_methods(compose_config(["evaluation.methods=[3dmts,mine]"]), [tmp_path, CONF_DIR])
 
 
-@pytest.mark.parametrize("seeds", [[0, 1], [1, 1]])
-def test_the_ensembles_members_need_training_seeds_of_their_own(seeds):
-    """A member at the first member's seed (train.seed 0), or one seed twice, is the same network
-    twice: the spread would read 0 and the hybrid never fall back."""
-    from mts.pipeline.uncertainty import ensemble_for
-
-    cfg = compose_config(["evaluation.methods=[3dmts,hybrid]"])
-    (_, hybrid) = load_methods(cfg, FOLDERS)
-    spec = type(hybrid)(**{**hybrid.__dict__, "node": {**hybrid.node, "ensemble_seeds": seeds}})
-    with pytest.raises(ConfigError, match=r"method\.hybrid\.ensemble_seeds=.* each once and none the first member's \(0\)"):
-        ensemble_for(cfg, spec, Path("unused.ckpt"))
+@pytest.mark.parametrize("change, first", [({"ensemble_seeds": [0, 1]}, 0), ({"ensemble_seeds": [1, 1]}, 0),
+                                           ({"train": {"seed": 2}, "ensemble_seeds": [1, 2]}, 2)])
+def test_the_ensembles_members_need_training_seeds_of_their_own(tmp_path, change, first):
+    """A member at the first member's seed (train.seed, the run's or its recipe's), or one seed
+    twice, is the same network twice: the spread would read 0 and the hybrid never fall back.
+    Refused with the file, before any network trains (the prepare hook's own check)."""
+    (tmp_path / "method").mkdir()
+    node = {**yaml.safe_load((CONF_DIR / "method" / "hybrid.yaml").read_text()), "name": "mine", **change}
+    (tmp_path / "method" / "mine.yaml").write_text(yaml.safe_dump(node))
+    with pytest.raises(ConfigError, match=rf"method\.mine\.ensemble_seeds=.* each once and none the first member's \({first}\)"):
+        load_methods(compose_config(["evaluation.methods=[3dmts,mine]"]), [tmp_path, CONF_DIR])
 
 
 def test_a_prepare_hook_needs_its_reader_for_the_trial_workers(tmp_path):

@@ -121,6 +121,11 @@ def config_dirs(argv: list[str]) -> list[str]:
     return dirs
 
 
+def _quoted(text: str) -> str:
+    """`text` as one quoted value of Hydra's override grammar (a folder may hold spaces, commas, quotes)."""
+    return "'" + text.replace("\\", "\\\\").replace("'", "\\'") + "'"
+
+
 def _overrides(argv: list[str]) -> list[str]:
     """The overrides among the arguments: not a flag, nor the folder after a spaced --config-dir."""
     return [arg for i, arg in enumerate(argv)
@@ -172,7 +177,7 @@ def check_composition(argv: list[str]) -> None:
     from hydra.types import RunMode
 
     multirun = any(arg in ("-m", "--multirun") for arg in argv)
-    searched = [f"hydra.searchpath=[{','.join('file://' + str(Path(d).absolute()) for d in dirs)}]"] if dirs else []
+    searched = [f"hydra.searchpath=[{','.join(_quoted('file://' + str(Path(d).absolute())) for d in dirs)}]"] if dirs else []
     try:
         single = [*(_first_of_each_sweep(overrides) if multirun else overrides), *searched]
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):

@@ -150,12 +150,17 @@ class TrainConfig:
         unit_interval(self.limit_train_batches, f"{key}.limit_train_batches", open_low=True)
         unit_interval(self.limit_val_batches, f"{key}.limit_val_batches", open_low=True)
 
-    def check_batches(self, train_samples: int, val_samples: int, input_size: int, key: str = "train") -> None:
+    def check_batches(self, train_samples: int, val_samples: int, input_size: int, key: str = "train",
+                      exact: bool = True) -> None:
         """Each limit_*_batches keeps at least one batch of its split (Lightning takes
         int(batches x fraction) of them and refuses none, after the data was made); and at an
         input size whose last feature map is 1x1 (ResNet18 halves it five times: 32 px), no
-        training batch holds a single image, which batch norm cannot normalise."""
-        lone = train_samples % self.batch_size == 1 or self.batch_size == 1
+        training batch holds a single image, which batch norm cannot normalise. Not `exact`: the
+        counts are the fewest the data can have, so only what holds for more is checked (a
+        short last batch depends on the exact count)."""
+        train_batches = math.ceil(train_samples / self.batch_size)
+        last_trained = self.limit_train_batches >= 1 or int(train_batches * self.limit_train_batches) == train_batches
+        lone = self.batch_size == 1 or (exact and last_trained and train_samples % self.batch_size == 1)
         require(math.ceil(input_size / 32) > 1 or not lone, f"{key}.batch_size", self.batch_size,
                 f"leaves a training batch of one image ({train_samples} samples), which batch norm cannot "
                 f"normalise at model.input_size={input_size} (a 1x1 last feature map): choose another "

@@ -175,6 +175,9 @@ def read_method(name: str, folders: list[Path], run_config: Any, listed_in: str 
     for hook in ("prepare", "read_prepared"):  # as does a misspelt hook, not after a training
         if spec_node.get(hook) is not None:
             importable(spec_node[hook], f"{key}.{hook}")
+    check = getattr(importable(spec.prepare, f"{key}.prepare"), "check", None) if spec.prepare else None
+    if callable(check):  # a prepare hook's own checks of the file, before any work (ensemble_for's seeds)
+        check(run_config, spec)
     return spec
 
 

@@ -121,7 +121,8 @@ class RootConfig:
         require(self.trials.max_candidates >= self.dataset.n_trajectories, "trials.max_candidates",
                 self.trials.max_candidates,
                 f"must be >= dataset.n_trajectories={self.dataset.n_trajectories} (each is a candidate seed)")
-        self.train.check_batches(*self.dataset.fewest_split_sizes(), self.model.input_size)
+        self.train.check_batches(*self.dataset.fewest_split_sizes(), self.model.input_size,
+                                 exact=not self.dataset.beyond_best_view)  # those views add samples
 
 
 def validate_config(cfg: DictConfig | dict) -> RootConfig:

@@ -228,6 +228,19 @@ def laplace_for(cfg, spec, checkpoint: Path) -> Calibration:
     return calibrate(checkpoint, _trained_on(cfg, spec, checkpoint), float(spec.node["error_tolerance"]))
 
 
+def check_ensemble(cfg, spec) -> None:
+    """ensemble_for's own check, run with the method file before anything (a `prepare` hook's
+    `check`, mts.config.methods): the other members need train.seed values of their own, each
+    once and none the first member's, or the ensemble holds one network twice and never doubts."""
+    from mts.config.methods import recipe_changes
+
+    seeds = spec.node.get("ensemble_seeds")  # its type was checked with the file (hybrid_method's annotation)
+    first = recipe_changes(spec.node, cfg, f"method.{spec.name}").get("train", {}).get("seed", cfg.train.seed)
+    if seeds is None or len(set(seeds)) < len(seeds) or first in seeds:
+        raise ConfigError(f"method.{spec.name}.ensemble_seeds={seeds!r} is invalid: the ensemble needs train.seed "
+                          f"values of their own, each once and none the first member's ({first})")
+
+
 def ensemble_for(cfg, spec, checkpoint: Path) -> Calibration:
     """A method file's `prepare` hook: a deep ensemble of the hybrid's network and the same recipe
     trained with the training seeds `ensemble_seeds` (cached like any model), and its threshold."""
@@ -237,13 +250,12 @@ def ensemble_for(cfg, spec, checkpoint: Path) -> Calibration:
     from mts.pipeline.training import ensure_model
 
     base = recipe_config(cfg, spec)
-    seeds = spec.node.get("ensemble_seeds")  # its type was checked with the file (hybrid_method's annotation)
-    if seeds is None or len(set(seeds)) < len(seeds) or base.train.seed in seeds:
-        raise ConfigError(f"method.{spec.name}.ensemble_seeds={seeds!r} is invalid: the ensemble needs train.seed "
-                          f"values of their own, each once and none the first member's ({base.train.seed})")
     members = [ensure_model(replace(base, train=replace(base.train, seed=seed)))[0] / "checkpoints" / "best.ckpt"
-               for seed in seeds]
+               for seed in spec.node["ensemble_seeds"]]
     return calibrate_ensemble(checkpoint, members, _trained_on(cfg, spec, checkpoint), float(spec.node["error_tolerance"]))
+
+
+ensemble_for.check = check_ensemble  # read with the method file, before the networks train
 
 
 def ensemble_spread(gradients: list[np.ndarray]) -> np.ndarray:
