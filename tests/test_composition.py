@@ -6,7 +6,7 @@ import json
 from omegaconf import OmegaConf
 
 from conftest import TINY_DATA, TINY_TRAIN, compose_config, compose_raw
-from mts.cli.app import parallel_jobs
+from mts.cli.sweep_jobs import parallel_jobs
 from mts.config.schema import validate_config
 from mts.experiments.paper import series_configs
 

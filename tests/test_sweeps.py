@@ -13,7 +13,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from mts.analysis.bootstrap import mean_ci
-from mts.cli.app import SWEEP_JOBS, _grid_size, parallel_jobs
+from mts.cli.sweep_jobs import SWEEP_JOBS, grid_size, parallel_jobs
 
 BASE = ["+experiment=baseline_3dmts", "trials.n_trials=1", "camera.image_size=128", "controller.max_steps=25",
         "progress=false"]
@@ -41,9 +41,9 @@ def test_the_interval_is_reproducible_and_narrows_with_more_trials():
 
 
 def test_the_job_count_multiplies_the_value_lists():
-    assert _grid_size(["a=1,2", "b=3,4,5", "c=1", "+experiment=x"]) == 6
-    assert _grid_size(["a=1,2", "a=1,2,3"]) == 3  # the later list wins, as in Hydra
-    assert _grid_size(["lr=interval(0,1)"]) == 1
+    assert grid_size(["a=1,2", "b=3,4,5", "c=1", "+experiment=x"]) == 6
+    assert grid_size(["a=1,2", "a=1,2,3"]) == 3  # the later list wins, as in Hydra
+    assert grid_size(["lr=interval(0,1)"]) == 1
 
 
 def test_side_by_side_jobs_divide_the_cpus(monkeypatch):
@@ -130,12 +130,12 @@ def test_a_valid_sweep_passes_the_check_of_every_job(task):
     from hydra.core.global_hydra import GlobalHydra
     from omegaconf import open_dict
 
-    from mts.cli.app import _first_of_each_sweep
+    from mts.cli.sweep_jobs import first_of_each_sweep
     from mts.cli.callbacks import check_sweep_jobs, sweep_jobs
     from mts.config.files import CONF_DIR
 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        master = compose(config_name="config", overrides=_first_of_each_sweep(task), return_hydra_config=True)
+        master = compose(config_name="config", overrides=first_of_each_sweep(task), return_hydra_config=True)
         with open_dict(master):
             master.hydra.overrides.task = task
         assert len(sweep_jobs(master, GlobalHydra.instance().config_loader())) > 1

@@ -72,7 +72,7 @@ def sweep_jobs(config: DictConfig, config_loader=None) -> list[list[str]]:
     import itertools
     import math
 
-    from mts.cli.app import sweep_values
+    from mts.cli.sweep_jobs import sweep_values
 
     params = config.hydra.sweeper.get("params") or {}
     lines = [*(f"{k}={v}" for k, v in params.items()), *config.hydra.overrides.task]
