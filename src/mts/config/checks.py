@@ -105,7 +105,7 @@ class Within:
     high: float
 
     def check(self, value: Any, key: str) -> None:
-        require(self.low <= value <= self.high, key, value, f"must lie in [{self.low}, {self.high}]")
+        in_range(value, (self.low, self.high), key)
 
 
 @dataclass(frozen=True)

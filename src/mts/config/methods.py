@@ -172,10 +172,9 @@ def read_method(name: str, folders: list[Path], run_config: Any, listed_in: str 
                     "must be an existing checkpoint file")
         recipe_changes(spec_node, run_config, key)  # checked before any work
     check_factory_keys(spec_node["_target_"], spec.own_keys(), key)  # a misspelt factory or key fails now
-    for hook in ("prepare", "read_prepared"):  # as does a misspelt hook, not after a training
-        if spec_node.get(hook) is not None:
-            importable(spec_node[hook], f"{key}.{hook}")
-    check = getattr(importable(spec.prepare, f"{key}.prepare"), "check", None) if spec.prepare else None
+    hooks = {hook: importable(spec_node[hook], f"{key}.{hook}")  # as does a misspelt hook, not after a training
+             for hook in ("prepare", "read_prepared") if spec_node.get(hook) is not None}
+    check = getattr(hooks.get("prepare"), "check", None)
     if callable(check):  # a prepare hook's own checks of the file, before any work (ensemble_for's seeds)
         check(run_config, spec)
     return spec
