@@ -56,7 +56,14 @@ def test_training_resumes_from_the_last_checkpoint(tiny_dataset, tmp_path):
     both = pd.read_csv(work / "csv" / "metrics.csv")
     assert sorted(both.epoch.unique()) == [0, 1]  # epoch 0 kept from the first run, epoch 1 added
     pd.testing.assert_frame_equal(both[both.epoch == 0].reset_index(drop=True), first, check_dtype=False)
-    assert json.loads((work / "metrics.json").read_text())["epochs"] == 2
+    metrics = json.loads((work / "metrics.json").read_text())
+    assert metrics["epochs"] == 2
+    # The clock covers the whole training, the epoch before the resume included.
+    epochs = json.loads((work / "epoch_times.json").read_text())
+    assert sorted(epochs) == ["0", "1"] and epochs["0"]["images"] == epochs["1"]["images"] > 0
+    assert metrics["wall_s"] >= epochs["0"]["wall_s"] + epochs["1"]["wall_s"]
+    seconds = epochs["0"]["seconds"] + epochs["1"]["seconds"]
+    assert metrics["train_images_per_s"] == pytest.approx(2 * epochs["0"]["images"] / seconds)
 
 
 def test_last_checkpoint_is_the_final_epoch_when_validation_got_worse(tiny_dataset, tmp_path, monkeypatch):

@@ -3,6 +3,7 @@ uninterrupted training does: the same weights, the same metrics.csv bytes. The k
 is a command line; the uninterrupted one and the rerun train in this process (the same stage,
 without paying the imports twice more)."""
 
+import json
 import logging
 import os
 import signal
@@ -70,6 +71,11 @@ def test_killed_training_resumes_to_the_uninterrupted_result(tiny_dataset, tmp_p
 
     a, b = _model(whole), _model(cut)
     assert (a / "csv" / "metrics.csv").read_bytes() == (b / "csv" / "metrics.csv").read_bytes()
+    # The resumed training's clock counts the epochs before the kill: every epoch, every image.
+    clocks = [json.loads((m / "epoch_times.json").read_text()) for m in (a, b)]
+    assert [sorted(map(int, c)) for c in clocks] == [list(range(EPOCHS))] * 2
+    assert [clocks[0][n]["images"] for n in clocks[0]] == [clocks[1][n]["images"] for n in clocks[0]]
+    assert json.loads((b / "metrics.json").read_text())["wall_s"] >= sum(e["wall_s"] for e in clocks[1].values())
     for name in ("last", "best"):
         wa, wb = _weights(a / "checkpoints" / f"{name}.ckpt"), _weights(b / "checkpoints" / f"{name}.ckpt")
         assert wa.keys() == wb.keys() and all(torch.equal(wa[k], wb[k]) for k in wa), name

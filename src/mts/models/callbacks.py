@@ -2,37 +2,72 @@
 
 from __future__ import annotations
 
+import json
 import time
+from pathlib import Path
 
 from lightning.pytorch.callbacks import Callback
 from tqdm import tqdm
 
+from mts.core.files import write_text
+
 
 class TrainTimer(Callback):
     """Counts training images and the time of the training batches' part of each epoch
-    (after `warmup_batches` untimed batches, for benchmarks).
+    (after `warmup_batches` untimed batches, for benchmarks), and each epoch's wall time.
 
     Lightning runs the validation loop before `on_train_epoch_end`, so the clock stops when
     validation starts (or at the epoch's end when there is none).
+
+    With a `record` file, every finished epoch's figures are written there, and a resumed
+    training takes back those of the epochs its checkpoint holds: its totals are the whole
+    training's, not only the resumed part's. (The epoch's checkpoint is written at the end of its
+    validation, just before: a kill between the two loses that epoch's figures, not its work.)
     """
 
-    def __init__(self, warmup_batches: int = 0) -> None:
-        self.images, self.seconds, self._t0 = 0, 0.0, None
-        self.warmup_batches, self._batches = warmup_batches, 0
+    def __init__(self, warmup_batches: int = 0, record: Path | None = None) -> None:
+        self.warmup_batches, self._batches, self.record = warmup_batches, 0, record
+        self.epochs: dict[int, dict[str, float]] = {}  # finished: train images, train seconds, wall seconds
+        self._images, self._seconds, self._t0, self._epoch_t0 = 0, 0.0, None, 0.0
+        self.earlier_wall_s, self._taken_back = 0.0, False  # wall seconds of the epochs before a resume
+
+    @property
+    def images(self) -> int:
+        return int(sum(e["images"] for e in self.epochs.values())) + self._images
+
+    @property
+    def seconds(self) -> float:
+        return sum(e["seconds"] for e in self.epochs.values()) + self._seconds
+
+    def on_train_start(self, trainer, pl_module) -> None:
+        self._take_back(trainer)
+
+    def on_fit_end(self, trainer, pl_module) -> None:
+        if not self._taken_back:  # a resume that found the training complete trains no epoch
+            self._take_back(trainer)
+
+    def _take_back(self, trainer) -> None:
+        """The record's epochs that the restored checkpoint holds (those before its epoch)."""
+        self._taken_back = True
+        if self.record is not None and self.record.exists():
+            finished = json.loads(self.record.read_text())
+            self.epochs = {int(n): e for n, e in finished.items() if int(n) < trainer.current_epoch}
+        self.earlier_wall_s = sum(e["wall_s"] for e in self.epochs.values())
 
     def on_train_epoch_start(self, trainer, pl_module) -> None:
-        self._t0 = time.perf_counter()
+        self._t0 = self._epoch_t0 = time.perf_counter()
+        self._images, self._seconds = 0, 0.0
 
     def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx) -> None:
         self._batches += 1
         if self._batches <= self.warmup_batches:  # run, not timed: the clock restarts after it
             self._t0 = time.perf_counter()
             return
-        self.images += len(batch[1])
+        self._images += len(batch[1])
 
     def _stop(self) -> None:
         if self._t0 is not None:
-            self.seconds += time.perf_counter() - self._t0
+            self._seconds += time.perf_counter() - self._t0
             self._t0 = None
 
     def on_validation_epoch_start(self, trainer, pl_module) -> None:
@@ -40,6 +75,11 @@ class TrainTimer(Callback):
 
     def on_train_epoch_end(self, trainer, pl_module) -> None:
         self._stop()
+        self.epochs[trainer.current_epoch] = {"images": self._images, "seconds": self._seconds,
+                                              "wall_s": time.perf_counter() - self._epoch_t0}
+        self._images, self._seconds = 0, 0.0
+        if self.record is not None:
+            write_text(json.dumps(self.epochs, indent=1) + "\n", self.record)
 
 
 class TrainingProgress(Callback):

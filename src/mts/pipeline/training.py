@@ -5,7 +5,8 @@ fingerprint, every value that changes the weights (model, train, trainer, callba
 the entry format. Training runs in the entry's partial folder; an interrupted training resumes
 from its `checkpoints/last.ckpt`, and because the data order is a function of (seed, epoch) it
 ends with the weights and metrics of an uninterrupted one. Model folder: csv/metrics.csv,
-checkpoints/{best,last}.ckpt, metrics.json, fig3_loss.png/.pdf, manifest.json.
+checkpoints/{best,last}.ckpt, metrics.json, fig3_loss.png/.pdf, manifest.json, epoch_times.json
+(each epoch's clock, so a resumed training's metrics.json times the whole training).
 """
 
 from __future__ import annotations

@@ -172,7 +172,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     cfg.train.check_batches(len(data.train_set), len(data.val_set), cfg.model.input_size)
     last = work / "checkpoints" / "last.ckpt"
     earlier = _set_aside_metrics(work) if last.exists() else None
-    timer = TrainTimer()
+    timer = TrainTimer(record=work / "epoch_times.json")
     skip_nan_fill_of_new_tensors()
     if last.exists():
         log.info("resuming training from %s", last)
@@ -180,7 +180,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     with quiet_lightning():
         trainer = build_trainer(cfg, work, precision, [timer, *([TrainingProgress()] if cfg.progress else [])])
         trainer.fit(module, datamodule=data, ckpt_path=str(last) if last.exists() else None)
-    wall = time.perf_counter() - t0
+    wall = time.perf_counter() - t0 + timer.earlier_wall_s  # a resume's earlier epochs included
     _write_metrics_csv(work, earlier)
     metrics = summarise(work, run_config, wall, timer)
     write_text(json.dumps(metrics, indent=2) + "\n", work / "metrics.json")
