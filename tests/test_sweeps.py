@@ -108,15 +108,15 @@ def test_a_bad_swept_value_is_refused_before_any_job_runs(tmp_path, swept, key):
 def test_the_jobs_checked_are_the_grid_with_intervals_at_both_ends(monkeypatch):
     """What the sweep check composes: every combination of the command line's and the sweeper's
     value lists (an optuna interval at its two ends); beyond the cap, each value alone."""
-    import mts.cli.callbacks as callbacks
+    import mts.cli.sweep_jobs as jobs_of
 
     config = OmegaConf.create({"hydra": {
         "sweeper": {"params": {"camera.radius": "interval(0.05, 2)", "train.epochs": "int(interval(1, 3))"}},
         "overrides": {"task": ["controller.w1=0.5,0.6", "trials.n_trials=1"]}}})
-    jobs = callbacks.sweep_jobs(config)  # every override in every job, as the basic sweeper gives them
+    jobs = jobs_of.sweep_jobs(config)  # every override in every job, as the basic sweeper gives them
     assert len(jobs) == 8 and ["camera.radius=2.0", "train.epochs=3", "controller.w1=0.6", "trials.n_trials=1"] in jobs
-    monkeypatch.setattr(callbacks, "MAX_JOBS_CHECKED_TOGETHER", 4)
-    alone = callbacks.sweep_jobs(config)
+    monkeypatch.setattr(jobs_of, "MAX_JOBS_CHECKED_TOGETHER", 4)
+    alone = jobs_of.sweep_jobs(config)
     assert len(alone) == 4 and ["camera.radius=0.05", "train.epochs=1", "controller.w1=0.6", "trials.n_trials=1"] in alone
 
 
@@ -130,8 +130,8 @@ def test_a_valid_sweep_passes_the_check_of_every_job(task):
     from hydra.core.global_hydra import GlobalHydra
     from omegaconf import open_dict
 
-    from mts.cli.sweep_jobs import first_of_each_sweep
-    from mts.cli.callbacks import check_sweep_jobs, sweep_jobs
+    from mts.cli.callbacks import check_sweep_jobs
+    from mts.cli.sweep_jobs import first_of_each_sweep, sweep_jobs
     from mts.config.files import CONF_DIR
 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):

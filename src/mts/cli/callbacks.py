@@ -42,19 +42,17 @@ class ValidateOnStart(Callback):
         check_launcher(config.hydra.launcher)
 
 
-MAX_JOBS_CHECKED_TOGETHER = 256  # a larger grid is checked a swept value at a time
-
-
 def check_sweep_jobs(config: DictConfig) -> None:
     """Every job's config checked as the sweeper will compose it, before the sweep folder exists:
     the master config holds none of the swept values, so a bad one (model.input_size=128,5000)
     would fail only when its job ran, after the jobs before it. A grid's every job is checked (a
-    value at a time beyond MAX_JOBS_CHECKED_TOGETHER jobs); an interval the sweeper draws from
-    is checked at both ends."""
+    value at a time beyond mts.cli.sweep_jobs.MAX_JOBS_CHECKED_TOGETHER jobs); an interval the
+    sweeper draws from is checked at both ends."""
     from hydra.core.global_hydra import GlobalHydra
     from hydra.errors import HydraException
 
     from mts.cli.app import _one_line
+    from mts.cli.sweep_jobs import sweep_jobs
 
     loader = GlobalHydra.instance().config_loader()
     try:
@@ -62,29 +60,6 @@ def check_sweep_jobs(config: DictConfig) -> None:
             exit_on_config_error(loader.load_sweep_config(config, job), "hydra.sweep.dir", f"sweep job {' '.join(job)}: ")
     except HydraException as err:
         exit_with(ConfigError(_one_line(err)))
-
-
-def sweep_jobs(config: DictConfig, config_loader=None) -> list[list[str]]:
-    """The overrides of the jobs to check, each job with every override as the sweeper gives it
-    (mts.cli.app.sweep_values, intervals at their two ends): every combination, or each swept
-    value alone with the others at their first where the combinations are too many. None for a
-    sweep without a swept key (its one job is the master config, checked already)."""
-    import itertools
-    import math
-
-    from mts.cli.sweep_jobs import sweep_values
-
-    params = config.hydra.sweeper.get("params") or {}
-    lines = [*(f"{k}={v}" for k, v in params.items()), *config.hydra.overrides.task]
-    lists = list(sweep_values(lines, config_loader, for_checking=True).values())
-    if all(len(values) == 1 for values in lists):
-        return []
-    if math.prod(map(len, lists)) <= MAX_JOBS_CHECKED_TOGETHER:
-        return [list(job) for job in itertools.product(*lists)]
-    firsts = [values[0] for values in lists]
-    alone = dict.fromkeys(tuple([*firsts[:i], value, *firsts[i + 1:]]) for i, values in enumerate(lists)
-                          for value in values)
-    return [list(job) for job in alone]
 
 
 def check_launcher(node: DictConfig) -> None:

@@ -4,6 +4,7 @@ before the sweep starts, and each job's share of the CPUs."""
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 
@@ -12,51 +13,73 @@ from omegaconf import DictConfig
 SWEEP_JOBS = "MTS_SWEEP_JOBS"  # jobs in this sweep, for the jobs' share of the CPUs
 
 
-def first_of_each_sweep(overrides: list[str]) -> list[str]:
-    """A sweep's overrides with each swept key at its first value (interval sweeps left out), to
-    compose one representative job."""
+MAX_JOBS_CHECKED_TOGETHER = 256  # a larger grid is checked a swept value at a time
+
+
+def _split(overrides: list[str], config_loader=None):
+    """Each override as Hydra's basic sweeper splits it: (override, its jobs' values as
+    `key=value` lines), the values None for a sweep the sweeper draws from (an interval) or one
+    it cannot list yet (a glob without a config loader)."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException
 
-    single = []
-    for override in OverridesParser.create().parse_overrides(overrides):
-        if not override.is_sweep_override():
-            single.append(override.input_line)
-            continue
-        try:
-            first = next(iter(override.sweep_string_iterator()))
-        except (StopIteration, HydraException):  # interval(...): the sweeper draws it
-            continue
-        single.append(f"{override.get_key_element()}={first}")
-    return single
-
-
-def sweep_values(overrides: list[str], config_loader=None, for_checking: bool = False) -> dict[str, list[str]]:
-    """Each key of a sweep's overrides with its jobs' values, as `key=value` lines, split as
-    Hydra's basic sweeper splits them (every override in every job; the last value list of a key
-    wins): a plain override is one line as given, a choice, range or glob its values (a glob
-    needs the config loader). An interval, which its sweeper draws from, is its two ends
-    `for_checking`, else one line; so is a glob without a loader, unless `for_checking`."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-    from hydra.errors import HydraException
-
-    values = {}
     for override in OverridesParser.create(config_loader=config_loader).parse_overrides(overrides):
         key = override.get_key_element()
         if not override.is_sweep_override():
-            values[key] = [override.input_line]
+            yield override, [override.input_line]
         elif not override.is_discrete_sweep():  # interval(...)
-            interval = override.value()
-            values[key] = ([f"{key}={interval.start}", f"{key}={interval.end}"] if for_checking
-                           else [override.input_line])
+            yield override, None
         else:
             try:
-                values[key] = [f"{key}={v}" for v in override.sweep_string_iterator()]
+                yield override, [f"{key}={v}" for v in override.sweep_string_iterator()]
             except HydraException:
-                if for_checking:
+                if config_loader is not None:
                     raise
-                values[key] = [override.input_line]  # glob(...) before Hydra has a config loader
+                yield override, None  # glob(...) before Hydra has a config loader
+
+
+def first_of_each_sweep(overrides: list[str]) -> list[str]:
+    """A sweep's overrides with each swept key at its first value (interval sweeps left out), to
+    compose one representative job."""
+    return [values[0] for _, values in _split(overrides) if values]  # an empty range(...) too
+
+
+def sweep_values(overrides: list[str], config_loader=None, for_checking: bool = False) -> dict[str, list[str]]:
+    """Each key of a sweep's overrides with its jobs' values, as `key=value` lines (every
+    override in every job; the last value list of a key wins): a plain override is one line as
+    given, a choice, range or glob its values (a glob needs the config loader). An interval,
+    which its sweeper draws from, is its two ends `for_checking`, else one line as given; so is
+    a glob without a loader."""
+    values = {}
+    for override, listed in _split(overrides, config_loader):
+        key = override.get_key_element()
+        if listed is not None:
+            values[key] = listed
+        elif for_checking and not override.is_discrete_sweep():
+            interval = override.value()
+            values[key] = [f"{key}={interval.start}", f"{key}={interval.end}"]
+        else:
+            values[key] = [override.input_line]
     return values
+
+
+def sweep_jobs(config: DictConfig, config_loader=None) -> list[list[str]]:
+    """The overrides of the jobs to check before a sweep starts, each job with every override as
+    the sweeper gives it (`sweep_values`, intervals at their two ends): every combination, or each
+    swept value alone with the others at their first where the combinations are more than
+    MAX_JOBS_CHECKED_TOGETHER. None for a sweep without a swept key (its one job is the master
+    config, checked already)."""
+    params = config.hydra.sweeper.get("params") or {}
+    lines = [*(f"{k}={v}" for k, v in params.items()), *config.hydra.overrides.task]
+    lists = list(sweep_values(lines, config_loader, for_checking=True).values())
+    if all(len(values) == 1 for values in lists):
+        return []
+    if math.prod(map(len, lists)) <= MAX_JOBS_CHECKED_TOGETHER:
+        return [list(job) for job in itertools.product(*lists)]
+    firsts = [values[0] for values in lists]
+    alone = dict.fromkeys(tuple([*firsts[:i], value, *firsts[i + 1:]]) for i, values in enumerate(lists)
+                          for value in values)
+    return [list(job) for job in alone]
 
 
 def grid_size(overrides: list[str]) -> int:
