@@ -39,6 +39,8 @@ CONFIG_ON_THE_COMMAND_LINE = [  # (overrides, key the message names); all exit w
     ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,misspelt]"],
      "method.misspelt._target_"),  # a user's method folder
     (["task=bench", "scene.leaf.length=0.12"], "bench: "),  # a bench scene that cannot take the override
+    (["+trainer.gradient_clip_vall=1"],  # a Trainer flag, against the class before the dataset stage
+     "trainer.gradient_clip_vall=1 is invalid: not a key of lightning.pytorch.Trainer, did you mean gradient_clip_val?"),
 ]
 
 CONFIG = [  # (overrides, key the message names); all refused with status 2, checked in this process
@@ -78,6 +80,9 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["train.lr=-1e-5"], "train.lr"),
     (["train.precision=fp8"], "train.precision"),
     (["train.limit_val_batches=0.4"], "train.limit_val_batches=0.4 is invalid: must be >= 0.5"),  # of 2 val batches
+    (["trainer.limit_val_batches=0"], "trainer.limit_val_batches=0 is invalid: must be train.limit_val_batches"),
+    (["+trainer.check_val_every_n_epoch=2"], "trainer.check_val_every_n_epoch=2 is invalid: must be 1"),
+    (["+trainer.val_check_interval=0.5"], "trainer.val_check_interval=0.5 is invalid: must be 1.0"),
     (["model.input_size=32", "train.batch_size=3"], "train.batch_size=3 is invalid: leaves a training batch of one"),
     (["evaluation.workers=-1"], "evaluation.workers"),
     (["evaluation.series=series3"], "evaluation.series"),

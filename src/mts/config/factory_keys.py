@@ -1,8 +1,10 @@
 """A method file's keys checked against the keyword parameters of the factory its `_target_`
-names: the factory's signature is the file's schema, so a method needs no schema of its own."""
+names: the factory's signature is the file's schema, so a method needs no schema of its own. The
+same for the Lightning nodes (trainer, callbacks, logger) and their classes."""
 
 from __future__ import annotations
 
+import difflib
 import inspect
 import types
 import typing
@@ -21,6 +23,28 @@ def check_factory_keys(target: str, own: dict[str, Any], key: str) -> None:
         parameters = list(inspect.signature(factory).parameters.values())[1:]  # after the context
     except (TypeError, ValueError):
         raise ConfigError(f"{key}._target_={target!r} is invalid: not a function of (context, keys...)") from None
+    _check_keys(factory, target, parameters, own, key, needed=True)
+
+
+HYDRA_KEYS = ("_target_", "_partial_", "_recursive_", "_convert_", "_args_")  # instantiate's own
+
+
+def check_class_keys(node: dict[str, Any], key: str) -> None:
+    """A `_target_` node's keys against its class's constructor (a Lightning Trainer, callback or
+    logger): each one a key it takes, of the type its annotation names. The arguments the code
+    adds when it builds the node are not asked for."""
+    target = node["_target_"]
+    cls = importable(target, f"{key}._target_")
+    try:
+        parameters = list(inspect.signature(cls).parameters.values())
+    except (TypeError, ValueError):  # a builtin without a signature: its own error, when built
+        return
+    own = {k: v for k, v in node.items() if k not in HYDRA_KEYS}
+    _check_keys(cls.__init__ if inspect.isclass(cls) else cls, target, parameters, own, key, needed=False)
+
+
+def _check_keys(factory: Any, target: str, parameters: list[inspect.Parameter], own: dict[str, Any], key: str,
+                needed: bool) -> None:
     try:
         hints = typing.get_type_hints(factory, include_extras=True)
     except Exception:  # noqa: BLE001 - names a user's module imports for type checkers only: types unchecked
@@ -28,10 +52,11 @@ def check_factory_keys(target: str, own: dict[str, Any], key: str) -> None:
     named = {p.name: p for p in parameters if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
     unknown = sorted(set(own) - set(named))
     if unknown and not any(p.kind is p.VAR_KEYWORD for p in parameters):
+        close = difflib.get_close_matches(unknown[0], named, n=1)
         raise ConfigError(f"{key}.{unknown[0]}={own[unknown[0]]!r} is invalid: not a key of {target}, "
-                          f"which takes {', '.join(named)}")
+                          + (f"did you mean {close[0]}?" if close else f"which takes {', '.join(named)}"))
     missing = [name for name, p in named.items() if p.default is p.empty and name not in own]
-    if missing:
+    if needed and missing:
         raise ConfigError(f"{key}.{missing[0]} is missing: {target} needs it")
     for name, value in own.items():
         if name in hints:

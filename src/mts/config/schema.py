@@ -6,8 +6,9 @@ a single-line `ConfigError` naming the full key, raised before any simulation or
 Values live in the YAML files only (the schemas have no defaults), so there is one source.
 The schemas are not registered in Hydra's ConfigStore on purpose: Hydra reports its own
 compose-time errors over several lines, and we want one line for every bad value. The Trainer,
-its callbacks and loggers are free-form `_target_` nodes that Lightning checks when they are
-built. No module here imports torch.
+its callbacks and loggers are free-form `_target_` nodes (the flags the training rests on are
+checked here, every key against its class before the training's data is made:
+mts.pipeline.training). No module here imports torch.
 """
 
 from __future__ import annotations
@@ -87,12 +88,28 @@ class RootConfig:
                      "model", "train", "evaluation", "bench", "soak", "paths"):
             getattr(self, name).check(name)
         require("_target_" in self.trainer, "trainer", sorted(self.trainer), "must name its class in _target_")
+        self.check_trainer()
         _targets(self.callbacks, "callbacks")
         _targets(self.logger, "logger")
         require("csv" in self.logger, "logger", sorted(self.logger),
                 "must keep the csv logger (metrics.csv feeds Fig. 3, metrics.json and resumes)")
         self.check_paper()
         self.check_across_groups()
+
+    def check_trainer(self) -> None:
+        """The Trainer flags the training's own checks and files rest on. Its batch limits are
+        `train`'s (checked against the data there, and in the model key as the recipe's); and
+        one validation ends every epoch, as metrics.csv, Fig. 3, best.ckpt and the resume from
+        the epoch's last.ckpt expect (without one the training would fail after its last epoch)."""
+        for flag in ("limit_train_batches", "limit_val_batches"):
+            own = getattr(self.train, flag)
+            require(self.trainer.get(flag, own) == own, f"trainer.{flag}", self.trainer.get(flag),
+                    f"must be train.{flag} ({own}): set train.{flag}, which is checked against the data")
+        for flag, once in (("val_check_interval", 1.0), ("check_val_every_n_epoch", 1)):
+            value = self.trainer.get(flag, once)
+            require(value is not None and value == once, f"trainer.{flag}", value,
+                    f"must be {once}: one validation at the end of every epoch (metrics.csv, best.ckpt "
+                    "and the resume need it)")
 
     def check_across_groups(self) -> None:
         """Keys that name a trial, or a count or size of another group's key, checked against it

@@ -18,6 +18,7 @@ from dataclasses import asdict, is_dataclass
 from pathlib import Path
 
 from mts.config.content import MODEL_GROUPS, content_of
+from mts.config.factory_keys import check_class_keys
 from mts.config.schema import RootConfig
 from mts.core.cache import MANIFEST, CacheEntry, fingerprint, folder_digest, verify_folder
 from mts.core.errors import UserError
@@ -96,12 +97,22 @@ def _timed(stages: dict, name: str, build):
     return path, hit
 
 
+def check_training_nodes(cfg: RootConfig) -> None:
+    """The trainer's, each callback's and each logger's keys against their classes, before the
+    dataset stage: a misspelt flag is one line now, not after the data is made."""
+    check_class_keys(cfg.trainer, "trainer")
+    for group in ("callbacks", "logger"):
+        for name, node in getattr(cfg, group).items():
+            check_class_keys(node, f"{group}.{name}")
+
+
 def ensure_model(cfg: RootConfig, stages: dict | None = None) -> tuple[Path, bool]:
     """The trained model folder for this config, checked or trained. Returns (path, cache hit).
 
     `stages`, if given, receives each stage's wall time and whether it hit the cache.
     """
     stages = {} if stages is None else stages
+    check_training_nodes(cfg)
     log.info("stage dataset: %s", "the configured folder" if cfg.train.dataset_dir else "generate or reuse")
     dataset_dir, _ = _timed(stages, "dataset", lambda: resolve_dataset(cfg))
     dataset_key = dataset_identity(dataset_dir)
