@@ -21,8 +21,9 @@ class TrainTimer(Callback):
 
     With a `record` file, every finished epoch's figures are written there, and a resumed
     training takes back those of the epochs its checkpoint holds: its totals are the whole
-    training's, not only the resumed part's. (The epoch's checkpoint is written at the end of its
-    validation, just before: a kill between the two loses that epoch's figures, not its work.)
+    training's, not only the resumed part's. (The epoch's last.ckpt is written just after, by
+    the checkpoint callbacks, which Lightning runs last: a kill between the two leaves figures
+    for an epoch the checkpoint lacks, which the resume drops and times again.)
     """
 
     def __init__(self, warmup_batches: int = 0, record: Path | None = None) -> None:
@@ -41,6 +42,9 @@ class TrainTimer(Callback):
 
     def on_train_start(self, trainer, pl_module) -> None:
         self._take_back(trainer)
+        # A resume inside an epoch (a checkpoint every n steps) gets no on_train_epoch_start:
+        # the clocks start here, and that epoch's figures cover its part after the resume.
+        self._t0 = self._epoch_t0 = time.perf_counter()
 
     def on_fit_end(self, trainer, pl_module) -> None:
         if not self._taken_back:  # a resume that found the training complete trains no epoch

@@ -175,7 +175,8 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     timer = TrainTimer(record=work / "epoch_times.json")
     skip_nan_fill_of_new_tensors()
     if last.exists():
-        log.info("resuming training from %s", last)
+        log.info("resuming training from %s%s", last, "" if timer.record.exists() else
+                 " (a folder without epoch_times.json: metrics.json times the epochs from here only)")
     t0 = time.perf_counter()
     with quiet_lightning():
         trainer = build_trainer(cfg, work, precision, [timer, *([TrainingProgress()] if cfg.progress else [])])
