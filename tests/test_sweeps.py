@@ -46,6 +46,19 @@ def test_the_job_count_multiplies_the_value_lists():
     assert grid_size(["lr=interval(0,1)"]) == 1
 
 
+def test_the_command_line_counts_a_sweep_as_hydras_sweeper_runs_it(monkeypatch):
+    """The command line's value for a key the experiment's sweeper also sweeps wins, as in Hydra's
+    basic sweeper: study_input_size with model.input_size=128 is one job, so it keeps every CPU
+    (and so the model key of the same config run alone)."""
+    from mts.cli.app import check_composition
+
+    monkeypatch.setenv(SWEEP_JOBS, "0")  # put back as it was after the test
+    check_composition(["+experiment=study_input_size", "model.input_size=128"])
+    assert os.environ[SWEEP_JOBS] == "1"
+    check_composition(["+experiment=study_input_size"])
+    assert os.environ[SWEEP_JOBS] == "4"
+
+
 def test_side_by_side_jobs_divide_the_cpus(monkeypatch):
     local = OmegaConf.create({"_target_": "hydra_plugins.hydra_submitit_launcher.submitit_launcher.LocalLauncher",
                               "array_parallelism": 256})

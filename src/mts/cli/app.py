@@ -23,7 +23,7 @@ from typing import Callable, Iterator, NoReturn
 
 from omegaconf import DictConfig
 
-from mts.cli.sweep_jobs import SWEEP_JOBS, first_of_each_sweep, grid_size, parallel_jobs
+from mts.cli.sweep_jobs import SWEEP_JOBS, first_of_each_sweep, grid_size, parallel_jobs, sweep_lines
 from mts.config.files import CONF_DIR, available_experiments, split_override
 from mts.config.record import RECORD_ONLY
 from mts.core.cpus import share_with_parallel_jobs
@@ -167,8 +167,7 @@ def check_composition(argv: list[str]) -> None:
         print(f"mts: {_one_line(err)}", file=sys.stderr)
         sys.exit(2)
     if multirun or cfg.hydra.mode == RunMode.MULTIRUN:
-        params = cfg.hydra.sweeper.get("params") or {}
-        os.environ[SWEEP_JOBS] = str(grid_size([*overrides, *(f"{k}={v}" for k, v in params.items())]))
+        os.environ[SWEEP_JOBS] = str(grid_size(sweep_lines(cfg.hydra.sweeper.get("params"), overrides)))
 
 
 def run_job(run: Run, cfg: DictConfig, out_dir: Path, overrides: list[str], multirun: bool) -> float:

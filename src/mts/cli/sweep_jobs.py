@@ -16,6 +16,12 @@ SWEEP_JOBS = "MTS_SWEEP_JOBS"  # jobs in this sweep, for the jobs' share of the 
 MAX_JOBS_CHECKED_TOGETHER = 256  # a larger grid is checked a swept value at a time
 
 
+def sweep_lines(params, overrides: list[str]) -> list[str]:
+    """A sweep's overrides in the order Hydra's basic sweeper takes them: the sweeper's `params`
+    first, then the command line's, so a key given in both takes the command line's values."""
+    return [*(f"{k}={v}" for k, v in (params or {}).items()), *overrides]
+
+
 def _split(overrides: list[str], config_loader=None):
     """Each override as Hydra's basic sweeper splits it: (override, its jobs' values as
     `key=value` lines), the values None for a sweep the sweeper draws from (an interval) or one
@@ -69,8 +75,7 @@ def sweep_jobs(config: DictConfig, config_loader=None) -> list[list[str]]:
     swept value alone with the others at their first where the combinations are more than
     MAX_JOBS_CHECKED_TOGETHER. None for a sweep without a swept key (its one job is the master
     config, checked already)."""
-    params = config.hydra.sweeper.get("params") or {}
-    lines = [*(f"{k}={v}" for k, v in params.items()), *config.hydra.overrides.task]
+    lines = sweep_lines(config.hydra.sweeper.get("params"), list(config.hydra.overrides.task))
     lists = list(sweep_values(lines, config_loader, for_checking=True).values())
     if all(len(values) == 1 for values in lists):
         return []
