@@ -94,3 +94,27 @@ def test_weights_enter_the_key_by_their_content_not_their_name(tmp_path):
     impostor = tmp_path / RESNET18_FILE
     impostor.write_bytes(b"one")
     assert weights_identity(impostor) == weights_identity(first) == f"sha256:{hashlib.sha256(b'one').hexdigest()}"
+
+
+def test_a_rerun_of_a_sweep_jobs_record_trains_on_the_share_the_job_had(tmp_path, monkeypatch):
+    """A sweep job's record keeps how many jobs shared the CPUs with it, and a rerun of the record
+    takes that share, so its training has the job's thread count (its model key, its weights)."""
+    import mts.experiments.run as runner
+    from conftest import compose_raw
+    from mts.config.record import write_record
+    from mts.core.cpus import available_cpus, machine_cpus, parallel_jobs, share_with_parallel_jobs
+    from mts.experiments.record import rerun
+
+    record = tmp_path / "job"
+    try:
+        share_with_parallel_jobs(machine_cpus())  # as many jobs side by side as CPUs
+        write_record(compose_raw(BASE), [], record)
+    finally:
+        share_with_parallel_jobs(1)
+    seen = []
+    monkeypatch.setattr(runner, "run", lambda cfg, out, overrides: seen.append(available_cpus()) or 0.0)
+    rerun(record, tmp_path / "again")
+    assert seen == [1] and parallel_jobs() == 1  # the job's share while it reran, then as before
+    (record / ".hydra" / "cpu_share.yaml").unlink()  # a record from before the share was kept: a single run's
+    rerun(record, tmp_path / "again")
+    assert seen == [1, machine_cpus()]

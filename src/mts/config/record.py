@@ -5,7 +5,8 @@ of `+experiment=paper`, each recipe's pipeline of `+experiment=bench`). A record
 (`python -m mts.experiments.record`) needs. `.hydra/resolved.yaml` is the same config with its
 interpolations resolved by the run's own process (`${now:}`, `${hydra:}` and `${oc.env:}` take
 its values once): with the run's `methods.yaml` and `prepared/` (mts.pipeline.methods), all a
-trial worker, local or remote, builds from."""
+trial worker, local or remote, builds from. `.hydra/cpu_share.yaml` keeps the run's share of the
+machine's CPUs, which a CPU training's thread count (and so its weights) follows."""
 
 from __future__ import annotations
 
@@ -14,11 +15,13 @@ from pathlib import Path
 import yaml
 from omegaconf import DictConfig, OmegaConf
 
+from mts.core.cpus import parallel_jobs
 from mts.core.errors import UserError
 from mts.core.files import write_text
 
 RECORD = ".hydra"
 RESOLVED = "resolved.yaml"  # in RECORD, beside Hydra's config.yaml and overrides.yaml
+CPU_SHARE = "cpu_share.yaml"  # in RECORD: the jobs of its sweep the run shared the CPUs with
 METHODS_FILE = "methods.yaml"  # in the run folder: the methods as they ran (mts.pipeline.methods.RunMethods.write)
 PREPARED = "prepared"  # in the run folder: each method's `prepare` result, as its `write` wrote it
 LOG_FILE = "mts.log"  # Hydra's job log (hydra.job.name: mts, conf/config.yaml)
@@ -36,9 +39,27 @@ def write_record(cfg: DictConfig, overrides: list[str], folder: Path) -> None:
 
 
 def write_resolved(cfg: DictConfig, folder: Path) -> None:
-    """`.hydra/resolved.yaml`: the recorded config as this process resolves it."""
+    """`.hydra/resolved.yaml`: the recorded config as this process resolves it; and
+    `.hydra/cpu_share.yaml`: how many jobs of its sweep shared the machine's CPUs with it."""
     (folder / RECORD).mkdir(parents=True, exist_ok=True)
     write_text(OmegaConf.to_yaml(_without_hydra(cfg), resolve=True), folder / RECORD / RESOLVED)
+    write_text(yaml.safe_dump({"parallel_jobs": parallel_jobs()}), folder / RECORD / CPU_SHARE)
+
+
+def read_cpu_share(folder: Path) -> int:
+    """The jobs a recorded run shared the CPUs with (1 for a record without the file). A CPU
+    training's thread count is the run's share, and the count changes the weights (it is in the
+    model key), so a rerun of a sweep job's record takes the share the job had."""
+    path = folder / RECORD / CPU_SHARE
+    if not path.is_file():
+        return 1
+    try:
+        jobs = yaml.safe_load(path.read_text())["parallel_jobs"]
+    except (OSError, yaml.YAMLError, TypeError, KeyError) as err:
+        raise UserError(f"{path}: not a run's CPU share ({type(err).__name__})") from None
+    if type(jobs) is not int or jobs < 1:
+        raise UserError(f"{path}: parallel_jobs={jobs!r} is invalid: must be an integer >= 1")
+    return jobs
 
 
 def read_resolved(folder: Path) -> DictConfig:

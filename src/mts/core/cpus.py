@@ -18,6 +18,11 @@ def share_with_parallel_jobs(n_jobs: int) -> None:
     _parallel_jobs = max(1, int(n_jobs))
 
 
+def parallel_jobs() -> int:
+    """The jobs this one shares the CPUs with, itself included (share_with_parallel_jobs)."""
+    return _parallel_jobs
+
+
 def machine_cpus() -> int:
     """The CPUs this process may run on, whatever share of them this job has."""
     try:

@@ -5,8 +5,9 @@ give them absolute on a shared filesystem):
 
     python -m mts.experiments.record RUN_FOLDER NEW_FOLDER
 
-runs the recorded config into NEW_FOLDER (the cache named in the record is reused, so the rerun
-ends with the same bytes).
+runs the recorded config into NEW_FOLDER with the share of the CPUs the run had (a sweep job's:
+a CPU training's thread count follows it), so with the cache named in the record reused the
+rerun ends with the same bytes.
 """
 
 from __future__ import annotations
@@ -15,17 +16,23 @@ import argparse
 import sys
 from pathlib import Path
 
-from mts.config.record import read_record
+from mts.config.record import read_cpu_share, read_record
 from mts.core.errors import UserError
 
 
 def rerun(folder: Path, out_dir: Path) -> float:
     """The recorded config run into `out_dir`, which gets its record from `run` once the config
     (its methods too) has passed the checks: a bad record writes nothing."""
+    from mts.core.cpus import parallel_jobs, share_with_parallel_jobs
     from mts.experiments.run import run
 
     cfg, overrides = read_record(folder)
-    return run(cfg, out_dir, overrides)
+    before = parallel_jobs()
+    share_with_parallel_jobs(read_cpu_share(folder))  # a sweep job's share: its training's thread count
+    try:
+        return run(cfg, out_dir, overrides)
+    finally:
+        share_with_parallel_jobs(before)
 
 
 def main(argv: list[str] | None = None) -> None:
