@@ -114,3 +114,39 @@ def test_a_config_dir_is_composed_with_in_either_form(tmp_path, capsys):
             check_composition([*given, "scene=nope"])
         err = capsys.readouterr().err.strip().splitlines()
         assert stopped.value.code == 2 and len(err) == 1 and "lone_fruit" in err[0] and "table1" in err[0], err
+
+
+def test_the_files_a_bench_or_the_paper_names_may_be_a_users(tmp_path):
+    """bench.scenes, bench.recipes, bench.executors and paper_series name config files the way a
+    group override does: a user's folder on the search path counts, checked by the command line
+    before the run and by the run itself (inside Hydra, where the config has no hydra node)."""
+    import shutil
+    from pathlib import Path
+
+    import pytest
+    from hydra import compose, initialize_config_dir
+    from hydra.core.hydra_config import HydraConfig
+    from omegaconf import OmegaConf
+
+    from mts.config.files import CONF_DIR
+    from mts.config.schema import ConfigError, validate_config
+
+    user = tmp_path / "conf"
+    shutil.copytree(Path(__file__).parent / "user_method" / "conf", user)
+    for group, name in (("recipe", "fast"), ("executor", "local"), ("experiment", "table3_series2")):
+        (user / group).mkdir(exist_ok=True)
+        shutil.copy(CONF_DIR / group / f"{name}.yaml", user / group / f"my_{name}.yaml")
+    mine = ["task=bench", "bench.scenes=[lone_fruit]", "bench.recipes=[my_fast]", "bench.executors=[my_local]",
+            "paper_series=[my_table3_series2]"]
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        cfg = compose(config_name="config", overrides=[f"hydra.searchpath=[file://{user}]", *mine],
+                      return_hydra_config=True)
+        validate_config(cfg)  # the command line's check: the sources are in the config's hydra node
+        without_hydra = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
+        with pytest.raises(ConfigError, match="bench.recipes='my_fast'"):
+            validate_config(without_hydra)  # outside a run: the shipped files only
+        HydraConfig.instance().set_config(cfg)  # as inside the run Hydra started
+        try:
+            validate_config(without_hydra)
+        finally:
+            HydraConfig.instance().cfg = None

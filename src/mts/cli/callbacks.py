@@ -11,7 +11,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from mts.cli.app import exit_with
 from mts.config.checks import creatable_dir, require
-from mts.config.methods import load_methods, search_path
+from mts.config.files import search_path
+from mts.config.methods import load_methods
 from mts.config.schema import ConfigError, validate_config
 
 

@@ -1,4 +1,5 @@
-"""Where the Hydra YAML lives, and which experiments exist (no other dependencies).
+"""Where the Hydra YAML lives, the run's config search path, and which options exist (no other
+dependencies).
 
 The YAML ships inside the package (`mts/conf/`), so an installed copy finds it from any
 folder; the repository's top-level `conf` is a link to it.
@@ -7,8 +8,9 @@ folder; the repository's top-level `conf` is a link to it.
 from __future__ import annotations
 
 import contextlib
+from importlib import resources
 from pathlib import Path
-from typing import Iterator
+from typing import Any, Iterable, Iterator
 
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 
@@ -49,3 +51,28 @@ def experiment_task(name: str) -> str:
 
     with hydra_ready():
         return str(compose(config_name="config", overrides=[f"+experiment={name}"]).get("task"))
+
+
+def search_path(config_sources: Iterable[Any] | None = None) -> list[Path]:
+    """Folders that may hold `method/`, in Hydra's order: the config sources of this run (the
+    shipped configs, then its `--config-dir` and `hydra.searchpath`), else the shipped configs."""
+    folders = []
+    for source in config_sources or ():
+        scheme, path = source["schema"], source["path"]
+        if scheme == "file":
+            folders.append(Path(path))
+        elif scheme == "pkg" and path != "hydra.conf":
+            try:
+                folders.append(Path(str(resources.files(path))))
+            except (ModuleNotFoundError, TypeError):
+                continue
+    return folders or [CONF_DIR]
+
+
+def running_search_path() -> list[Path]:
+    """The search path of the Hydra run in progress, or the shipped configs outside one."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if not HydraConfig.initialized():
+        return [CONF_DIR]
+    return search_path(HydraConfig.get().runtime.config_sources)

@@ -221,22 +221,24 @@ class BenchConfig:
     scenes: list[str]  # scene files (conf/scene/) whose render and servo rates are measured beside the run's
     executors: list[str]  # executor files (conf/executor/) whose data generation is timed between two local-pool runs
 
-    def check(self, key: str) -> None:
+    def check(self, key: str, config_dirs: tuple[Path, ...] = ()) -> None:
+        """`config_dirs`: the run's config folders besides the shipped ones, where the recipe,
+        scene and executor files it names may be too."""
         for name in ("trials", "render_repeats", "train_batches"):
             require(getattr(self, name) >= 1, f"{key}.{name}", getattr(self, name), "must be >= 1")
         require(self.datagen_trajectories is None or self.datagen_trajectories >= 1, f"{key}.datagen_trajectories",
                 self.datagen_trajectories, "must be >= 1, or null for the run's dataset.n_trajectories")
-        known = available_options("recipe")
+        known = available_options("recipe", config_dirs)
         require(len(self.recipes) >= 1, f"{key}.recipes", self.recipes, f"must name at least one of {', '.join(known)}")
         for name in self.recipes:
             require(name in known, f"{key}.recipes", name, f"must name recipes among {', '.join(known)}")
         require(len(set(self.recipes)) == len(self.recipes), f"{key}.recipes", self.recipes,
                 "must name each recipe once")
         require(len(self.methods) >= 1, f"{key}.methods", self.methods, "must name at least one method")
-        scenes = available_options("scene")
+        scenes = available_options("scene", config_dirs)
         for name in self.scenes:
             require(name in scenes, f"{key}.scenes", name, f"must name scenes among {', '.join(scenes)}")
-        executors = available_options("executor")
+        executors = available_options("executor", config_dirs)
         for name in self.executors:
             require(name in executors, f"{key}.executors", name, f"must name executors among {', '.join(executors)}")
 

@@ -18,9 +18,8 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, fields, is_dataclass, replace
-from importlib import resources
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import yaml
 from omegaconf import OmegaConf, open_dict
@@ -28,7 +27,6 @@ from omegaconf.errors import OmegaConfBaseException
 
 from mts.config.checks import ConfigError, importable, require
 from mts.config.factory_keys import check_factory_keys
-from mts.config.files import CONF_DIR
 from mts.config.learning import MAX_JITTER_PX
 
 GROUP = "method"
@@ -78,31 +76,6 @@ class MethodSpec:
     def own_keys(self) -> dict[str, Any]:
         """The keys the factory receives besides the context (the recipe's groups are for its training)."""
         return {k: v for k, v in self.node.items() if k not in ("_target_", "prepare", "read_prepared", *RECIPE_GROUPS)}
-
-
-def search_path(config_sources: Iterable[Any] | None = None) -> list[Path]:
-    """Folders that may hold `method/`, in Hydra's order: the config sources of this run (the
-    shipped configs, then its `--config-dir` and `hydra.searchpath`), else the shipped configs."""
-    folders = []
-    for source in config_sources or ():
-        scheme, path = source["schema"], source["path"]
-        if scheme == "file":
-            folders.append(Path(path))
-        elif scheme == "pkg" and path != "hydra.conf":
-            try:
-                folders.append(Path(str(resources.files(path))))
-            except (ModuleNotFoundError, TypeError):
-                continue
-    return folders or [CONF_DIR]
-
-
-def running_search_path() -> list[Path]:
-    """The search path of the Hydra run in progress, or the shipped configs outside one."""
-    from hydra.core.hydra_config import HydraConfig
-
-    if not HydraConfig.initialized():
-        return [CONF_DIR]
-    return search_path(HydraConfig.get().runtime.config_sources)
 
 
 def available_methods(folders: list[Path]) -> list[str]:

@@ -14,6 +14,7 @@ mts.pipeline.training). No module here imports torch.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
@@ -21,6 +22,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from mts.config.checks import ConfigError, require
 from mts.config.executor import typed_executor
+from mts.config.files import running_search_path, search_path
 from mts.config.learning import (BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig, PathsConfig,
                                  SoakConfig, TrainConfig)
 from mts.config.world import (CameraConfig, ControllerConfig, RendererConfig, SceneBase, SceneConfig,
@@ -65,12 +67,12 @@ class RootConfig:
     progress: bool  # progress bars on stderr
     paper_series: list[str]  # for task=paper: the experiment files of the series to run
 
-    def check_paper(self) -> None:
+    def check_paper(self, config_dirs: tuple[Path, ...] = ()) -> None:
         """The paper runs series experiments, each as its own command line would: one that is not a
         series (the paper itself, say) would have the paper re-enter the dispatcher."""
         from mts.config.files import available_experiments, experiment_task
 
-        known = available_experiments()
+        known = available_experiments(config_dirs)
         for name in self.paper_series:
             require(name in known, "paper_series", name, f"must name experiments among {', '.join(known)}")
         if self.task != "paper":
@@ -82,18 +84,21 @@ class RootConfig:
             require(task == "series", "paper_series", name,
                     f"must name series experiments (task: series); {name} composes to task: {task}")
 
-    def check(self) -> None:
+    def check(self, config_dirs: tuple[Path, ...] = ()) -> None:
+        """Every group's values; the names of config files (bench's, paper_series) among those
+        of the shipped configs and `config_dirs` (the run's --config-dir and hydra.searchpath)."""
         require(self.task in TASKS, "task", self.task, f"must be one of {', '.join(TASKS)}")
         for name in ("scene", "camera", "renderer", "segmentation", "controller", "trials", "dataset",
-                     "model", "train", "evaluation", "bench", "soak", "paths"):
+                     "model", "train", "evaluation", "soak", "paths"):
             getattr(self, name).check(name)
+        self.bench.check("bench", config_dirs)
         require("_target_" in self.trainer, "trainer", sorted(self.trainer), "must name its class in _target_")
         self.check_trainer()
         _targets(self.callbacks, "callbacks")
         _targets(self.logger, "logger")
         require("csv" in self.logger, "logger", sorted(self.logger),
                 "must keep the csv logger (metrics.csv feeds Fig. 3, metrics.json and resumes)")
-        self.check_paper()
+        self.check_paper(config_dirs)
         self.check_across_groups()
 
     def check_trainer(self) -> None:
@@ -145,6 +150,8 @@ class RootConfig:
 def validate_config(cfg: DictConfig | dict) -> RootConfig:
     """Type-check and range-check a composed config; return it as typed dataclasses."""
     raw = OmegaConf.create(cfg) if isinstance(cfg, dict) else cfg.copy()
+    sources = OmegaConf.select(raw, "hydra.runtime.config_sources") if "hydra" in raw else None
+    config_dirs = search_path(OmegaConf.to_container(sources)) if sources is not None else running_search_path()
     if "hydra" in raw:
         with read_write(raw), open_dict(raw):
             del raw["hydra"]
@@ -164,5 +171,5 @@ def validate_config(cfg: DictConfig | dict) -> RootConfig:
         key = getattr(err, "full_key", None) or "config"
         message = str(getattr(err, "msg", err)).splitlines()[0]
         raise ConfigError(f"{key}: {message}") from None
-    root.check()
+    root.check(tuple(config_dirs))
     return root

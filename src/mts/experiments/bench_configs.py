@@ -15,7 +15,8 @@ def check_sub_runs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfi
     first pipeline instead of after it; returns the scenes' configs."""
     from hydra.errors import HydraException
 
-    from mts.config.methods import load_methods, running_search_path
+    from mts.config.files import running_search_path
+    from mts.config.methods import load_methods
     from mts.config.schema import ConfigError, validate_config
     from mts.experiments.compose import compose_overrides
 

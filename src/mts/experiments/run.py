@@ -9,7 +9,8 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from mts.config.methods import load_methods, running_search_path
+from mts.config.files import running_search_path
+from mts.config.methods import load_methods
 from mts.config.record import RECORD, write_record, write_resolved
 from mts.config.schema import validate_config
 

@@ -11,7 +11,8 @@ from typing import Annotated, Any
 
 
 from mts.config.checks import ConfigError, NonEmpty, Within, locate
-from mts.config.methods import MethodSpec, load_methods, methods_record, read_methods_record, recipe_changes, running_search_path
+from mts.config.files import running_search_path
+from mts.config.methods import MethodSpec, load_methods, methods_record, read_methods_record, recipe_changes
 from mts.config.record import METHODS_FILE, PREPARED
 from mts.config.schema import RootConfig
 from mts.config.setting import Setting
