@@ -115,6 +115,6 @@ def test_a_rerun_of_a_sweep_jobs_record_trains_on_the_share_the_job_had(tmp_path
     monkeypatch.setattr(runner, "run", lambda cfg, out, overrides: seen.append(available_cpus()) or 0.0)
     rerun(record, tmp_path / "again")
     assert seen == [1] and parallel_jobs() == 1  # the job's share while it reran, then as before
-    (record / ".hydra" / "cpu_share.yaml").unlink()  # a record from before the share was kept: a single run's
+    (record / ".hydra" / "run_context.yaml").unlink()  # a record from before the context was kept: a single run's
     rerun(record, tmp_path / "again")
     assert seen == [1, machine_cpus()]

@@ -206,6 +206,15 @@ def test_a_users_method_from_its_config_dir_runs_beside_the_papers_pair(tmp_path
     measures = pd.read_csv(out / "trial_measures.csv").groupby("method").renders_per_step.mean()
     assert measures.to_dict() == {"3dmts": 9.0, "centroid_approach": 1.0, "deep_3dmts": 1.0}
     assert pd.read_csv(out / "timings.csv").groupby("method").renders.max().to_dict()["3dmts"] == 9
+    # Its record reruns elsewhere: the user's folder is in it, and the rerun finds the method there.
+    context = yaml.safe_load((out / ".hydra" / "run_context.yaml").read_text())
+    assert context == {"parallel_jobs": 1, "config_dirs": [str(USER / "conf")]}
+    again = tmp_path / "again"
+    result = subprocess.run([sys.executable, "-m", "mts.experiments.record", str(out), str(again)], cwd=tmp_path,
+                            capture_output=True, text=True, timeout=900, env=env)
+    assert result.returncode == 0, result.stderr[-3000:]
+    for name in ("trials.csv", "trajectories.csv", "table3.csv", "methods.yaml"):
+        assert (again / name).read_bytes() == (out / name).read_bytes(), name
 
 
 class _LooksTwiceOnEvenSteps:

@@ -24,7 +24,7 @@ from typing import Callable, Iterator, NoReturn
 from omegaconf import DictConfig
 
 from mts.cli.sweep_jobs import SWEEP_JOBS, first_of_each_sweep, grid_size, parallel_jobs, sweep_lines
-from mts.config.files import CONF_DIR, available_experiments, split_override
+from mts.config.files import CONF_DIR, available_experiments, searchpath_override, split_override
 from mts.config.record import RECORD_ONLY
 from mts.core.cpus import share_with_parallel_jobs
 from mts.core.errors import UserError, user_error_of
@@ -121,11 +121,6 @@ def config_dirs(argv: list[str]) -> list[str]:
     return dirs
 
 
-def _quoted(text: str) -> str:
-    """`text` as one quoted value of Hydra's override grammar (a folder may hold spaces, commas, quotes)."""
-    return "'" + text.replace("\\", "\\\\").replace("'", "\\'") + "'"
-
-
 def _overrides(argv: list[str]) -> list[str]:
     """The overrides among the arguments: not a flag, nor the folder after a spaced --config-dir."""
     return [arg for i, arg in enumerate(argv)
@@ -158,7 +153,7 @@ def check_composition(argv: list[str]) -> None:
     from hydra.types import RunMode
 
     multirun = any(arg in ("-m", "--multirun") for arg in argv)
-    searched = [f"hydra.searchpath=[{','.join(_quoted('file://' + str(Path(d).absolute())) for d in dirs)}]"] if dirs else []
+    searched = searchpath_override([Path(d) for d in dirs])
     try:
         single = [*(first_of_each_sweep(overrides) if multirun else overrides), *searched]
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):

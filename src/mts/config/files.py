@@ -76,3 +76,19 @@ def running_search_path() -> list[Path]:
     if not HydraConfig.initialized():
         return [CONF_DIR]
     return search_path(HydraConfig.get().runtime.config_sources)
+
+
+def user_folders(folders: list[Path]) -> list[Path]:
+    """The folders of a search path besides the shipped configs: a --config-dir, hydra.searchpath."""
+    shipped = CONF_DIR.resolve()
+    return [f for f in folders if Path(f).resolve() != shipped]
+
+
+def searchpath_override(folders: list[Path]) -> list[str]:
+    """The `hydra.searchpath=[...]` override that puts `folders` on a composition's search path
+    (none for none), each quoted for Hydra's grammar (a folder may hold spaces, commas, quotes)."""
+    if not folders:
+        return []
+    quoted = ("'" + f"file://{Path(f).absolute()}".replace("\\", "\\\\").replace("'", "\\'") + "'" for f in folders)
+    return [f"hydra.searchpath=[{','.join(quoted)}]"]
+

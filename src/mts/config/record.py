@@ -5,23 +5,26 @@ of `+experiment=paper`, each recipe's pipeline of `+experiment=bench`). A record
 (`python -m mts.experiments.record`) needs. `.hydra/resolved.yaml` is the same config with its
 interpolations resolved by the run's own process (`${now:}`, `${hydra:}` and `${oc.env:}` take
 its values once): with the run's `methods.yaml` and `prepared/` (mts.pipeline.methods), all a
-trial worker, local or remote, builds from. `.hydra/cpu_share.yaml` keeps the run's share of the
-machine's CPUs, which a CPU training's thread count (and so its weights) follows."""
+trial worker, local or remote, builds from. `.hydra/run_context.yaml` keeps what a rerun needs
+besides the config (RunContext): the run's share of the machine's CPUs, which a CPU training's
+thread count (and so its weights) follows, and its config folders besides the shipped ones."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 from omegaconf import DictConfig, OmegaConf
 
+from mts.config.files import running_search_path, user_folders
 from mts.core.cpus import parallel_jobs
 from mts.core.errors import UserError
 from mts.core.files import write_text
 
 RECORD = ".hydra"
 RESOLVED = "resolved.yaml"  # in RECORD, beside Hydra's config.yaml and overrides.yaml
-CPU_SHARE = "cpu_share.yaml"  # in RECORD: the jobs of its sweep the run shared the CPUs with
+RUN_CONTEXT = "run_context.yaml"  # in RECORD: what the run had besides its config (RunContext)
 METHODS_FILE = "methods.yaml"  # in the run folder: the methods as they ran (mts.pipeline.methods.RunMethods.write)
 PREPARED = "prepared"  # in the run folder: each method's `prepare` result, as its `write` wrote it
 LOG_FILE = "mts.log"  # Hydra's job log (hydra.job.name: mts, conf/config.yaml)
@@ -40,26 +43,40 @@ def write_record(cfg: DictConfig, overrides: list[str], folder: Path) -> None:
 
 def write_resolved(cfg: DictConfig, folder: Path) -> None:
     """`.hydra/resolved.yaml`: the recorded config as this process resolves it; and
-    `.hydra/cpu_share.yaml`: how many jobs of its sweep shared the machine's CPUs with it."""
+    `.hydra/run_context.yaml`: the run's RunContext."""
     (folder / RECORD).mkdir(parents=True, exist_ok=True)
     write_text(OmegaConf.to_yaml(_without_hydra(cfg), resolve=True), folder / RECORD / RESOLVED)
-    write_text(yaml.safe_dump({"parallel_jobs": parallel_jobs()}), folder / RECORD / CPU_SHARE)
+    context = {"parallel_jobs": parallel_jobs(), "config_dirs": [str(f) for f in user_folders(running_search_path())]}
+    write_text(yaml.safe_dump(context, sort_keys=False), folder / RECORD / RUN_CONTEXT)
 
 
-def read_cpu_share(folder: Path) -> int:
-    """The jobs a recorded run shared the CPUs with (1 for a record without the file). A CPU
-    training's thread count is the run's share, and the count changes the weights (it is in the
-    model key), so a rerun of a sweep job's record takes the share the job had."""
-    path = folder / RECORD / CPU_SHARE
+@dataclass(frozen=True)
+class RunContext:
+    """What a run had besides its config, which a rerun of its record needs: how many jobs of its
+    sweep shared the machine's CPUs with it (a CPU training's thread count is the run's share,
+    and the count changes the weights), and the config folders on its search path besides the
+    shipped ones (a --config-dir's methods, scenes and series)."""
+
+    parallel_jobs: int = 1
+    config_dirs: tuple[str, ...] = ()
+
+
+def read_run_context(folder: Path) -> RunContext:
+    """A record's RunContext (a single run's with the shipped configs, for a record without the
+    file), or a one-line error."""
+    path = folder / RECORD / RUN_CONTEXT
     if not path.is_file():
-        return 1
+        return RunContext()
     try:
-        jobs = yaml.safe_load(path.read_text())["parallel_jobs"]
+        record = yaml.safe_load(path.read_text())
+        jobs, dirs = record["parallel_jobs"], record["config_dirs"]
     except (OSError, yaml.YAMLError, TypeError, KeyError) as err:
-        raise UserError(f"{path}: not a run's CPU share ({type(err).__name__})") from None
+        raise UserError(f"{path}: not a run's context ({type(err).__name__}: {err})") from None
     if type(jobs) is not int or jobs < 1:
         raise UserError(f"{path}: parallel_jobs={jobs!r} is invalid: must be an integer >= 1")
-    return jobs
+    if not isinstance(dirs, list) or not all(isinstance(d, str) for d in dirs):
+        raise UserError(f"{path}: config_dirs={dirs!r} is invalid: must be a list of folders")
+    return RunContext(jobs, tuple(dirs))
 
 
 def read_resolved(folder: Path) -> DictConfig:

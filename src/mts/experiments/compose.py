@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from omegaconf import DictConfig
 
-from mts.config.files import hydra_ready, split_override
+from mts.config.files import hydra_ready, running_search_path, searchpath_override, split_override, user_folders
 
 
 def compose_config(overrides: list[str], replacing: str, value: str) -> DictConfig:
@@ -23,7 +23,10 @@ def changed_overrides(overrides: list[str], changes: dict[str, str]) -> list[str
 
 
 def compose_overrides(overrides: list[str]) -> DictConfig:
+    """The config of `overrides`, composed on the run's search path (Hydra's compose would add
+    only the shipped configs and a --config-dir, not the command line's hydra.searchpath)."""
     from hydra import compose
 
+    searched = searchpath_override(user_folders(running_search_path()))
     with hydra_ready():
-        return compose(config_name="config", overrides=list(overrides))
+        return compose(config_name="config", overrides=[*overrides, *searched])

@@ -5,34 +5,77 @@ give them absolute on a shared filesystem):
 
     python -m mts.experiments.record RUN_FOLDER NEW_FOLDER
 
-runs the recorded config into NEW_FOLDER with the share of the CPUs the run had (a sweep job's:
-a CPU training's thread count follows it), so with the cache named in the record reused the
-rerun ends with the same bytes.
+runs the recorded config into NEW_FOLDER as the run ran (`.hydra/run_context.yaml`): with the
+share of the CPUs it had (a sweep job's: a CPU training's thread count follows it) and its config
+folders (a --config-dir's methods) on the search path. With the cache named in the record
+reused, the rerun ends with the same bytes.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
+from typing import Iterator
 
-from mts.config.record import read_cpu_share, read_record
+from mts.config.record import read_record, read_run_context
 from mts.core.errors import UserError
 
 
 def rerun(folder: Path, out_dir: Path) -> float:
     """The recorded config run into `out_dir`, which gets its record from `run` once the config
-    (its methods too) has passed the checks: a bad record writes nothing."""
-    from mts.core.cpus import parallel_jobs, share_with_parallel_jobs
+    (its methods too) has passed the checks: a bad record writes nothing. It runs as the recorded
+    run did (RunContext): on its share of the CPUs, with its config folders on the search path."""
     from mts.experiments.run import run
 
     cfg, overrides = read_record(folder)
-    before = parallel_jobs()
-    share_with_parallel_jobs(read_cpu_share(folder))  # a sweep job's share: its training's thread count
-    try:
+    context = read_run_context(folder)
+    with cpu_share(context.parallel_jobs), search_path_of([Path(d) for d in context.config_dirs]):
         return run(cfg, out_dir, overrides)
+
+
+@contextlib.contextmanager
+def cpu_share(jobs: int) -> Iterator[None]:
+    """This process shares the CPUs with `jobs` - 1 others for the block, as the recorded run did."""
+    from mts.core.cpus import parallel_jobs, share_with_parallel_jobs
+
+    before = parallel_jobs()
+    share_with_parallel_jobs(jobs)
+    try:
+        yield
     finally:
         share_with_parallel_jobs(before)
+
+
+@contextlib.contextmanager
+def search_path_of(folders: list[Path]) -> Iterator[None]:
+    """Hydra set up for the block as for a run whose search path holds `folders` besides the
+    shipped configs: the method, scene and series files there are found (running_search_path),
+    and the compositions inside the run look there too. Nothing to set up without folders."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.errors import HydraException
+
+    from mts.config.files import CONF_DIR, searchpath_override
+
+    if not folders:
+        yield
+        return
+    missing = [f for f in folders if not f.is_dir()]
+    if missing:
+        raise UserError(f"the record's config folder {missing[0]} is not here: rerun where it is "
+                        "(give config folders as absolute paths on a shared filesystem)")
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        try:
+            context = compose(config_name="config", overrides=searchpath_override(folders), return_hydra_config=True)
+        except HydraException as err:
+            raise UserError(f"the record's config folders: {str(err).splitlines()[0]}") from None
+        HydraConfig.instance().set_config(context)
+        try:
+            yield
+        finally:
+            HydraConfig.instance().cfg = None
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -7,7 +7,7 @@ import importlib
 import logging
 from pathlib import Path
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from mts.config.files import running_search_path
 from mts.config.methods import load_methods
@@ -33,7 +33,8 @@ def _recorded_by_hydra(out_dir: Path) -> bool:
     if not HydraConfig.initialized():
         return False
     hydra = HydraConfig.get()
-    return hydra.output_subdir == RECORD and Path(hydra.runtime.output_dir).resolve() == out_dir.resolve()
+    output_dir = OmegaConf.select(hydra, "runtime.output_dir", throw_on_missing=False)  # none in a rerun's setup
+    return hydra.output_subdir == RECORD and output_dir is not None and Path(output_dir).resolve() == out_dir.resolve()
 
 
 def run(cfg: DictConfig, out_dir: Path, overrides: list[str] = ()) -> float:
