@@ -81,6 +81,8 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["train.precision=fp8"], "train.precision"),
     (["train.limit_val_batches=0.4"], "train.limit_val_batches=0.4 is invalid: must be >= 0.5"),  # of 2 val batches
     (["trainer.limit_val_batches=0"], "trainer.limit_val_batches=0 is invalid: must be train.limit_val_batches"),
+    (["~trainer.limit_val_batches", "train.limit_val_batches=0.5"], "trainer.limit_val_batches=None is invalid"),
+    (["trainer.max_epochs=3"], "trainer.max_epochs=3 is invalid: must be train.epochs"),
     (["+trainer.check_val_every_n_epoch=2"], "trainer.check_val_every_n_epoch=2 is invalid: must be 1"),
     (["+trainer.val_check_interval=0.5"], "trainer.val_check_interval=0.5 is invalid: must be 1.0"),
     (["model.input_size=32", "train.batch_size=3"], "train.batch_size=3 is invalid: leaves a training batch of one"),

@@ -150,3 +150,7 @@ def test_the_files_a_bench_or_the_paper_names_may_be_a_users(tmp_path):
             validate_config(without_hydra)
         finally:
             HydraConfig.instance().cfg = None
+        # The paper composes each series to check its task: the user's series composes there too.
+        paper = compose(config_name="config", overrides=[f"hydra.searchpath=[file://{user}]", "task=paper",
+                                                         "paper_series=[my_table3_series2]"], return_hydra_config=True)
+        assert validate_config(paper).paper_series == ["my_table3_series2"]

@@ -105,6 +105,8 @@ def test_a_rerun_of_a_sweep_jobs_record_trains_on_the_share_the_job_had(tmp_path
     from mts.core.cpus import available_cpus, machine_cpus, parallel_jobs, share_with_parallel_jobs
     from mts.experiments.record import rerun
 
+    if machine_cpus() < 2:
+        pytest.skip("a share of one CPU is every CPU here")
     record = tmp_path / "job"
     try:
         share_with_parallel_jobs(machine_cpus())  # as many jobs side by side as CPUs

@@ -208,7 +208,7 @@ def test_a_users_method_from_its_config_dir_runs_beside_the_papers_pair(tmp_path
     assert pd.read_csv(out / "timings.csv").groupby("method").renders.max().to_dict()["3dmts"] == 9
     # Its record reruns elsewhere: the user's folder is in it, and the rerun finds the method there.
     context = yaml.safe_load((out / ".hydra" / "run_context.yaml").read_text())
-    assert context == {"parallel_jobs": 1, "config_dirs": [str(USER / "conf")]}
+    assert context["parallel_jobs"] == 1 and context["config_dirs"] == [str((USER / "conf").resolve())]
     again = tmp_path / "again"
     result = subprocess.run([sys.executable, "-m", "mts.experiments.record", str(out), str(again)], cwd=tmp_path,
                             capture_output=True, text=True, timeout=900, env=env)
@@ -378,3 +378,20 @@ def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_da
             result = run_episode(scene.render, method, scene.layout.start, controller, cfg.camera)
             assert all(r.extras["fell_back"] in (0.0, 1.0) for r in result.records)
             assert result.renders == [9 if r.extras["fell_back"] else 1 for r in result.records]
+
+
+def test_a_recipe_that_changes_the_epochs_or_batch_limits_changes_the_trainers_too():
+    """The Trainer's epochs and batch limits are train keys (the trainer group interpolates them
+    once, with the run's values): a method whose recipe sets them trains with its own values."""
+    from dataclasses import replace
+
+    from mts.pipeline.methods import recipe_config
+
+    cfg = compose_config(["+experiment=table3_series2"])
+    (spec,) = [s for s in load_methods(cfg, FOLDERS) if s.name == "deep_3dmts"]
+    shorter = replace(spec, node={**spec.node, "train": {"epochs": 3, "limit_val_batches": 0.5}})
+    recipe = recipe_config(cfg, shorter)
+    assert (recipe.train.epochs, recipe.trainer["max_epochs"]) == (3, 3)
+    assert recipe.trainer["limit_val_batches"] == 0.5 and recipe.trainer["limit_train_batches"] == 1.0
+    recipe.check_trainer()  # as the schema holds them
+    assert recipe_config(cfg, spec).trainer == cfg.trainer  # a recipe without them keeps the run's

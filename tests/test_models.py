@@ -225,3 +225,22 @@ def test_precast_weights_give_autocasts_outputs_bit_for_bit(tiny_dataset, tmp_pa
         assert net.backbone.fc.weight.dtype == torch.bfloat16 and net.backbone.bn1.weight.dtype == torch.float32
         for image, expected in zip(images, plain):
             assert torch.equal(net(image).float(), expected)
+
+
+def test_a_resumed_clock_takes_back_the_epochs_its_checkpoint_holds(tmp_path):
+    """TrainTimer's record: the epochs before the checkpoint's are kept, a later one (written just
+    before a kill, its checkpoint not) is dropped and timed again; a training found complete
+    takes back every epoch."""
+    from types import SimpleNamespace
+
+    from mts.models.callbacks import TrainTimer
+
+    record = tmp_path / "epoch_times.json"
+    record.write_text(json.dumps({n: {"images": 10, "seconds": 1.0 + n, "wall_s": 2.0 + n} for n in range(3)}))
+    timer = TrainTimer(record=record)
+    timer.on_train_start(SimpleNamespace(current_epoch=2), None)  # resumed from epoch 1's last.ckpt
+    assert sorted(timer.epochs) == [0, 1] and timer.earlier_wall_s == 2.0 + 3.0
+    assert timer.images == 20 and timer.seconds == 1.0 + 2.0
+    complete = TrainTimer(record=record)
+    complete.on_fit_end(SimpleNamespace(current_epoch=3), None)  # no epoch ran: on_train_start never came
+    assert sorted(complete.epochs) == [0, 1, 2] and complete.earlier_wall_s == 9.0

@@ -11,7 +11,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from mts.cli.app import exit_with
 from mts.config.checks import creatable_dir, require
-from mts.config.files import search_path
+from mts.config.files import config_folders
 from mts.config.methods import load_methods
 from mts.config.schema import ConfigError, validate_config
 
@@ -20,8 +20,7 @@ def exit_on_config_error(cfg: DictConfig, output_key: str, where: str = "") -> N
     """Validate, or report the reason in one line (after `where`) and exit with status 2."""
     try:
         root = validate_config(cfg)
-        sources = OmegaConf.select(cfg, "hydra.runtime.config_sources")
-        folders = search_path(OmegaConf.to_container(sources) if sources is not None else None)
+        folders = config_folders(cfg)
         load_methods(root, folders)
         if root.task == "bench":  # the methods it times
             load_methods(root, folders, "bench.methods")

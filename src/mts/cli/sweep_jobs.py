@@ -73,7 +73,7 @@ def sweep_jobs(config: DictConfig, config_loader=None) -> list[list[str]]:
     """The overrides of the jobs to check before a sweep starts, each job with every override as
     the sweeper gives it (`sweep_values`, intervals at their two ends): every combination, or each
     swept value alone with the others at their first where the combinations are more than
-    MAX_JOBS_CHECKED_TOGETHER. None for a sweep without a swept key (its one job is the master
+    MAX_JOBS_CHECKED_TOGETHER; none for a sweep without a swept key (its one job is the master
     config, checked already)."""
     lines = sweep_lines(config.hydra.sweeper.get("params"), list(config.hydra.overrides.task))
     lists = list(sweep_values(lines, config_loader, for_checking=True).values())

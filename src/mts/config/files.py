@@ -45,17 +45,26 @@ def hydra_ready() -> Iterator[None]:
             yield
 
 
-def experiment_task(name: str) -> str:
-    """The task an experiment file composes to (its own `task:` or one its defaults give)."""
+def experiment_task(name: str, folders: Iterable[Path] = ()) -> str:
+    """The task an experiment file composes to (its own `task:` or one its defaults give), found
+    on the shipped configs and `folders`; a composition error is a one-line ConfigError."""
     from hydra import compose
+    from hydra.errors import HydraException
 
-    with hydra_ready():
-        return str(compose(config_name="config", overrides=[f"+experiment={name}"]).get("task"))
+    from mts.config.checks import ConfigError
+
+    try:
+        with hydra_ready():
+            overrides = [f"+experiment={name}", *searchpath_override(user_folders(list(folders)))]
+            return str(compose(config_name="config", overrides=overrides).get("task"))
+    except HydraException as err:
+        raise ConfigError(f"experiment {name!r} does not compose: {' '.join(str(err).split())[:300]}") from None
 
 
 def search_path(config_sources: Iterable[Any] | None = None) -> list[Path]:
-    """Folders that may hold `method/`, in Hydra's order: the config sources of this run (the
-    shipped configs, then its `--config-dir` and `hydra.searchpath`), else the shipped configs."""
+    """The config folders (which hold `method/`, `scene/`, `experiment/`...) in Hydra's order:
+    the config sources of this run (the shipped configs, then its `--config-dir` and
+    `hydra.searchpath`), else the shipped configs."""
     folders = []
     for source in config_sources or ():
         scheme, path = source["schema"], source["path"]
@@ -67,6 +76,15 @@ def search_path(config_sources: Iterable[Any] | None = None) -> list[Path]:
             except (ModuleNotFoundError, TypeError):
                 continue
     return folders or [CONF_DIR]
+
+
+def config_folders(cfg: Any) -> list[Path]:
+    """The search path a composed config was made on: its hydra node's config sources where it has
+    them (the command line's check), else the Hydra run in progress's (running_search_path)."""
+    from omegaconf import OmegaConf
+
+    sources = OmegaConf.select(cfg, "hydra.runtime.config_sources") if "hydra" in cfg else None
+    return search_path(OmegaConf.to_container(sources)) if sources is not None else running_search_path()
 
 
 def running_search_path() -> list[Path]:

@@ -210,6 +210,12 @@ class EvaluationConfig:
             self.segmentation.check(f"{key}.segmentation")
 
 
+# The Trainer flags that are `train` keys (conf/trainer/default.yaml interpolates them): the
+# schema holds them equal, and a method's recipe that changes the key changes the flag with it.
+TRAINER_MIRRORS = {"max_epochs": "epochs", "limit_train_batches": "limit_train_batches",
+                   "limit_val_batches": "limit_val_batches"}
+
+
 @dataclass
 class BenchConfig:
     trials: int  # eligible scenes whose steps are timed for each method

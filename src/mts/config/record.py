@@ -18,7 +18,7 @@ import yaml
 from omegaconf import DictConfig, OmegaConf
 
 from mts.config.files import running_search_path, user_folders
-from mts.core.cpus import parallel_jobs
+from mts.core.cpus import available_cpus, parallel_jobs
 from mts.core.errors import UserError
 from mts.core.files import write_text
 
@@ -46,18 +46,20 @@ def write_resolved(cfg: DictConfig, folder: Path) -> None:
     `.hydra/run_context.yaml`: the run's RunContext."""
     (folder / RECORD).mkdir(parents=True, exist_ok=True)
     write_text(OmegaConf.to_yaml(_without_hydra(cfg), resolve=True), folder / RECORD / RESOLVED)
-    context = {"parallel_jobs": parallel_jobs(), "config_dirs": [str(f) for f in user_folders(running_search_path())]}
+    context = {"parallel_jobs": parallel_jobs(), "cpus": available_cpus(),
+               "config_dirs": [str(Path(f).resolve()) for f in user_folders(running_search_path())]}
     write_text(yaml.safe_dump(context, sort_keys=False), folder / RECORD / RUN_CONTEXT)
 
 
 @dataclass(frozen=True)
 class RunContext:
     """What a run had besides its config, which a rerun of its record needs: how many jobs of its
-    sweep shared the machine's CPUs with it (a CPU training's thread count is the run's share,
-    and the count changes the weights), and the config folders on its search path besides the
-    shipped ones (a --config-dir's methods, scenes and series)."""
+    sweep shared the machine's CPUs with it and the CPUs that left it (a CPU training's thread
+    count is the run's share, and the count changes the weights), and the config folders on its
+    search path besides the shipped ones (a --config-dir's methods, scenes and series)."""
 
     parallel_jobs: int = 1
+    cpus: int | None = None  # None: a record from before the count was kept
     config_dirs: tuple[str, ...] = ()
 
 
@@ -69,14 +71,15 @@ def read_run_context(folder: Path) -> RunContext:
         return RunContext()
     try:
         record = yaml.safe_load(path.read_text())
-        jobs, dirs = record["parallel_jobs"], record["config_dirs"]
+        jobs, cpus, dirs = record["parallel_jobs"], record["cpus"], record["config_dirs"]
     except (OSError, yaml.YAMLError, TypeError, KeyError) as err:
         raise UserError(f"{path}: not a run's context ({type(err).__name__}: {err})") from None
-    if type(jobs) is not int or jobs < 1:
-        raise UserError(f"{path}: parallel_jobs={jobs!r} is invalid: must be an integer >= 1")
+    for key, count in (("parallel_jobs", jobs), ("cpus", cpus)):
+        if type(count) is not int or count < 1:
+            raise UserError(f"{path}: {key}={count!r} is invalid: must be an integer >= 1")
     if not isinstance(dirs, list) or not all(isinstance(d, str) for d in dirs):
         raise UserError(f"{path}: config_dirs={dirs!r} is invalid: must be a list of folders")
-    return RunContext(jobs, tuple(dirs))
+    return RunContext(jobs, cpus, tuple(dirs))
 
 
 def read_resolved(folder: Path) -> DictConfig:

@@ -22,8 +22,8 @@ from omegaconf.errors import OmegaConfBaseException
 
 from mts.config.checks import ConfigError, require
 from mts.config.executor import typed_executor
-from mts.config.files import running_search_path, search_path
-from mts.config.learning import (BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig, PathsConfig,
+from mts.config.files import config_folders
+from mts.config.learning import (TRAINER_MIRRORS, BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig, PathsConfig,
                                  SoakConfig, TrainConfig)
 from mts.config.world import (CameraConfig, ControllerConfig, RendererConfig, SceneBase, SceneConfig,
                               SegmentationConfig, TrialsConfig, typed_scene,
@@ -78,7 +78,7 @@ class RootConfig:
         if self.task != "paper":
             return
         for name in self.paper_series:
-            task = experiment_task(name)
+            task = experiment_task(name, config_dirs)
             # Named by its task rather than by listing the series: that list composes every
             # experiment file (about 13 s for the message alone).
             require(task == "series", "paper_series", name,
@@ -102,14 +102,15 @@ class RootConfig:
         self.check_across_groups()
 
     def check_trainer(self) -> None:
-        """The Trainer flags the training's own checks and files rest on. Its batch limits are
-        `train`'s (checked against the data there, and in the model key as the recipe's); and
-        one validation ends every epoch, as metrics.csv, Fig. 3, best.ckpt and the resume from
-        the epoch's last.ckpt expect (without one the training would fail after its last epoch)."""
-        for flag in ("limit_train_batches", "limit_val_batches"):
-            own = getattr(self.train, flag)
-            require(self.trainer.get(flag, own) == own, f"trainer.{flag}", self.trainer.get(flag),
-                    f"must be train.{flag} ({own}): set train.{flag}, which is checked against the data")
+        """The Trainer flags the training's own checks and files rest on. Its epochs and batch
+        limits are `train`'s (TRAINER_MIRRORS: checked against the data there, and read by the lr
+        schedule and the reports); and one validation ends every epoch, as metrics.csv, Fig. 3,
+        best.ckpt and the resume from the epoch's last.ckpt expect (without one the training
+        would fail after its last epoch)."""
+        for flag, key in TRAINER_MIRRORS.items():
+            own = getattr(self.train, key)
+            require(self.trainer.get(flag) == own, f"trainer.{flag}", self.trainer.get(flag),
+                    f"must be train.{key} ({own}): set train.{key} instead")
         for flag, once in (("val_check_interval", 1.0), ("check_val_every_n_epoch", 1)):
             value = self.trainer.get(flag, once)
             require(value is not None and value == once, f"trainer.{flag}", value,
@@ -150,8 +151,7 @@ class RootConfig:
 def validate_config(cfg: DictConfig | dict) -> RootConfig:
     """Type-check and range-check a composed config; return it as typed dataclasses."""
     raw = OmegaConf.create(cfg) if isinstance(cfg, dict) else cfg.copy()
-    sources = OmegaConf.select(raw, "hydra.runtime.config_sources") if "hydra" in raw else None
-    config_dirs = search_path(OmegaConf.to_container(sources)) if sources is not None else running_search_path()
+    config_dirs = config_folders(raw)
     if "hydra" in raw:
         with read_write(raw), open_dict(raw):
             del raw["hydra"]

@@ -15,12 +15,15 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import logging
 import sys
 from pathlib import Path
 from typing import Iterator
 
 from mts.config.record import read_record, read_run_context
 from mts.core.errors import UserError
+
+log = logging.getLogger(__name__)
 
 
 def rerun(folder: Path, out_dir: Path) -> float:
@@ -31,17 +34,23 @@ def rerun(folder: Path, out_dir: Path) -> float:
 
     cfg, overrides = read_record(folder)
     context = read_run_context(folder)
-    with cpu_share(context.parallel_jobs), search_path_of([Path(d) for d in context.config_dirs]):
+    with cpu_share(context.parallel_jobs, context.cpus), search_path_of([Path(d) for d in context.config_dirs]):
         return run(cfg, out_dir, overrides)
 
 
 @contextlib.contextmanager
-def cpu_share(jobs: int) -> Iterator[None]:
-    """This process shares the CPUs with `jobs` - 1 others for the block, as the recorded run did."""
-    from mts.core.cpus import parallel_jobs, share_with_parallel_jobs
+def cpu_share(jobs: int, cpus: int | None) -> Iterator[None]:
+    """This process shares the CPUs with `jobs` - 1 others for the block, as the recorded run did;
+    a machine where that leaves another count of CPUs than the run's `cpus` is said in a warning
+    (a CPU training would train under another key)."""
+    from mts.core.cpus import available_cpus, parallel_jobs, share_with_parallel_jobs
 
     before = parallel_jobs()
     share_with_parallel_jobs(jobs)
+    if cpus is not None and available_cpus() != cpus:
+        log.warning("the recorded run had %d CPUs, this machine's share is %d: a CPU training here "
+                    "trains on %d threads, under another model key than the run's", cpus, available_cpus(),
+                    available_cpus())
     try:
         yield
     finally:
@@ -52,12 +61,13 @@ def cpu_share(jobs: int) -> Iterator[None]:
 def search_path_of(folders: list[Path]) -> Iterator[None]:
     """Hydra set up for the block as for a run whose search path holds `folders` besides the
     shipped configs: the method, scene and series files there are found (running_search_path),
-    and the compositions inside the run look there too. Nothing to set up without folders."""
-    from hydra import compose, initialize_config_dir
+    and the compositions inside the run look there too. Nothing to set up without folders; a
+    Hydra already set up (a rerun called inside a run) is used and then put back as it was."""
+    from hydra import compose
     from hydra.core.hydra_config import HydraConfig
     from hydra.errors import HydraException
 
-    from mts.config.files import CONF_DIR, searchpath_override
+    from mts.config.files import hydra_ready, searchpath_override
 
     if not folders:
         yield
@@ -66,16 +76,17 @@ def search_path_of(folders: list[Path]) -> Iterator[None]:
     if missing:
         raise UserError(f"the record's config folder {missing[0]} is not here: rerun where it is "
                         "(give config folders as absolute paths on a shared filesystem)")
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+    with hydra_ready():
         try:
             context = compose(config_name="config", overrides=searchpath_override(folders), return_hydra_config=True)
         except HydraException as err:
             raise UserError(f"the record's config folders: {str(err).splitlines()[0]}") from None
+        before = HydraConfig.instance().cfg
         HydraConfig.instance().set_config(context)
         try:
             yield
         finally:
-            HydraConfig.instance().cfg = None
+            HydraConfig.instance().cfg = before
 
 
 def main(argv: list[str] | None = None) -> None:

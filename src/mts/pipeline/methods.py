@@ -12,6 +12,7 @@ from typing import Annotated, Any
 
 from mts.config.checks import ConfigError, NonEmpty, Within, locate
 from mts.config.files import running_search_path
+from mts.config.learning import TRAINER_MIRRORS
 from mts.config.methods import MethodSpec, load_methods, methods_record, read_methods_record, recipe_changes
 from mts.config.record import METHODS_FILE, PREPARED
 from mts.config.schema import RootConfig
@@ -105,7 +106,11 @@ def recipe_config(cfg: RootConfig, spec: MethodSpec) -> RootConfig:
     changes = recipe_changes(spec.node, cfg, f"method.{spec.name}")
     if not changes:
         return cfg
-    return replace(cfg, **{group: replace(getattr(cfg, group), **keys) for group, keys in changes.items()})
+    recipe = replace(cfg, **{group: replace(getattr(cfg, group), **keys) for group, keys in changes.items()})
+    # The Trainer's copies of train keys (its epochs, its batch limits) follow the recipe's values.
+    mirrored = {flag: getattr(recipe.train, key) for flag, key in TRAINER_MIRRORS.items()
+                if key in changes.get("train", {})}
+    return replace(recipe, trainer={**recipe.trainer, **mirrored}) if mirrored else recipe
 
 
 def resolve_checkpoint(cfg: RootConfig, spec: MethodSpec, stages: dict) -> Path:
