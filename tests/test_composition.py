@@ -130,6 +130,7 @@ def test_the_files_a_bench_or_the_paper_names_may_be_a_users(tmp_path):
 
     from mts.config.files import CONF_DIR
     from mts.config.schema import ConfigError, validate_config
+    from mts.experiments.record import search_path_of
 
     user = tmp_path / "conf"
     shutil.copytree(Path(__file__).parent / "user_method" / "conf", user)
@@ -145,11 +146,10 @@ def test_the_files_a_bench_or_the_paper_names_may_be_a_users(tmp_path):
         without_hydra = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
         with pytest.raises(ConfigError, match="bench.recipes='my_fast'"):
             validate_config(without_hydra)  # outside a run: the shipped files only
-        HydraConfig.instance().set_config(cfg)  # as inside the run Hydra started
-        try:
+        before = HydraConfig.instance().cfg
+        with search_path_of([user]):  # as inside the run Hydra started
             validate_config(without_hydra)
-        finally:
-            HydraConfig.instance().cfg = None
+        assert HydraConfig.instance().cfg is before  # put back as it was
         # The paper composes each series to check its task: the user's series composes there too.
         paper = compose(config_name="config", overrides=[f"hydra.searchpath=[file://{user}]", "task=paper",
                                                          "paper_series=[my_table3_series2]"], return_hydra_config=True)

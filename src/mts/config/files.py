@@ -97,9 +97,10 @@ def running_search_path() -> list[Path]:
 
 
 def user_folders(folders: list[Path]) -> list[Path]:
-    """The folders of a search path besides the shipped configs: a --config-dir, hydra.searchpath."""
+    """The folders of a search path besides the shipped configs (a --config-dir, hydra.searchpath),
+    resolved."""
     shipped = CONF_DIR.resolve()
-    return [f for f in folders if Path(f).resolve() != shipped]
+    return [folder for folder in (Path(f).resolve() for f in folders) if folder != shipped]
 
 
 def searchpath_override(folders: list[Path]) -> list[str]:

@@ -47,7 +47,7 @@ def write_resolved(cfg: DictConfig, folder: Path) -> None:
     (folder / RECORD).mkdir(parents=True, exist_ok=True)
     write_text(OmegaConf.to_yaml(_without_hydra(cfg), resolve=True), folder / RECORD / RESOLVED)
     context = {"parallel_jobs": parallel_jobs(), "cpus": available_cpus(),
-               "config_dirs": [str(Path(f).resolve()) for f in user_folders(running_search_path())]}
+               "config_dirs": [str(f) for f in user_folders(running_search_path())]}
     write_text(yaml.safe_dump(context, sort_keys=False), folder / RECORD / RUN_CONTEXT)
 
 

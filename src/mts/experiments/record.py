@@ -47,10 +47,10 @@ def cpu_share(jobs: int, cpus: int | None) -> Iterator[None]:
 
     before = parallel_jobs()
     share_with_parallel_jobs(jobs)
-    if cpus is not None and available_cpus() != cpus:
+    share = available_cpus()
+    if cpus is not None and share != cpus:
         log.warning("the recorded run had %d CPUs, this machine's share is %d: a CPU training here "
-                    "trains on %d threads, under another model key than the run's", cpus, available_cpus(),
-                    available_cpus())
+                    "trains on %d threads, under another model key than the run's", cpus, share, share)
     try:
         yield
     finally:
