@@ -7,6 +7,7 @@ drawn (as in the paper). The methods and their labels come from the run's settin
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -128,7 +129,8 @@ def fig5_series2(run_dir: Path, names: RunMethodNames) -> list[Path]:
                  edgecolors=colours, linewidths=1.5, label=f"{reference} end points")
     _finish_3d(ax3d, trials, points)
     compared = ", ".join(names.labels[m] for m in names.compared)
-    ax3d.set_title(f"{compared} trajectories; {reference} end points as circles; fruit red")
+    # Wrapped: a series of many methods names them all (the paper's pair fits on one line).
+    ax3d.set_title(textwrap.fill(f"{compared} trajectories; {reference} end points as circles; fruit red", 80))
     styles = _styles(names)
     single = len(names.compared) == 1  # the paper's figure: a legend entry per trial
     for colour, trial in zip(colours, trial_ids):
@@ -139,7 +141,7 @@ def fig5_series2(run_dir: Path, names: RunMethodNames) -> list[Path]:
     if not single:  # several methods: a legend entry per method (its line style); colours are trials
         for method in names.compared:
             ax_size.plot([], [], linestyle=styles[method], color="black", label=names.labels[method])
-    _label_size_axes(ax_size, f"Fruit size over the {compared} trajectories", ncol=4 if single else 1)
+    _label_size_axes(ax_size, textwrap.fill(f"Fruit size over the {compared} trajectories", 80), ncol=4 if single else 1)
     fig.suptitle("Fig. 5: Series 2 (random start offsets)")
     return save_figure(fig, run_dir, "fig5_series2")
 
