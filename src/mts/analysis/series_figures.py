@@ -19,6 +19,7 @@ from mts.analysis.run_files import read_table
 from mts.analysis.run_methods import RunMethodNames
 
 FURTHER_STYLES = (":", "-.", (0, (5, 1, 1, 1, 1, 1)), (0, (1, 3)))
+TITLE_WIDTH = 80  # characters a line of a panel title that lists methods holds
 
 
 def _styles(names: RunMethodNames) -> dict[str, object]:
@@ -60,11 +61,17 @@ def _finish_3d(ax, trials: pd.DataFrame, points: list[np.ndarray]) -> None:
     ax.view_init(elev=18, azim=-125)
 
 
+def _set_wrapped_title(ax, title: str) -> None:
+    """A title that names a series' methods wraps at TITLE_WIDTH characters: a series of many
+    methods names them all, where one line would squeeze the panels (the paper's pair fits)."""
+    ax.set_title(textwrap.fill(title, TITLE_WIDTH))
+
+
 def _label_size_axes(ax, title: str | None, ncol: int, fontsize: int = 7) -> None:
     ax.set_xlabel("guidance step")
     ax.set_ylabel("fruit size [% image]")
     if title:
-        ax.set_title(title)
+        _set_wrapped_title(ax, title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=fontsize, ncol=ncol)
 
@@ -129,8 +136,7 @@ def fig5_series2(run_dir: Path, names: RunMethodNames) -> list[Path]:
                  edgecolors=colours, linewidths=1.5, label=f"{reference} end points")
     _finish_3d(ax3d, trials, points)
     compared = ", ".join(names.labels[m] for m in names.compared)
-    # Wrapped: a series of many methods names them all (the paper's pair fits on one line).
-    ax3d.set_title(textwrap.fill(f"{compared} trajectories; {reference} end points as circles; fruit red", 80))
+    _set_wrapped_title(ax3d, f"{compared} trajectories; {reference} end points as circles; fruit red")
     styles = _styles(names)
     single = len(names.compared) == 1  # the paper's figure: a legend entry per trial
     for colour, trial in zip(colours, trial_ids):
@@ -141,7 +147,7 @@ def fig5_series2(run_dir: Path, names: RunMethodNames) -> list[Path]:
     if not single:  # several methods: a legend entry per method (its line style); colours are trials
         for method in names.compared:
             ax_size.plot([], [], linestyle=styles[method], color="black", label=names.labels[method])
-    _label_size_axes(ax_size, textwrap.fill(f"Fruit size over the {compared} trajectories", 80), ncol=4 if single else 1)
+    _label_size_axes(ax_size, f"Fruit size over the {compared} trajectories", ncol=4 if single else 1)
     fig.suptitle("Fig. 5: Series 2 (random start offsets)")
     return save_figure(fig, run_dir, "fig5_series2")
 
