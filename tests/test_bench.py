@@ -74,6 +74,6 @@ def test_each_recipe_is_the_command_line_with_its_recipe(tmp_path):
                for name in ("paper", "fast")}
     fast = validate_config(compose_raw(["recipe=fast"]))
     assert [c.model.input_size for c in configs.values()] == [224, fast.model.input_size]
-    assert all(c.trials.n_trials == 2 and c.renderer.backend == "egl" and c.task == "series" and not c.progress
+    assert all(c.trials.n_trials == 2 and c.renderer.backend.endswith("EglRenderer") and c.task == "series" and not c.progress
                for c in configs.values())  # the user's other overrides reach every recipe, run as a series
     assert configs["fast"].paths.cache_dir == str(tmp_path / "fast")

@@ -18,7 +18,7 @@ def test_paper_series_take_group_overrides_and_deletions():
     assert list(configs) == ["table3_series1", "table3_series2"]
     for name, cfg in configs.items():
         root = validate_config(cfg)
-        assert root.renderer.backend == "egl" and root.trials.n_trials == 3, name
+        assert root.renderer.backend.endswith("EglRenderer") and root.trials.n_trials == 3, name
         assert list(root.callbacks) == ["best_checkpoint"], name
     s1, s2 = (validate_config(c) for c in configs.values())
     assert s1.evaluation.series == "series1" and s2.evaluation.start_offset == [-0.05, 0.05]

@@ -23,10 +23,25 @@ USER = Path(__file__).parent / "user_method"
 GREENHOUSE = ["scene=greenhouse", "camera.image_size=128"]
 
 
-def test_the_paper_scene_keeps_the_key_of_its_cached_dataset():
-    """The key the paper's dataset had before scenes named their class (measured on that code)."""
-    assert dataset_fingerprint(compose_config([])) == "bc4145f98c3b4b83"
-    assert dataset_fingerprint(compose_config(["scene=greenhouse"])) != "bc4145f98c3b4b83"
+def test_the_datasets_key_follows_its_scene_and_renderer_not_the_evaluations_keys():
+    paper = dataset_fingerprint(compose_config([]))
+    assert dataset_fingerprint(compose_config(["scene=greenhouse"])) != paper
+    assert dataset_fingerprint(compose_config(["renderer=egl"])) != paper
+    assert dataset_fingerprint(compose_config(["renderer.ambient=0.5"])) != paper
+    assert dataset_fingerprint(compose_config(["evaluation.series=series2", "trials.n_trials=3"])) == paper
+
+
+def test_a_greenhouse_world_leaves_nothing_on_the_disk(tmp_path, monkeypatch):
+    """Its meshes reach pybullet in memory; its textures' files go once the bodies are made."""
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    cfg = compose_config(GREENHOUSE)
+    with scene_for_seed(data_setting(cfg), 3) as scene:
+        assert any(body.texture is not None for body in scene.layout.bodies)
+        assert scene.render(scene.layout.start).std() > 20 and scene.occlusion(scene.layout.start) < 1
+        assert list(tmp_path.iterdir()) == []
+    assert list(tmp_path.iterdir()) == []
 
 
 def _neighbours(columns: dict) -> list[np.ndarray]:

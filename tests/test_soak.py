@@ -69,3 +69,20 @@ def test_the_full_soak_holds_memory_descriptors_and_clients(tmp_path, smoke_cach
     assert met["memory_growth_le_5pct"] and met["open_fds_flat"] and met["pybullet_clients_flat"], summary
     # Step-time drift is a timing on a shared machine: reported (soak.md), not asserted.
     print(f"step-time drift: {summary['step_time_drift_pct']}")
+
+
+def test_a_greenhouse_soak_leaves_no_files_outside_its_run_folder_and_the_cache(tmp_path, monkeypatch):
+    import tempfile
+
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setenv("TMPDIR", str(scratch))  # worker processes, too
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    out = tmp_path / "soak"
+    run(compose_raw(["+experiment=soak", f"paths.cache_dir={tmp_path / 'cache'}", "progress=false",
+                     "scene=greenhouse", "segmentation=hsv_red_tracked", "soak.episodes=2", "soak.warmup=1",
+                     "soak.window=1"]), out)
+    assert len(pd.read_csv(out / "soak.csv")) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cache", "soak", "tmp"]
+    assert [p for p in scratch.rglob("*") if not p.is_dir()] == []  # importing torch makes an empty folder
+    assert not [p for p in scratch.iterdir() if p.name.startswith("mts")]

@@ -139,16 +139,21 @@ class CameraConfig:
         require(self.far > self.near, f"{key}.far", self.far, f"must exceed {key}.near")
 
 
+RENDERER_PROTOCOL = ("connect", "visual_shape", "after_image")  # a backend's methods (mts.sim.renderers)
+
+
 @dataclass
 class RendererConfig:
-    backend: str  # tiny: pybullet's TinyRenderer (CPU); egl: the EGL plugin (GPU if present)
+    backend: str  # the backend class's dotted path (mts.sim.renderers: TinyRenderer, EglRenderer, or a user's)
     light_direction: list[float]
     ambient: float
     diffuse: float
     specular: float
 
     def check(self, key: str) -> None:
-        require(self.backend in ("tiny", "egl"), f"{key}.backend", self.backend, "must be 'tiny' or 'egl'")
+        backend = importable(self.backend, f"{key}.backend")
+        require(isinstance(backend, type) and all(callable(getattr(backend, m, None)) for m in RENDERER_PROTOCOL),
+                f"{key}.backend", self.backend, f"must name a renderer class (with {', '.join(RENDERER_PROTOCOL)})")
         vector(self.light_direction, f"{key}.light_direction")
         for name in ("ambient", "diffuse", "specular"):
             unit_interval(getattr(self, name), f"{key}.{name}")

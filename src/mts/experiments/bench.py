@@ -31,8 +31,10 @@ from mts.core.cpus import available_cpus
 from mts.core.files import write_csv, write_text
 from mts.experiments.bench_configs import check_sub_runs, recipe_overrides
 from mts.pipeline.methods import RunMethods, run_methods
+from mts.sim.renderers import EglRenderer
 
 log = logging.getLogger(__name__)
+EGL_BACKEND = f"{EglRenderer.__module__}.{EglRenderer.__qualname__}"  # the servo rate on a GPU
 
 
 ALL_RECIPES = "all"  # the recipe column of figures that do not depend on the recipe
@@ -246,7 +248,7 @@ def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
             if resolve_device("auto") == "cuda":  # the same trials, drawn by pybullet's EGL plugin
                 setting = evaluation_setting(rcfg)
                 servo_rate(rcfg, run, results, "cuda", name,
-                           setting=replace(setting, renderer=replace(setting.renderer, backend="egl")))
+                           setting=replace(setting, renderer=replace(setting.renderer, backend=EGL_BACKEND)))
         first = next(iter(built.values()))
         limit = render_limit(first, results)
         other_scenes(scenes, limit, runs[next(iter(built))], results, next(iter(built)))

@@ -1,8 +1,9 @@
 """Procedural triangle meshes for the scene: a lobed sweet pepper, its stem, a leaf blade.
 
 Each function returns (vertices (N, 3), indices (M*3,)) in the object's own frame. They are
-generated from config values at run time and handed to pybullet as Wavefront OBJ files with
-per-vertex normals (`obj_text`): pybullet's EGL renderer cannot take in-memory vertex arrays.
+generated from config values at run time and handed to pybullet by the renderer backend
+(mts.sim.renderers): in memory with per-vertex normals, or as Wavefront OBJ text (`obj_text`)
+for pybullet's EGL plugin, which reads meshes from files only.
 """
 
 from __future__ import annotations

@@ -1,9 +1,9 @@
 """One pybullet world of a scene: its bodies, with the occluders or without them.
 
 Every world owns its own `BulletClient` in DIRECT mode (never the global pybullet client), so
-several worlds live side by side without sharing state. Meshes are generated from config values
-and handed to pybullet as OBJ files named by their content (the EGL renderer cannot take
-in-memory vertex arrays).
+several worlds live side by side without sharing state. The renderer backend (mts.sim.renderers)
+hands the meshes to pybullet; any file a body needs (a texture, an EGL mesh) lives in a folder
+of the world's own, removed once the bodies are made.
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ import contextlib
 import ctypes
 import hashlib
 import os
-import pkgutil
 import sys
 import tempfile
 from dataclasses import dataclass, field
@@ -22,9 +21,9 @@ from typing import Any
 import numpy as np
 
 from mts.config.schema import CameraConfig, RendererConfig
-from mts.core.files import write_bytes, write_text
+from mts.config.checks import locate
+from mts.core.files import write_bytes
 from mts.geometry import Pose, matrix_to_quaternion_xyzw
-from mts.sim import meshes
 
 
 @contextlib.contextmanager
@@ -57,21 +56,6 @@ def live_clients() -> int:
     return sum(pb.isConnected(physicsClientId=i) for i in range(_MAX_CLIENTS))
 
 
-def _shared_folder() -> Path:
-    folder = Path(tempfile.gettempdir()) / f"mts-meshes-{os.getuid()}"
-    folder.mkdir(parents=True, exist_ok=True)
-    return folder
-
-
-def mesh_file(vertices: np.ndarray, indices: np.ndarray, uv: np.ndarray | None = None) -> Path:
-    """The mesh as an OBJ file named by its content, written once per machine."""
-    text = meshes.obj_text(vertices, indices, uv)
-    path = _shared_folder() / f"{hashlib.sha1(text.encode()).hexdigest()[:16]}.obj"
-    if not path.exists():
-        write_text(text, path)
-    return path
-
-
 TARGET, PLANT, OCCLUDER = "target", "plant", "occluder"
 
 
@@ -93,17 +77,16 @@ class Body:
     texture: np.ndarray | None = None
 
 
-def texture_file(image: np.ndarray) -> Path:
-    """The RGB image as a PNG named by its content, written once per machine."""
+def write_texture(image: np.ndarray, folder: Path) -> Path:
+    """The RGB image as a PNG in `folder`, named by its content."""
     import cv2
 
     ok, png = cv2.imencode(".png", cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
     if not ok:
         raise RuntimeError("could not encode a texture")
     data = png.tobytes()
-    path = _shared_folder() / f"{hashlib.sha1(data).hexdigest()[:16]}.png"
-    if not path.exists():
-        write_bytes(data, path)
+    path = folder / f"{hashlib.sha1(data).hexdigest()[:16]}.png"
+    write_bytes(data, path)
     return path
 
 
@@ -115,47 +98,34 @@ class World:
         self.camera = camera
         with _quiet_c_output(1):  # pybullet's C side prints "argv[0]=" on every connect
             self.client = BulletClient(connection_mode=pb.DIRECT)
-        self._renderer = self._select_renderer(renderer.backend)
+        self._backend = locate(renderer.backend)()
+        self._renderer = self._backend.connect(self.client)
         self._light = dict(lightDirection=list(renderer.light_direction), lightAmbientCoeff=renderer.ambient,
                            lightDiffuseCoeff=renderer.diffuse, lightSpecularCoeff=renderer.specular, shadow=0)
         self._light.update(light or {})
         self._projection = self.client.computeProjectionMatrixFOV(
             fov=camera.fov_deg, aspect=1.0, nearVal=camera.near, farVal=camera.far)
         self.target_id = -1
-        for body in bodies:  # created in the scene's order: the same bodies, the same ids and pixels
-            if with_occluders or body.role != OCCLUDER:
-                created = self._add(body)
-                self.target_id = created if body.role == TARGET else self.target_id
+        with tempfile.TemporaryDirectory(prefix="mts-world-") as files:
+            for body in bodies:  # created in the scene's order: the same bodies, the same ids and pixels
+                if with_occluders or body.role != OCCLUDER:
+                    created = self._add(body, Path(files))
+                    self.target_id = created if body.role == TARGET else self.target_id
 
-    def _select_renderer(self, backend: str) -> int:
-        if backend == "tiny":
-            return pb.ER_TINY_RENDERER
-        egl = pkgutil.get_loader("eglRenderer")
-        if egl is None:
-            raise RuntimeError("renderer.backend=egl: pybullet's eglRenderer plugin is not installed")
-        self.client.loadPlugin(egl.get_filename(), "_eglRendererPlugin")
-        return pb.ER_BULLET_HARDWARE_OPENGL
-
-    def _add(self, body: Body) -> int:
-        mesh = mesh_file(*body.mesh, uv=body.uv)
-        shape = self.client.createVisualShape(
-            pb.GEOM_MESH, fileName=str(mesh), meshScale=[1.0, 1.0, 1.0], rgbaColor=[*body.color, 1.0])
+    def _add(self, body: Body, files: Path) -> int:
+        shape = self._backend.visual_shape(self.client, body, files)
         created = self.client.createMultiBody(
             baseMass=0, baseVisualShapeIndex=shape, basePosition=list(body.position),
             baseOrientation=list(matrix_to_quaternion_xyzw(body.rotation)))
         if body.texture is not None:
-            texture = self.client.loadTexture(str(texture_file(body.texture)))
+            texture = self.client.loadTexture(str(write_texture(body.texture, files)))
             self.client.changeVisualShape(created, -1, textureUniqueId=texture)
         return created
 
     def capture(self, pose: Pose, with_mask: bool) -> tuple[np.ndarray, np.ndarray | None]:
         """RGB (H, W, 3) uint8 from a camera pose, and the body-id mask if asked.
 
-        TinyRenderer flips an internal state of its world on every image it makes: the same pose
-        rendered twice in a row differs now and then by one level in one pixel (measured: 2 of
-        333 views of a trajectory). A 1x1 image right after each one flips it back, so an image is
-        a function of the world and the pose alone, never of the renders that came before
-        (about 0.5 ms an image at 256 px, where one costs about 5 ms).
+        The backend's `after_image` follows each image (TinyRenderer's needs one: mts.sim.renderers).
         """
         eye = pose.position
         view = self.client.computeViewMatrix(cameraEyePosition=list(eye),
@@ -165,9 +135,7 @@ class World:
         flags = 0 if with_mask else pb.ER_NO_SEGMENTATION_MASK
         _, _, rgba, _, seg = self.client.getCameraImage(size, size, viewMatrix=view, projectionMatrix=self._projection,
                                                         renderer=self._renderer, flags=flags, **self._light)
-        if self._renderer == pb.ER_TINY_RENDERER:
-            self.client.getCameraImage(1, 1, viewMatrix=view, projectionMatrix=self._projection,
-                                       renderer=self._renderer, flags=pb.ER_NO_SEGMENTATION_MASK, **self._light)
+        self._backend.after_image(self.client, view, self._projection, self._light)
         rgb = np.ascontiguousarray(np.reshape(rgba, (size, size, 4))[:, :, :3], dtype=np.uint8)
         return rgb, (np.reshape(seg, (size, size)) if with_mask else None)
 

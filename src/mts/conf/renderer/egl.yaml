@@ -2,4 +2,4 @@
 defaults:
   - tiny
   - _self_
-backend: egl
+backend: mts.sim.renderers.EglRenderer
