@@ -17,6 +17,7 @@ from mts.config.files import CONF_DIR
 from mts.config.schema import RootConfig, validate_config
 
 REPO = Path(__file__).resolve().parents[1]
+EXAMPLES = REPO / "examples"  # a user's method, scene and experiment, outside mts
 
 # Small but real: 128 px images keep the renders cheap; the servo behaviour is scale-free.
 TINY = ["camera.image_size=128", "progress=false"]

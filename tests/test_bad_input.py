@@ -2,7 +2,7 @@
 with, a fragment of its one-line message, and the check that it wrote nothing to the outputs and
 changed no cache entry.
 
-A bad config value is refused by one check, `mts.cli.callbacks.exit_on_config_error`, which
+A bad config value is refused by one check, `mts.experiments.start.exit_on_config_error`, which
 Hydra calls before it creates the run folder. Every such row goes through that check in this
 process (its one line and status 2); the rows of CONFIG_ON_THE_COMMAND_LINE, one for each place
 a value is checked, run the whole command line, folder and cache checks included, in this
@@ -33,12 +33,12 @@ USER_METHODS = Path(__file__).parent / "user_method" / "conf"  # a learned metho
 CONFIG_ON_THE_COMMAND_LINE = [  # (overrides, key the message names); all exit with status 2
     (["camera.radius=wide"], "camera.radius"),  # a wrong type
     (["controller.w1=0.6"], "controller.w2"),  # across keys: w1 + w2 != 1
-    (["task=paper", "paper_series=[paper]"], "paper_series"),  # the paper runs series, never itself
+    (["runner=paper", "paper_series=[paper]"], "paper_series"),  # the paper runs series, never itself
     (["executor=ray", "executor.address=127.0.0.1:9"], "executor.address"),  # nothing listens there
     (["evaluation.methods=[3dmts,nope]"], "evaluation.methods='nope'"),  # method files
     ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,misspelt]"],
      "method.misspelt._target_"),  # a user's method folder
-    (["task=bench", "scene.leaf.length=0.12"], "bench: "),  # a bench scene that cannot take the override
+    (["runner=bench", "scene.leaf.length=0.12"], "bench: "),  # a bench scene that cannot take the override
     (["+trainer.gradient_clip_vall=1"],  # a Trainer flag, against the class before the dataset stage
      "trainer.gradient_clip_vall=1 is invalid: not a key of lightning.pytorch.Trainer, did you mean gradient_clip_val?"),
 ]
@@ -90,14 +90,14 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["evaluation.series=series3"], "evaluation.series"),
     (["bench.trials=0"], "bench.trials"),
     (["bench.datagen_trajectories=0"], "bench.datagen_trajectories"),
-    (["task=bench", "trials.max_candidates=5", "bench.datagen_trajectories=6"], "bench.datagen_trajectories"),
+    (["runner=bench", "trials.max_candidates=5", "bench.datagen_trajectories=6"], "bench.datagen_trajectories"),
     (["bench.recipes=[paper,quick]"], "bench.recipes"),
     (["executor=ray", "executor.cpus_per_task=0"], "executor.cpus_per_task"),
     (["soak.episodes=20"], "soak.episodes"),  # fewer than its warm-up and window
-    (["task=soak", "soak.episodes=6000"], "soak.episodes=6000 is invalid: must be <= trials.max_candidates"),
-    (["task=bench", "bench.trials=3", "trials.max_candidates=2"], "bench.trials=3 is invalid: must be <= trials.max"),
-    (["task=bench", "bench.methods=[3dmts,nosuch]"], "bench.methods='nosuch' is invalid: no such method file"),
-    (["task=bench", "bench.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid: must be one of bench.methods"),
+    (["runner=soak", "soak.episodes=6000"], "soak.episodes=6000 is invalid: must be <= trials.max_candidates"),
+    (["runner=bench", "bench.trials=3", "trials.max_candidates=2"], "bench.trials=3 is invalid: must be <= trials.max"),
+    (["runner=bench", "bench.methods=[3dmts,nosuch]"], "bench.methods='nosuch' is invalid: no such method file"),
+    (["runner=bench", "bench.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid: must be one of bench.methods"),
     (["~logger.csv"], "logger"),
     (["+callbacks.extra=5"], "callbacks.extra"),
     (["train.dataset_dir=/nonexistent/dataset"], "train.dataset_dir"),
@@ -214,7 +214,7 @@ def test_a_bad_value_is_refused_in_one_line(tmp_path, cache, overrides, key):
 @pytest.mark.parametrize("overrides, key", CONFIG, ids=[" ".join(o) for o, _ in CONFIG])
 def test_every_bad_value_is_refused_by_the_check_before_the_run(tmp_path, capsys, overrides, key):
     """The check the command line runs before Hydra makes the run folder, on the config it composes."""
-    from mts.cli.callbacks import exit_on_config_error
+    from mts.experiments.start import exit_on_config_error
 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         cfg = compose(config_name="config", overrides=["+experiment=smoke", f"paths.cache_dir={tmp_path}/cache",

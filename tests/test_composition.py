@@ -2,11 +2,14 @@
 its callbacks and loggers from config groups, and the CPU share of a parallel sweep's jobs."""
 
 import json
+import os
 
 from omegaconf import OmegaConf
 
-from conftest import TINY_DATA, TINY_TRAIN, compose_config, compose_raw
+from conftest import EXAMPLES, TINY_DATA, TINY_TRAIN, compose_config, compose_raw
 from mts.cli.sweep_jobs import parallel_jobs
+from mts.experiments.runner import checked_run
+from mts.config.files import config_folders
 from mts.config.schema import validate_config
 from mts.experiments.paper import series_configs
 
@@ -103,7 +106,7 @@ def test_a_config_dir_is_composed_with_in_either_form(tmp_path, capsys):
 
     import shutil
 
-    folder = str(Path(__file__).parent / "user_method" / "conf")
+    folder = str(EXAMPLES / "conf")
     odd = tmp_path / "my conf, 'copy'"  # a folder name Hydra's grammar must see quoted
     shutil.copytree(folder, odd)
     for given in (["--config-dir", folder], [f"--config-dir={folder}"], ["-cd", folder], ["--config-dir", str(odd)]):
@@ -133,11 +136,11 @@ def test_the_files_a_bench_or_the_paper_names_may_be_a_users(tmp_path):
     from mts.experiments.record import search_path_of
 
     user = tmp_path / "conf"
-    shutil.copytree(Path(__file__).parent / "user_method" / "conf", user)
+    shutil.copytree(EXAMPLES / "conf", user)
     for group, name in (("recipe", "fast"), ("executor", "local"), ("experiment", "table3_series2")):
         (user / group).mkdir(exist_ok=True)
         shutil.copy(CONF_DIR / group / f"{name}.yaml", user / group / f"my_{name}.yaml")
-    mine = ["task=bench", "bench.scenes=[lone_fruit]", "bench.recipes=[my_fast]", "bench.executors=[my_local]",
+    mine = ["runner=bench", "bench.scenes=[lone_fruit]", "bench.recipes=[my_fast]", "bench.executors=[my_local]",
             "paper_series=[my_table3_series2]"]
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         cfg = compose(config_name="config", overrides=[f"hydra.searchpath=[file://{user}]", *mine],
@@ -150,7 +153,30 @@ def test_the_files_a_bench_or_the_paper_names_may_be_a_users(tmp_path):
         with search_path_of([user]):  # as inside the run Hydra started
             validate_config(without_hydra)
         assert HydraConfig.instance().cfg is before  # put back as it was
-        # The paper composes each series to check its task: the user's series composes there too.
-        paper = compose(config_name="config", overrides=[f"hydra.searchpath=[file://{user}]", "task=paper",
+        # The paper composes each series to check its runner: the user's series composes there too.
+        paper = compose(config_name="config", overrides=[f"hydra.searchpath=[file://{user}]", "runner=paper",
                                                          "paper_series=[my_table3_series2]"], return_hydra_config=True)
-        assert validate_config(paper).paper_series == ["my_table3_series2"]
+        assert checked_run(paper, config_folders(paper))[0].paper_series == ["my_table3_series2"]
+
+
+def test_a_users_experiment_runs_through_the_command_line_with_its_own_runner(tmp_path):
+    """examples/occlusion_census.py: one YAML file and one Runner class, no edit in mts."""
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(EXAMPLES), os.environ.get("PYTHONPATH", "")])}
+    base = [sys.executable, "-m", "mts.experiments", "--config-dir", str(EXAMPLES / "conf"),
+            "+experiment=occlusion_census", "trials.n_trials=3", "camera.image_size=64"]
+    result = subprocess.run([*base, f"hydra.run.dir={tmp_path / 'run'}"], cwd=tmp_path, capture_output=True,
+                            text=True, env=env, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    census = json.loads((tmp_path / "run" / "census.json").read_text())
+    assert len(census["scenes"]) == 3 and sum(census["histogram"]) == 3 and len(census["histogram"]) == 5
+    assert all(0 < s["start_occlusion"] < 1 for s in census["scenes"])
+    recorded = OmegaConf.load(tmp_path / "run" / ".hydra" / "config.yaml")
+    assert recorded.runner == {"_target_": "occlusion_census.OcclusionCensus", "bins": 5}
+    refused = subprocess.run([*base, "runner.bins=0", f"hydra.run.dir={tmp_path / 'bad'}"], cwd=tmp_path,
+                             capture_output=True, text=True, env=env, timeout=300)
+    lines = refused.stderr.strip().splitlines()
+    assert refused.returncode == 2 and len(lines) == 1 and "runner.bins" in lines[0], lines
+    assert not (tmp_path / "bad").exists()

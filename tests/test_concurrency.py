@@ -31,7 +31,7 @@ def test_two_pipelines_on_one_empty_cache_build_each_entry_once(tmp_path):
 
 def test_a_joblib_sweep_shares_one_dataset(tmp_path):
     cache, sweep = tmp_path / "cache", tmp_path / "sweep"
-    result = subprocess.run([sys.executable, "-m", "mts.experiments", "-m", "+experiment=smoke", "task=finetune",
+    result = subprocess.run([sys.executable, "-m", "mts.experiments", "-m", "+experiment=smoke", "runner=finetune",
                              f"paths.cache_dir={cache}", f"hydra.sweep.dir={sweep}", "train.lr=1e-5,1e-4",
                              "hydra/launcher=joblib", "hydra.launcher.n_jobs=2"],
                             capture_output=True, text=True, timeout=900)

@@ -12,14 +12,14 @@ import pytest
 import yaml
 from omegaconf import OmegaConf
 
-from conftest import TINY_DATA, TINY_TRAIN, compose_config
+from conftest import EXAMPLES, TINY_DATA, TINY_TRAIN, compose_config
 from mts.config.checks import ConfigError
 from mts.config.files import CONF_DIR
 from mts.config.methods import load_methods
 from mts.config.setting import data_setting, evaluation_setting
 
-USER = Path(__file__).parent / "user_method"
-FOLDERS = [CONF_DIR, USER / "conf"]
+USER = Path(__file__).parent / "user_method"  # method files that are wrong on purpose
+FOLDERS = [CONF_DIR, USER / "conf", EXAMPLES / "conf"]
 DROP = object()  # a key taken out of a method file
 
 
@@ -151,7 +151,7 @@ def test_a_jitter_given_as_an_angle_moves_the_view_alike_at_every_input_size(tmp
 
 def test_the_order_of_the_methods_changes_none_of_their_episodes():
     """Each method's episode depends on the scene and the start alone, not on what ran before."""
-    sys.path.insert(0, str(USER))
+    sys.path.insert(0, str(EXAMPLES))
     try:
         from mts.control.episode import run_methods
         from mts.pipeline.methods import RunMethods
@@ -165,7 +165,7 @@ def test_the_order_of_the_methods_changes_none_of_their_episodes():
             ahead = run_methods(scene.render, forward, scene.layout.start, cfg.controller, cfg.camera)
             behind = run_methods(scene.render, forward[::-1], scene.layout.start, cfg.controller, cfg.camera)
     finally:
-        sys.path.remove(str(USER))
+        sys.path.remove(str(EXAMPLES))
     assert [r.method for r in ahead] == ["3dmts", "centroid_approach"]
     for first, second in zip(ahead, behind[::-1]):
         assert first.method == second.method and first.stop_reason == second.stop_reason
@@ -179,8 +179,8 @@ def test_a_users_method_from_its_config_dir_runs_beside_the_papers_pair(tmp_path
     out = tmp_path / "run"
     args = ["+experiment=table3_series1", *TINY_DATA, *TINY_TRAIN, "trials.n_trials=2", "evaluation.examples=[0,1]",
             f"paths.cache_dir={cache}", f"hydra.run.dir={out}",
-            "evaluation.methods=[3dmts,deep_3dmts,centroid_approach]", "--config-dir", str(USER / "conf")]
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(USER), os.environ.get("PYTHONPATH", "")])}
+            "evaluation.methods=[3dmts,deep_3dmts,centroid_approach]", "--config-dir", str(EXAMPLES / "conf")]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(EXAMPLES), os.environ.get("PYTHONPATH", "")])}
     result = subprocess.run([sys.executable, "-m", "mts.experiments", *args], cwd=tmp_path, capture_output=True,
                             text=True, timeout=900, env=env)
     assert result.returncode == 0, result.stderr[-3000:]
@@ -193,7 +193,7 @@ def test_a_users_method_from_its_config_dir_runs_beside_the_papers_pair(tmp_path
     assert "Centroid approach against 3DMTS" in (out / "table3.md").read_text()
     recorded = yaml.safe_load((out / "methods.yaml").read_text())
     assert recorded["reference"] == "3dmts"
-    assert recorded["methods"][2]["file"] == str(USER / "conf" / "method" / "centroid_approach.yaml")
+    assert recorded["methods"][2]["file"] == str(EXAMPLES / "conf" / "method" / "centroid_approach.yaml")
     assert recorded["methods"][2]["gain"] == 12.0
     settings = json.loads((out / "settings.json").read_text())
     assert [m["label"] for m in settings["methods"]] == ["3DMTS", "Deep-3DMTS", "Centroid approach"]
@@ -208,7 +208,7 @@ def test_a_users_method_from_its_config_dir_runs_beside_the_papers_pair(tmp_path
     assert pd.read_csv(out / "timings.csv").groupby("method").renders.max().to_dict()["3dmts"] == 9
     # Its record reruns elsewhere: the user's folder is in it, and the rerun finds the method there.
     context = yaml.safe_load((out / ".hydra" / "run_context.yaml").read_text())
-    assert context["parallel_jobs"] == 1 and context["config_dirs"] == [str((USER / "conf").resolve())]
+    assert context["parallel_jobs"] == 1 and context["config_dirs"] == [str((EXAMPLES / "conf").resolve())]
     again = tmp_path / "again"
     result = subprocess.run([sys.executable, "-m", "mts.experiments.record", str(out), str(again)], cwd=tmp_path,
                             capture_output=True, text=True, timeout=900, env=env)

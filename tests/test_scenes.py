@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import compose_config
+from conftest import EXAMPLES, compose_config
 from mts.pipeline.dataset import dataset_fingerprint
 from mts.config.setting import data_setting, evaluation_setting
 from mts.sim.scenarios import scene_for_seed
@@ -19,7 +19,6 @@ from mts.sim.scene import draw_layout
 from mts.sim.world import OCCLUDER, TARGET, World
 from mts.vision.segmentation import FruitSegmenter
 
-USER = Path(__file__).parent / "user_method"
 GREENHOUSE = ["scene=greenhouse", "camera.image_size=128"]
 
 
@@ -105,10 +104,10 @@ def test_the_target_mask_counts_the_target_alone_not_its_red_neighbours():
 
 
 def test_a_users_scene_is_a_yaml_file_and_a_class(tmp_path):
-    """tests/user_method: a lone fruit, previewed through the CLI with no edit in mts."""
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(USER), os.environ.get("PYTHONPATH", "")])}
+    """examples/: a lone fruit, previewed through the CLI with no edit in mts."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(EXAMPLES), os.environ.get("PYTHONPATH", "")])}
     args = ["+experiment=scene_preview", "scene=lone_fruit", "trials.seed=3", "camera.image_size=64",
-            f"hydra.run.dir={tmp_path / 'run'}", "--config-dir", str(USER / "conf")]
+            f"hydra.run.dir={tmp_path / 'run'}", "--config-dir", str(EXAMPLES / "conf")]
     result = subprocess.run([sys.executable, "-m", "mts.experiments", *args], cwd=tmp_path, capture_output=True,
                             text=True, env=env, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]

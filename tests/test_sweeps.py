@@ -143,7 +143,7 @@ def test_a_valid_sweep_passes_the_check_of_every_job(task):
     from hydra.core.global_hydra import GlobalHydra
     from omegaconf import open_dict
 
-    from mts.cli.callbacks import check_sweep_jobs
+    from mts.experiments.start import check_sweep_jobs
     from mts.cli.sweep_jobs import first_of_each_sweep, sweep_jobs
     from mts.config.files import CONF_DIR
 

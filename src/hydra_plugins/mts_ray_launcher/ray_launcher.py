@@ -20,7 +20,7 @@ class RayLauncher(Launcher):
 
     @staticmethod
     def check_node(node: DictConfig) -> None:
-        """Before Hydra writes the sweep folder (mts.cli.callbacks.ValidateOnStart): one line for a
+        """Before Hydra writes the sweep folder (mts.experiments.start.ValidateOnStart): one line for a
         bad value or an address nothing answers on."""
         from omegaconf import OmegaConf
 

@@ -1,6 +1,7 @@
 # Primary config. Each group holds one component's values (its schema and ranges live in
 # src/mts/config/: schema.py, world.py, learning.py); an experiment is added on top with +experiment=NAME (conf/experiment/).
 defaults:
+  - runner: baseline  # what the experiment runs (conf/runner/: a class named by _target_)
   - scene: table1
   - camera: array9
   - renderer: tiny
@@ -21,9 +22,8 @@ defaults:
   - executor: local   # or ray (conf/executor/ray.yaml): where simulations run
   - _self_
 
-task: baseline
 progress: true  # progress bars on stderr
-paper_series: []  # task=paper: experiment files of the series to run
+paper_series: []  # runner=paper: experiment files of the series to run
 
 hydra:
   job:
@@ -40,7 +40,7 @@ hydra:
   callbacks:
     validate:
       # Checks every value before Hydra creates the run folder, so bad input writes nothing.
-      _target_: mts.cli.callbacks.ValidateOnStart
+      _target_: mts.experiments.start.ValidateOnStart
     sweep:
       # Gathers every multirun's jobs into sweep.csv, sweep.md and sweep.png/.pdf (a study file
       # names the metrics to plot and the key to plot them against).

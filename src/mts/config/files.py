@@ -45,9 +45,9 @@ def hydra_ready() -> Iterator[None]:
             yield
 
 
-def experiment_task(name: str, folders: Iterable[Path] = ()) -> str:
-    """The task an experiment file composes to (its own `task:` or one its defaults give), found
-    on the shipped configs and `folders`; a composition error is a one-line ConfigError."""
+def experiment_runner(name: str, folders: Iterable[Path] = ()) -> str:
+    """The runner class (`runner._target_`) an experiment file composes to, found on the shipped
+    configs and `folders`; a composition error is a one-line ConfigError."""
     from hydra import compose
     from hydra.errors import HydraException
 
@@ -56,7 +56,7 @@ def experiment_task(name: str, folders: Iterable[Path] = ()) -> str:
     try:
         with hydra_ready():
             overrides = [f"+experiment={name}", *searchpath_override(user_folders(list(folders)))]
-            return str(compose(config_name="config", overrides=overrides).get("task"))
+            return str(compose(config_name="config", overrides=overrides).runner._target_)
     except HydraException as err:
         raise ConfigError(f"experiment {name!r} does not compose: {' '.join(str(err).split())[:300]}") from None
 

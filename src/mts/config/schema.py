@@ -33,10 +33,6 @@ __all__ = ["ConfigError", "RootConfig", "validate_config", "CameraConfig", "Cont
            "SceneBase", "SceneConfig", "SegmentationConfig", "TrialsConfig", "BenchConfig", "DatasetConfig",
            "EvaluationConfig", "ModelConfig", "PathsConfig", "SoakConfig", "TrainConfig"]
 
-TASKS = ("baseline", "datagen", "finetune", "series", "paper", "bench", "soak", "preview")
-TASKS_WITH_DATA = ("datagen", "finetune", "series", "bench", "soak")  # build (or reuse) the training data
-
-
 def _targets(nodes: dict[str, Any], key: str) -> None:
     """Every entry of a logger or callback group is a node that names its class."""
     for name, node in nodes.items():
@@ -46,7 +42,7 @@ def _targets(nodes: dict[str, Any], key: str) -> None:
 
 @dataclass
 class RootConfig:
-    task: str
+    runner: dict[str, Any]  # the experiment's runner (`_target_` node), built by mts.experiments.runner
     scene: Any  # a `_target_` node, built as its scene class by validate_config (typed_scene)
     camera: CameraConfig
     renderer: RendererConfig
@@ -65,29 +61,12 @@ class RootConfig:
     executor: Any  # a `_target_` node, built as its executor class (typed_executor)
     paths: PathsConfig
     progress: bool  # progress bars on stderr
-    paper_series: list[str]  # for task=paper: the experiment files of the series to run
-
-    def check_paper(self, config_dirs: tuple[Path, ...] = ()) -> None:
-        """The paper runs series experiments, each as its own command line would: one that is not a
-        series (the paper itself, say) would have the paper re-enter the dispatcher."""
-        from mts.config.files import available_experiments, experiment_task
-
-        known = available_experiments(config_dirs)
-        for name in self.paper_series:
-            require(name in known, "paper_series", name, f"must name experiments among {', '.join(known)}")
-        if self.task != "paper":
-            return
-        for name in self.paper_series:
-            task = experiment_task(name, config_dirs)
-            # Named by its task rather than by listing the series: that list composes every
-            # experiment file (about 13 s for the message alone).
-            require(task == "series", "paper_series", name,
-                    f"must name series experiments (task: series); {name} composes to task: {task}")
+    paper_series: list[str]  # for runner=paper: the experiment files of the series to run
 
     def check(self, config_dirs: tuple[Path, ...] = ()) -> None:
         """Every group's values; the names of config files (bench's, paper_series) among those
         of the shipped configs and `config_dirs` (the run's --config-dir and hydra.searchpath)."""
-        require(self.task in TASKS, "task", self.task, f"must be one of {', '.join(TASKS)}")
+        require(isinstance(self.runner.get("_target_"), str), "runner", self.runner, "must name its class in _target_")
         for name in ("scene", "camera", "renderer", "segmentation", "controller", "trials", "dataset",
                      "model", "train", "evaluation", "soak", "paths"):
             getattr(self, name).check(name)
@@ -98,7 +77,6 @@ class RootConfig:
         _targets(self.logger, "logger")
         require("csv" in self.logger, "logger", sorted(self.logger),
                 "must keep the csv logger (metrics.csv feeds Fig. 3, metrics.json and resumes)")
-        self.check_paper(config_dirs)
         self.check_across_groups()
 
     def check_trainer(self) -> None:
@@ -118,32 +96,28 @@ class RootConfig:
                     "and the resume need it)")
 
     def check_across_groups(self) -> None:
-        """Keys that name a trial, or a count or size of another group's key, checked against it
-        before any work starts (a mismatch would fail, or quietly do less, only later)."""
+        """Keys that name a count or size of another group's key, checked against it before any
+        work starts (a mismatch would fail, or quietly do less, only later). The checks of one
+        kind of run are its runner's (mts.experiments.runner)."""
         n_trials = self.trials.n_trials
-        if self.task == "series":  # the series draws these trials in its figures and videos
-            for name in ("examples", "videos"):
-                listed = list(getattr(self.evaluation, name))
-                require(all(t < n_trials for t in listed), f"evaluation.{name}", listed,
-                        f"must name trials of this run: indices below trials.n_trials={n_trials}")
         require(self.trials.max_candidates >= n_trials, "trials.max_candidates", self.trials.max_candidates,
                 f"must be >= trials.n_trials={n_trials} (each trial is a candidate scene)")
-        timed = self.bench.datagen_trajectories
-        candidates = f"must be <= trials.max_candidates={self.trials.max_candidates} (each is a candidate seed)"
-        if self.task == "bench" and timed is not None:
-            require(timed <= self.trials.max_candidates, "bench.datagen_trajectories", timed, candidates)
-        if self.task == "bench":  # each timed trial is an eligible scene
-            require(self.bench.trials <= self.trials.max_candidates, "bench.trials", self.bench.trials, candidates)
-        if self.task == "soak":  # each episode is a fresh eligible scene
-            require(self.soak.episodes <= self.trials.max_candidates, "soak.episodes", self.soak.episodes, candidates)
-        if self.task not in TASKS_WITH_DATA or self.train.dataset_dir or self.evaluation.checkpoint:
-            return  # no training data is made (a given dataset or checkpoint stands in for it)
+
+    def within_candidates(self, value: int, key: str) -> None:
+        """A count of fresh eligible scenes (soak episodes, bench trials) within trials.max_candidates."""
+        require(value <= self.trials.max_candidates, key, value,
+                f"must be <= trials.max_candidates={self.trials.max_candidates} (each is a candidate seed)")
+
+    def check_training_data(self) -> None:
+        """For a run that makes the training data (unless a given dataset or checkpoint stands in
+        for it): its trajectories fit the step cap and the candidate seeds, and its splits give
+        the training whole batches."""
+        if self.train.dataset_dir or self.evaluation.checkpoint:
+            return
         need = self.dataset.shortest_trajectory()
         require(need <= self.controller.max_steps + 1, "controller.max_steps", self.controller.max_steps,
                 f"must allow the {need} recorded steps that dataset's sampling rule draws from (>= {need - 1})")
-        require(self.trials.max_candidates >= self.dataset.n_trajectories, "trials.max_candidates",
-                self.trials.max_candidates,
-                f"must be >= dataset.n_trajectories={self.dataset.n_trajectories} (each is a candidate seed)")
+        self.within_candidates(self.dataset.n_trajectories, "dataset.n_trajectories")
         self.train.check_batches(*self.dataset.fewest_split_sizes(), self.model.input_size,
                                  exact=not self.dataset.beyond_best_view)  # those views add samples
 

@@ -15,11 +15,17 @@ from tqdm import tqdm
 from mts.config.schema import RootConfig
 from mts.config.setting import data_setting
 from mts.core.files import write_csv, write_text
+from mts.experiments.runner import Runner
 from mts.pipeline.methods import run_methods
 from mts.pipeline.records import TrialRecord, run_trial
 from mts.sim.scenarios import eligible_trials
 
 log = logging.getLogger(__name__)
+
+
+class BaselineRunner(Runner):
+    def run(self, cfg: RootConfig, out_dir: Path) -> float:
+        return run_baseline(cfg, out_dir)
 
 
 def run_baseline(cfg: RootConfig, out_dir: Path) -> float:

@@ -29,7 +29,9 @@ from mts.config.setting import Setting, data_setting, evaluation_setting
 from mts.core.allocator import active_allocator
 from mts.core.cpus import available_cpus
 from mts.core.files import write_csv, write_text
+from mts.config.methods import load_methods
 from mts.experiments.bench_configs import check_sub_runs, recipe_overrides
+from mts.experiments.runner import Runner, recorded_overrides
 from mts.pipeline.methods import RunMethods, run_methods
 from mts.sim.renderers import EglRenderer
 
@@ -220,6 +222,20 @@ def headline_table(frame: pd.DataFrame, labels: dict[str, str]) -> str:
             row[f"{recipe} recipe"] = fmt.format(float(value.iloc[0])) if len(value) else ""
         rows.append(row)
     return markdown_table(pd.DataFrame(rows))
+
+
+class BenchRunner(Runner):
+    makes_data = True
+
+    def check(self, cfg: RootConfig, folders: list[Path]) -> None:
+        if cfg.bench.datagen_trajectories is not None:
+            cfg.within_candidates(cfg.bench.datagen_trajectories, "bench.datagen_trajectories")
+        cfg.within_candidates(cfg.bench.trials, "bench.trials")  # each timed trial is an eligible scene
+        load_methods(cfg, folders, "bench.methods")  # the methods it times
+        super().check(cfg, folders)
+
+    def run(self, cfg: RootConfig, out_dir: Path) -> float:
+        return run_bench(cfg, out_dir, recorded_overrides(out_dir))
 
 
 def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:

@@ -43,5 +43,5 @@ def recipe_overrides(name: str, overrides: list[str], cache: Path) -> list[str]:
     """A recipe's pipeline run: the command line with that recipe, as a series, quiet, in `cache`."""
     from mts.experiments.compose import changed_overrides
 
-    return changed_overrides(overrides, {"recipe": name, "task": "series", "progress": "false",
+    return changed_overrides(overrides, {"recipe": name, "runner": "series", "progress": "false",
                                          "paths.cache_dir": str(cache)})

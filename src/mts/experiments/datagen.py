@@ -9,9 +9,17 @@ from pathlib import Path
 
 from mts.config.schema import RootConfig
 from mts.core.files import copy_file, write_text
+from mts.experiments.runner import Runner
 from mts.pipeline.dataset import ensure_dataset
 
 log = logging.getLogger(__name__)
+
+
+class DatagenRunner(Runner):
+    makes_data = True
+
+    def run(self, cfg: RootConfig, out_dir: Path) -> float:
+        return run_datagen(cfg, out_dir)
 
 
 def run_datagen(cfg: RootConfig, out_dir: Path) -> float:

@@ -8,9 +8,17 @@ from pathlib import Path
 
 from mts.config.schema import RootConfig
 from mts.core.files import copy_file, write_text
+from mts.experiments.runner import Runner
 from mts.pipeline.training import MODEL_FILES, ensure_model, model_figures
 
 log = logging.getLogger(__name__)
+
+
+class FinetuneRunner(Runner):
+    makes_data = True
+
+    def run(self, cfg: RootConfig, out_dir: Path) -> float:
+        return run_finetune(cfg, out_dir)
 
 
 def run_finetune(cfg: RootConfig, out_dir: Path) -> float:

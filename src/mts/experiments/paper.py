@@ -13,11 +13,31 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from mts.config.schema import validate_config
-from mts.experiments.compose import changed_overrides, compose_overrides
+from mts.config.checks import importable, require
+from mts.config.files import available_experiments, experiment_runner, running_search_path
 from mts.config.record import write_record
+from mts.config.schema import RootConfig, validate_config
+from mts.experiments.compose import changed_overrides, compose_overrides
+from mts.experiments.runner import Runner, recorded_overrides
+from mts.experiments.series import SeriesRunner, run_series
 
 log = logging.getLogger(__name__)
+
+
+class PaperRunner(Runner):
+    def check(self, cfg: RootConfig, folders: list[Path]) -> None:
+        """The paper runs series experiments, each as its own command line would: one that is not
+        a series (the paper itself, say) would have the paper run itself again."""
+        known = available_experiments(tuple(folders))
+        for name in cfg.paper_series:
+            require(name in known, "paper_series", name, f"must name experiments among {', '.join(known)}")
+            target = experiment_runner(name, folders)
+            runner = importable(target, f"paper_series: {name}'s runner._target_")
+            require(isinstance(runner, type) and issubclass(runner, SeriesRunner), "paper_series", name,
+                    f"must name series experiments (runner: series); {name} composes to runner {target}")
+
+    def run(self, cfg: RootConfig, out_dir: Path) -> float:
+        return run_paper(cfg, out_dir, recorded_overrides(out_dir))
 
 
 def series_overrides(name: str, overrides: list[str]) -> list[str]:
@@ -31,15 +51,16 @@ def series_configs(paper_series: list[str], overrides: list[str]) -> dict[str, D
     return {name: compose_overrides(series_overrides(name, overrides)) for name in paper_series}
 
 
-def run_paper(cfg: DictConfig, out_dir: Path, overrides: list[str]) -> float:
+def run_paper(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
     from mts.analysis.paper_report import write_report
-    from mts.experiments.series import run_series
 
     composed = series_configs(list(cfg.paper_series), overrides)
     checked = {name: validate_config(c) for name, c in composed.items()}  # every series, before anything is written
+    for series in checked.values():
+        SeriesRunner().check(series, running_search_path())
     objectives = []
     for name, series_cfg in composed.items():
-        log.info("paper: running %s", name)  # a series experiment (RootConfig.check_paper)
+        log.info("paper: running %s", name)
         write_record(series_cfg, series_overrides(name, overrides), out_dir / name)
         objectives.append(run_series(checked[name], out_dir / name))
     write_report(out_dir, list(cfg.paper_series))

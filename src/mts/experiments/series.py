@@ -21,11 +21,28 @@ import pandas as pd
 
 from mts.config.schema import RootConfig
 from mts.core.files import write_csv, write_text
+from mts.config.checks import require
 from mts.config.setting import evaluation_setting
+from mts.experiments.runner import Runner
 from mts.pipeline.evaluation import checkpoint_run_configs, evaluate_trials, forbidden_seeds, resolve_device
 from mts.pipeline.methods import RunMethods, prepared_record, run_methods
 
 log = logging.getLogger(__name__)
+
+
+class SeriesRunner(Runner):
+    makes_data = True
+
+    def check(self, cfg: RootConfig, folders: list[Path]) -> None:
+        n_trials = cfg.trials.n_trials
+        for name in ("examples", "videos"):  # drawn in the series' figures and videos
+            listed = list(getattr(cfg.evaluation, name))
+            require(all(t < n_trials for t in listed), f"evaluation.{name}", listed,
+                    f"must name trials of this run: indices below trials.n_trials={n_trials}")
+        super().check(cfg, folders)
+
+    def run(self, cfg: RootConfig, out_dir: Path) -> float:
+        return run_series(cfg, out_dir)
 
 
 def run_series(cfg: RootConfig, out_dir: Path) -> float:

@@ -28,6 +28,7 @@ from mts.pipeline.methods import run_methods
 from mts.pipeline.records import run_trial
 from mts.sim.scenarios import eligible_trials
 from mts.sim.world import live_clients
+from mts.experiments.runner import Runner
 
 log = logging.getLogger(__name__)
 
@@ -46,6 +47,17 @@ def episode_row(episode: int, record) -> dict:
     for method, times in step_ms.items():
         row[f"{method}_step_ms"] = statistics.median(times)
     return row
+
+
+class SoakRunner(Runner):
+    makes_data = True
+
+    def check(self, cfg: RootConfig, folders: list[Path]) -> None:
+        cfg.within_candidates(cfg.soak.episodes, "soak.episodes")  # each episode is a fresh eligible scene
+        super().check(cfg, folders)
+
+    def run(self, cfg: RootConfig, out_dir: Path) -> float:
+        return run_soak(cfg, out_dir)
 
 
 def run_soak(cfg: RootConfig, out_dir: Path) -> float:

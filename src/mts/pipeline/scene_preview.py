@@ -76,8 +76,3 @@ def scene_preview(cfg: RootConfig, seed: int, out_dir: Path) -> list[Path]:
               "columns": {k: float(v) for k, v in columns.items()}}
     paths.append(write_text(json.dumps(record, indent=2) + "\n", out_dir / "scene.json"))
     return paths
-
-
-def run_preview(cfg: RootConfig, out_dir: Path) -> float:
-    scene_preview(cfg, cfg.trials.seed, out_dir)
-    return 0.0

@@ -3,7 +3,8 @@
 # method of bench.methods, the render limit and data generation's throughput against it (serial, 2 workers),
 # Lightning against a bare training loop, and table3_series2's stage times. Uses (and if
 # needed builds) the pipeline's cached model. Writes bench.csv and bench.md.
-task: bench
+defaults:
+  - override /runner: bench
 trials:
   seed: 2000
 evaluation:             # the servo timings and the pipeline run use Series 2's settings

@@ -2,5 +2,6 @@
 # Everything the paper reports: Fig. 3 (fine-tuning), Table 3 Series 1 (Fig. 4) and Series 2
 # (Figs. 5-6), and report.md putting each beside the paper's numbers. Each series runs as its
 # own experiment file says, in a sub-folder; command-line overrides apply to both.
-task: paper
+defaults:
+  - override /runner: paper
 paper_series: [table3_series1, table3_series2]

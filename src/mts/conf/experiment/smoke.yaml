@@ -1,7 +1,8 @@
 # @package _global_
 # The whole Table 3 pipeline in miniature (tiny dataset, one epoch, two trials): a quick check
 # that every stage, table and figure works. Its numbers mean nothing.
-task: series
+defaults:
+  - override /runner: series
 progress: false
 camera:
   image_size: 128

@@ -5,8 +5,8 @@
 # model and 128 px cameras; `evaluation.checkpoint=PATH` soaks a real model instead.
 defaults:
   - smoke
+  - override /runner: soak
   - _self_
-task: soak
 progress: true
 trials:
   seed: 20000          # far from the training data's seeds

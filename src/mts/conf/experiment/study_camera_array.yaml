@@ -5,8 +5,8 @@
 # gathered into sweep.csv/.md and sweep.png/.pdf in the sweep folder.
 defaults:
   - override /hydra/sweeper: basic
+  - override /runner: baseline
 
-task: baseline
 progress: false
 trials:
   n_trials: 24

@@ -2,8 +2,8 @@
 # A grid variant of the Table 2 search on Hydra's basic sweeper (around the selected values).
 defaults:
   - override /hydra/sweeper: basic
+  - override /runner: finetune
 
-task: finetune
 progress: false
 
 hydra:

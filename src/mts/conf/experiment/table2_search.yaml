@@ -6,8 +6,8 @@
 defaults:
   - override /hydra/sweeper: optuna
   - override /hydra/sweeper/sampler: tpe
+  - override /runner: finetune
 
-task: finetune
 progress: false
 
 hydra:

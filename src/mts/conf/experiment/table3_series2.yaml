@@ -1,7 +1,8 @@
 # @package _global_
 # Paper Table 3, Series 2 and Figs. 5-6: 12 trials with a uniform [-0.05, 0.05] m offset on
 # each start coordinate, baseline and Deep-3DMTS on the same scene and start.
-task: series
+defaults:
+  - override /runner: series
 trials:
   n_trials: 12
   seed: 2000

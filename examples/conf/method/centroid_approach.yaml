@@ -1,4 +1,4 @@
-# A user's method: approach along the ray through the fruit's centroid (tests/user_method/).
+# A user's method: approach along the ray through the fruit's centroid (examples/centroid_approach.py).
 _target_: centroid_approach.centroid_approach
 name: centroid_approach
 label: Centroid approach

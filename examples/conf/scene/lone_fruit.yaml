@@ -1,4 +1,4 @@
-# A user's scene (tests/user_method/lone_fruit.py): on the search path with --config-dir.
+# A user's scene (examples/lone_fruit.py): on the search path with --config-dir.
 _target_: lone_fruit.LoneFruit
 position: [0.4, 0.6, 0.7]
 width: [0.06, 0.09]

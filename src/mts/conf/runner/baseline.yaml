@@ -1,0 +1,2 @@
+# The reference method alone on trials.n_trials eligible scenes (the scene's own starts).
+_target_: mts.experiments.baseline.BaselineRunner
