@@ -36,7 +36,7 @@ CONFIG_ON_THE_COMMAND_LINE = [  # (overrides, key the message names); all exit w
     (["runner=paper", "paper_series=[paper]"], "paper_series"),  # the paper runs series, never itself
     (["executor=ray", "executor.address=127.0.0.1:9"], "executor.address"),  # nothing listens there
     (["evaluation.methods=[3dmts,nope]"], "evaluation.methods='nope'"),  # method files
-    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,misspelt]"],
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.misspelt=misspelt", "evaluation.methods=[3dmts,misspelt]"],
      "method.misspelt._target_"),  # a user's method folder
     (["runner=bench", "scene.leaf.length=0.12"], "bench: "),  # a bench scene that cannot take the override
     (["+trainer.gradient_clip_vall=1"],  # a Trainer flag, against the class before the dataset stage
@@ -96,22 +96,21 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["soak.episodes=20"], "soak.episodes"),  # fewer than its warm-up and window
     (["runner=soak", "soak.episodes=6000"], "soak.episodes=6000 is invalid: must be <= trials.max_candidates"),
     (["runner=bench", "bench.trials=3", "trials.max_candidates=2"], "bench.trials=3 is invalid: must be <= trials.max"),
-    (["runner=bench", "bench.methods=[3dmts,nosuch]"], "bench.methods='nosuch' is invalid: no such method file"),
+    (["runner=bench", "bench.methods=[3dmts,nosuch]"], "bench.methods='nosuch' is invalid: no such method"),
     (["runner=bench", "bench.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid: must be one of bench.methods"),
     (["~logger.csv"], "logger"),
     (["+callbacks.extra=5"], "callbacks.extra"),
     (["train.dataset_dir=/nonexistent/dataset"], "train.dataset_dir"),
     (["evaluation.methods=[3dmts,deep_3dmts,3dmts]"], "evaluation.methods"),
     (["evaluation.reference=deep"], "evaluation.reference"),
-    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,untrained]"], "method.untrained"),
-    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,overjittered]"],
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.untrained=untrained", "evaluation.methods=[3dmts,untrained]"], "method.untrained"),
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.overjittered=overjittered", "evaluation.methods=[3dmts,overjittered]"],
      "method.overjittered.train.jitter_px"),  # a recipe's train key out of its range
-    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,overturned]"],
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.overturned=overturned", "evaluation.methods=[3dmts,overturned]"],
      "method.overturned.train.jitter_deg"),  # a recipe's jitter angle past half the field of view
-    ([f"hydra.searchpath=[file://{USER_METHODS.parent / 'shadow'}]"], "evaluation.methods='deep_3dmts' is ambiguous"),
-    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,mistyped]"],
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.mistyped=mistyped", "evaluation.methods=[3dmts,mistyped]"],
      "method.mistyped.start_shfit"),  # a key its factory does not take
-    ([f"hydra.searchpath=[file://{USER_METHODS}]", "evaluation.methods=[3dmts,one_seed]"],
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.one_seed=one_seed", "evaluation.methods=[3dmts,one_seed]"],
      "method.one_seed.ensemble_seeds=1 is invalid: must be a list of integers or null"),  # its factory's type
 ]
 

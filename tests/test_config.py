@@ -48,7 +48,7 @@ def test_every_experiment_file_composes_and_validates():
 
     for path in sorted((REPO / "conf" / "experiment").glob("*.yaml")):
         cfg = compose_config([f"+experiment={path.stem}"])
-        load_methods(cfg, [CONF_DIR])  # and its method files exist and are well formed
+        load_methods(cfg)  # and its methods are well formed
 
 
 def test_ci_runs_the_readme_test_command():

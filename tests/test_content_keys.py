@@ -35,13 +35,15 @@ CHANGES = {  # one override for every group of the root config (and for each lis
     "soak": "soak.episodes=500",
     "paths": "paths.cache_dir=/tmp/mts-content-keys/cache",
     "executor": "executor=ray",
+    "runner": "runner=datagen",
+    "method": "method.hybrid.error_tolerance=0.1",  # a method's own keys (a recipe's enter its model's key)
 }
 
 
 def _keys(*overrides: str) -> tuple[str, str]:
     cfg = compose_config([*BASE, *overrides])
     data = dataset_fingerprint(cfg)
-    return data, model_key(cfg, data, None, "32-true")
+    return data, model_key(cfg, data, None, "32-true", 2)
 
 
 def test_every_group_of_the_config_is_tried():
@@ -64,13 +66,11 @@ def test_a_changed_value_changes_the_keys_the_list_says(name):
 def test_a_cpu_trainings_thread_count_is_part_of_its_models_key():
     """The CPU kernels split their reductions by thread, so a training's weights follow its
     thread count: a job of a parallel sweep (a share of the CPUs) trains a model of its own
-    instead of taking, or leaving, one under a single run's key. Two threads (a single run on
-    the 2-core machines the caches were made on) keep the keys models had; a GPU training its own."""
+    instead of taking, or leaving, one under a single run's key; a GPU training has its own."""
     from mts.core.cpus import machine_cpus, share_with_parallel_jobs
     from mts.pipeline.training_run import cpu_threads
 
     cfg = compose_config([*BASE, "trainer.accelerator=cpu"])  # a CPU training on a machine with a GPU too
-    assert model_key(cfg, "data", None, "32-true", 2) == model_key(cfg, "data", None, "32-true")
     assert len({model_key(cfg, "data", None, "32-true", threads) for threads in (1, 2, 4, None)}) == 4
     try:
         share_with_parallel_jobs(machine_cpus())  # as many jobs side by side as CPUs
@@ -90,7 +90,7 @@ def test_weights_enter_the_key_by_their_content_not_their_name(tmp_path):
     for path, content in ((first, b"one"), (second, b"two")):
         path.parent.mkdir()
         path.write_bytes(content)
-    assert model_key(cfg, "data", first, "32-true") != model_key(cfg, "data", second, "32-true")
+    assert model_key(cfg, "data", first, "32-true", 2) != model_key(cfg, "data", second, "32-true", 2)
     impostor = tmp_path / RESNET18_FILE
     impostor.write_bytes(b"one")
     assert weights_identity(impostor) == weights_identity(first) == f"sha256:{hashlib.sha256(b'one').hexdigest()}"

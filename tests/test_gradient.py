@@ -2,8 +2,10 @@ import numpy as np
 import pytest
 
 from mts.control.gradient import ArrayGradient, relative_differences
-from mts.config.world import ARRAY_LAYOUTS
-from mts.geometry import ARRAY_LAYOUT_CAMERAS, REFERENCE_INDEX, camera_array_offsets, reference_index
+from conftest import compose_config
+from mts.geometry import REFERENCE_INDEX, camera_array_offsets, reference_index
+
+LAYOUTS = compose_config([]).camera.layouts  # the shipped camera file's
 
 
 @pytest.mark.parametrize("radius, angle", [(0.07, 30.0), (0.12, 30.0), (0.05, 20.0)])
@@ -50,8 +52,8 @@ def test_bigger_fruit_to_the_right_pulls_the_camera_right():
 @pytest.mark.parametrize("layout, observed", [("grid9", [1, 1, 1]), ("plus5", [1, 1, 1]),
                                               ("row3", [1, 0, 1]), ("column3", [0, 1, 1])])
 def test_each_array_layout_recovers_the_linear_field_along_the_directions_it_spans(layout, observed):
-    offsets = camera_array_offsets(0.07, 30.0, layout)
-    ref = reference_index(layout)
+    offsets = camera_array_offsets(0.07, 30.0, LAYOUTS[layout])
+    ref = reference_index(LAYOUTS[layout])
     np.testing.assert_array_equal(offsets[ref], 0.0)  # the reference camera is the end effector's
     estimator = ArrayGradient(offsets, w1=1.0, w2=0.0, reference_index=ref)
     g = np.array([12.0, -7.0, 3.0])
@@ -60,5 +62,10 @@ def test_each_array_layout_recovers_the_linear_field_along_the_directions_it_spa
     np.testing.assert_allclose(estimator(sizes, np.ones(len(offsets))), g * observed, rtol=0, atol=1e-9)
 
 
-def test_the_layout_names_of_the_config_are_the_geometry_s():
-    assert set(ARRAY_LAYOUTS) == set(ARRAY_LAYOUT_CAMERAS)
+def test_a_layout_is_a_list_of_cameras_with_the_reference_among_them():
+    from mts.config.schema import ConfigError
+
+    diagonal = compose_config(["+camera.layouts.cross5=[0,2,4,6,8]", "camera.layout=cross5"])
+    assert reference_index(diagonal.camera.layouts["cross5"]) == 2
+    with pytest.raises(ConfigError, match="camera.layouts.edge"):
+        compose_config(["+camera.layouts.edge=[0,1,2]"])

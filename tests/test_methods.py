@@ -19,7 +19,13 @@ from mts.config.methods import load_methods
 from mts.config.setting import data_setting, evaluation_setting
 
 USER = Path(__file__).parent / "user_method"  # method files that are wrong on purpose
-FOLDERS = [CONF_DIR, USER / "conf", EXAMPLES / "conf"]
+
+
+def joined(folders, names, *overrides):
+    """The run's config with the method files `names` of the user's `folders` joined as a user
+    joins them: the folders on the search path, each file at method.<name>."""
+    searched = ",".join(f"file://{folder}" for folder in folders)
+    return compose_config([f"hydra.searchpath=[{searched}]", *(f"+method@method.{n}={n}" for n in names), *overrides])
 DROP = object()  # a key taken out of a method file
 
 
@@ -34,7 +40,7 @@ def _tiny_cache(tmp_path, tiny_dataset, tiny_model):
 
 
 def _methods(*overrides):
-    return load_methods(compose_config(list(overrides)), FOLDERS)
+    return load_methods(joined([USER / "conf"], ["untrained"], *overrides))
 
 
 def test_the_default_methods_are_the_papers_pair_from_their_files():
@@ -45,9 +51,9 @@ def test_the_default_methods_are_the_papers_pair_from_their_files():
 
 
 @pytest.mark.parametrize("overrides, fragment", [
-    (["evaluation.methods=[3dmts,nope]"], "no such method file method/nope.yaml; available: 3dmts, 3dmts_noise_floor, "
-                                          "centroid_approach, deep_3dmts, deep_3dmts_full, hybrid, hybrid_laplace, misspelt, mistyped, "
-                                          "one_seed, overjittered, overturned, untrained"),
+    (["evaluation.methods=[3dmts,nope]"], "evaluation.methods='nope' is invalid: no such method"),
+    (["evaluation.methods=[3dmts,nope]"], "available: 3dmts, 3dmts_noise_floor, "
+                                          "deep_3dmts, deep_3dmts_full, hybrid, hybrid_laplace, untrained"),
     (["evaluation.methods=[deep_3dmts,deep_3dmts]"], "deep_3dmts twice"),
     (["evaluation.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid"),
     (["evaluation.methods=[3dmts,untrained]"], "needs a checkpoint or a recipe"),
@@ -62,7 +68,7 @@ def test_a_method_file_whose_name_is_not_its_own_is_refused(tmp_path):
     (tmp_path / "method").mkdir()
     (tmp_path / "method" / "mine.yaml").write_text((CONF_DIR / "method" / "3dmts.yaml").read_text())
     with pytest.raises(ConfigError, match="method.mine.name='3dmts' is invalid: must be the file's name"):
-        load_methods(compose_config(["evaluation.methods=[3dmts,mine]"]), [CONF_DIR, tmp_path])
+        load_methods(joined([tmp_path], ["mine"], "evaluation.methods=[3dmts,mine]"))
 
 
 @pytest.mark.parametrize("shipped, change, fragment", [
@@ -83,7 +89,7 @@ def test_a_method_files_keys_are_checked_against_its_factory_before_anything_run
     node = {**yaml.safe_load((CONF_DIR / "method" / f"{shipped}.yaml").read_text()), "name": "mine", **change}
     (tmp_path / "method" / "mine.yaml").write_text(yaml.safe_dump({k: v for k, v in node.items() if v is not DROP}))
     with pytest.raises(ConfigError, match=fragment.replace("[", r"\[").replace(".", r"\.")):
-        load_methods(compose_config(["evaluation.methods=[3dmts,mine]"]), [tmp_path, CONF_DIR])
+        load_methods(joined([tmp_path], ["mine"], "evaluation.methods=[3dmts,mine]"))
 
 
 @pytest.mark.parametrize("change, first", [({"ensemble_seeds": [0, 1]}, 0), ({"ensemble_seeds": [1, 1]}, 0),
@@ -96,7 +102,7 @@ def test_the_ensembles_members_need_training_seeds_of_their_own(tmp_path, change
     node = {**yaml.safe_load((CONF_DIR / "method" / "hybrid.yaml").read_text()), "name": "mine", **change}
     (tmp_path / "method" / "mine.yaml").write_text(yaml.safe_dump(node))
     with pytest.raises(ConfigError, match=rf"method\.mine\.ensemble_seeds=.* each once and none the first member's \({first}\)"):
-        load_methods(compose_config(["evaluation.methods=[3dmts,mine]"]), [tmp_path, CONF_DIR])
+        load_methods(joined([tmp_path], ["mine"], "evaluation.methods=[3dmts,mine]"))
 
 
 def test_a_prepare_hook_needs_its_reader_for_the_trial_workers(tmp_path):
@@ -105,17 +111,7 @@ def test_a_prepare_hook_needs_its_reader_for_the_trial_workers(tmp_path):
     del node["read_prepared"]
     (tmp_path / "method" / "my_hybrid.yaml").write_text(yaml.safe_dump({**node, "name": "my_hybrid"}))
     with pytest.raises(ConfigError, match="method.my_hybrid.read_prepared=None is invalid: must name the callable"):
-        load_methods(compose_config(["evaluation.methods=[3dmts,my_hybrid]"]), [tmp_path, CONF_DIR])
-
-
-def test_a_method_file_may_not_use_the_key_its_record_keeps_the_path_under(tmp_path):
-    """methods.yaml keeps each file's path as `file`; a method's own `file` key would be lost to
-    the trial workers, which build from that record."""
-    (tmp_path / "method").mkdir()
-    node = yaml.safe_load((CONF_DIR / "method" / "3dmts.yaml").read_text())
-    (tmp_path / "method" / "my_3dmts.yaml").write_text(yaml.safe_dump({**node, "name": "my_3dmts", "file": "weights.bin"}))
-    with pytest.raises(ConfigError, match="method.my_3dmts.file='weights.bin' is invalid: is reserved"):
-        load_methods(compose_config(["evaluation.methods=[3dmts,my_3dmts]"]), [tmp_path, CONF_DIR])
+        load_methods(joined([tmp_path], ["my_hybrid"], "evaluation.methods=[3dmts,my_hybrid]"))
 
 
 def test_a_jitter_given_as_an_angle_moves_the_view_alike_at_every_input_size(tmp_path):
@@ -124,9 +120,10 @@ def test_a_jitter_given_as_an_angle_moves_the_view_alike_at_every_input_size(tmp
     from mts.pipeline.methods import recipe_config
     from mts.pipeline.training import model_key
 
-    def trained_with(*overrides, folders=(CONF_DIR,), name="deep_3dmts_full"):
-        cfg = compose_config([f"evaluation.methods=[3dmts,{name}]", *overrides])
-        return recipe_config(cfg, load_methods(cfg, list(folders))[1])
+    def trained_with(*overrides, folder=None, name="deep_3dmts_full"):
+        cfg = joined([folder] if folder else [], [name] if folder else [], f"evaluation.methods=[3dmts,{name}]",
+                     *overrides)
+        return recipe_config(cfg, load_methods(cfg)[1])
 
     assert trained_with("recipe=fast").train.jitter_px == 16
     assert trained_with().train.jitter_px == 28
@@ -135,18 +132,18 @@ def test_a_jitter_given_as_an_angle_moves_the_view_alike_at_every_input_size(tmp
     node = yaml.safe_load((CONF_DIR / "method" / "deep_3dmts_full.yaml").read_text())
     in_px = {**node, "name": "in_px", "train": {"jitter_px": 16}}
     (tmp_path / "method" / "in_px.yaml").write_text(yaml.safe_dump(in_px))
-    keys = [model_key(trained_with("recipe=fast", **kw), "data", None, "32-true")
-            for kw in ({}, {"folders": (CONF_DIR, tmp_path), "name": "in_px"})]
+    keys = [model_key(trained_with("recipe=fast", **kw), "data", None, "32-true", 2)
+            for kw in ({}, {"folder": tmp_path, "name": "in_px"})]
     assert keys[0] == keys[1]
     own_size = {**node, "name": "own_size", "model": {"n_outputs": 6, "input_size": 160}}
     (tmp_path / "method" / "own_size.yaml").write_text(yaml.safe_dump(own_size))
-    assert trained_with(folders=(CONF_DIR, tmp_path), name="own_size").train.jitter_px == 20  # its own input size
+    assert trained_with(folder=tmp_path, name="own_size").train.jitter_px == 20  # its own input size
     refused = {"both": ({"jitter_px": 16, "jitter_deg": 7.5}, "=7.5 is invalid: replaces train.jitter_px"),
                "too_far": ({"jitter_deg": 20}, r"=20 is invalid: must be a number of degrees in \[0, 17.14\]")}
     for name, (train, message) in refused.items():  # 20 deg is within half the view but 75 px at 224
         (tmp_path / "method" / f"{name}.yaml").write_text(yaml.safe_dump({**in_px, "name": name, "train": train}))
         with pytest.raises(ConfigError, match=f"method.{name}.train.jitter_deg{message}"):
-            trained_with(folders=(CONF_DIR, tmp_path), name=name)
+            trained_with(folder=tmp_path, name=name)
 
 
 def test_the_order_of_the_methods_changes_none_of_their_episodes():
@@ -157,9 +154,9 @@ def test_the_order_of_the_methods_changes_none_of_their_episodes():
         from mts.pipeline.methods import RunMethods
         from mts.sim.scenarios import scene_for_seed
 
-        cfg = compose_config(["camera.image_size=128", "progress=false", "controller.max_steps=40",
-                              "evaluation.methods=[3dmts,centroid_approach]"])
-        specs = load_methods(cfg, FOLDERS)
+        cfg = joined([EXAMPLES / "conf"], ["centroid_approach"], "camera.image_size=128", "progress=false",
+                     "controller.max_steps=40", "evaluation.methods=[3dmts,centroid_approach]")
+        specs = load_methods(cfg)
         forward = RunMethods(specs, "3dmts", {}).build(cfg, data_setting(cfg), "cpu")
         with scene_for_seed(data_setting(cfg), 5) as scene:
             ahead = run_methods(scene.render, forward, scene.layout.start, cfg.controller, cfg.camera)
@@ -179,6 +176,7 @@ def test_a_users_method_from_its_config_dir_runs_beside_the_papers_pair(tmp_path
     out = tmp_path / "run"
     args = ["+experiment=table3_series1", *TINY_DATA, *TINY_TRAIN, "trials.n_trials=2", "evaluation.examples=[0,1]",
             f"paths.cache_dir={cache}", f"hydra.run.dir={out}",
+            "+method@method.centroid_approach=centroid_approach",
             "evaluation.methods=[3dmts,deep_3dmts,centroid_approach]", "--config-dir", str(EXAMPLES / "conf")]
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(EXAMPLES), os.environ.get("PYTHONPATH", "")])}
     result = subprocess.run([sys.executable, "-m", "mts.experiments", *args], cwd=tmp_path, capture_output=True,
@@ -193,7 +191,7 @@ def test_a_users_method_from_its_config_dir_runs_beside_the_papers_pair(tmp_path
     assert "Centroid approach against 3DMTS" in (out / "table3.md").read_text()
     recorded = yaml.safe_load((out / "methods.yaml").read_text())
     assert recorded["reference"] == "3dmts"
-    assert recorded["methods"][2]["file"] == str(EXAMPLES / "conf" / "method" / "centroid_approach.yaml")
+    assert recorded["methods"][2]["_target_"] == "centroid_approach.centroid_approach"
     assert recorded["methods"][2]["gain"] == 12.0
     settings = json.loads((out / "settings.json").read_text())
     assert [m["label"] for m in settings["methods"]] == ["3DMTS", "Deep-3DMTS", "Centroid approach"]
@@ -388,7 +386,7 @@ def test_a_recipe_that_changes_the_epochs_or_batch_limits_changes_the_trainers_t
     from mts.pipeline.methods import recipe_config
 
     cfg = compose_config(["+experiment=table3_series2"])
-    (spec,) = [s for s in load_methods(cfg, FOLDERS) if s.name == "deep_3dmts"]
+    (spec,) = [s for s in load_methods(cfg) if s.name == "deep_3dmts"]
     shorter = replace(spec, node={**spec.node, "train": {"epochs": 3, "limit_val_batches": 0.5}})
     recipe = recipe_config(cfg, shorter)
     assert (recipe.train.epochs, recipe.trainer["max_epochs"]) == (3, 3)

@@ -80,7 +80,8 @@ def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache, capsys)
         assert (out / name).stat().st_size > 0, name
     trials = pd.read_csv(out / "trials.csv")
     assert sorted(trials.method.unique()) == ["3dmts", "deep_3dmts"] and trials.trial.nunique() == 2
-    assert list(pd.read_csv(out / "table3.csv")["row"]) == ["mean", "max", "min", "Ex 1", "Ex 2"]
+    table3 = pd.read_csv(out / "table3.csv")
+    assert list(table3["row"]) == ["mean", "max", "min", "Ex 1", "Ex 2"] and set(table3.method) == {"deep_3dmts"}
     stages = json.loads((out / "stages.json").read_text())
     assert not stages["dataset"]["cache_hit"] and not stages["train"]["cache_hit"]
     assert_videos_outline_the_fruit(out, trials=[0, 1])

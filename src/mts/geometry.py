@@ -78,23 +78,17 @@ def matrix_to_quaternion_xyzw(rotation: np.ndarray) -> np.ndarray:
     return q if q[3] >= 0 else -q
 
 
-# Cameras of each array layout, as indices into the 3x3 grid (row-major, 4 = the reference).
-ARRAY_LAYOUT_CAMERAS = {
-    "grid9": (0, 1, 2, 3, 4, 5, 6, 7, 8),  # the paper's 3x3 array
-    "plus5": (1, 3, 4, 5, 7),  # the reference and its four edge neighbours
-    "row3": (3, 4, 5),  # a horizontal line: no vertical derivative
-    "column3": (1, 4, 7),  # a vertical line: no horizontal derivative
-}
+GRID9 = tuple(range(9))  # the paper's 3x3 array: every camera
 
 
-def reference_index(layout: str) -> int:
-    """Where the reference camera sits among the layout's cameras."""
-    return ARRAY_LAYOUT_CAMERAS[layout].index(REFERENCE_INDEX)
+def reference_index(cameras: tuple[int, ...] | list[int]) -> int:
+    """Where the reference camera sits among a layout's cameras (indices into the 3x3 grid)."""
+    return list(cameras).index(REFERENCE_INDEX)
 
 
-def camera_array_offsets(radius: float, angle_step_deg: float, layout: str = "grid9") -> np.ndarray:
-    """Centres of the layout's cameras in the reference camera's frame, in grid order; the 3x3
-    grid is row-major (a, b) in {-1,0,1}^2.
+def camera_array_offsets(radius: float, angle_step_deg: float, cameras: tuple[int, ...] | list[int] = GRID9) -> np.ndarray:
+    """Centres of a layout's cameras (indices into the 3x3 grid) in the reference camera's frame,
+    in grid order; the grid is row-major (a, b) in {-1,0,1}^2.
 
     The cameras lie on a sphere of `radius` centred `radius` in front of the reference camera:
     c(a, b) = r [sin(a θ) cos(b θ), sin(b θ), 1 - cos(a θ) cos(b θ)]. In the full grid, index 4
@@ -114,7 +108,7 @@ def camera_array_offsets(radius: float, angle_step_deg: float, layout: str = "gr
                     ]
                 )
             )
-    return np.asarray(offsets)[list(ARRAY_LAYOUT_CAMERAS[layout])]
+    return np.asarray(offsets)[list(cameras)]
 
 
 def array_poses(reference: Pose, offsets: np.ndarray) -> list[Pose]:

@@ -40,16 +40,17 @@ def _model_note(settings: dict, method: str) -> str:
 
 
 def write_series_outputs(run_dir: Path) -> dict:
-    """table3.csv is the paper's table: the studied method (the first compared one, Deep-3DMTS by
-    default) against the reference. table3.md holds one such table per compared method, after
-    table3_methods.csv/.md (one row of means per compared method)."""
+    """table3.csv holds the paper's table for every compared method against the reference, a block
+    of rows each; table3.md the same as one table per method, after table3_methods.csv/.md (one
+    row of means per method); table3_vs_paper.md the studied method's (the first compared one,
+    Deep-3DMTS by default) beside the paper's."""
     settings = read_json(run_dir / "settings.json")
     names = from_settings(settings, str(run_dir / "settings.json"))
     series = settings["series"]
     trials = read_table(run_dir / "trials.csv")
-    examples = settings["examples"] if series == "series1" else []
+    examples = settings["examples"]
     summary = method_summary(trials)
-    sections = []
+    sections, tables = [], []
     for method in names.compared:
         table = build_table3(trials, method, names.reference, examples)
         metrics = per_trial(trials, method, names.reference)
@@ -58,9 +59,12 @@ def write_series_outputs(run_dir: Path) -> dict:
                                                f"{_model_note(settings, method)}renderer {settings['renderer']})"))
         summary[method]["final_position_delta_mm_mean"] = float(metrics.final_position_delta_mm.mean())
         summary[method]["final_size_delta_pp_mean"] = float(metrics.final_size_delta_pp.mean())
+        tables.append(table.reset_index().assign(method=method))
         if method == names.studied:
-            write_csv(table.reset_index(), run_dir / "table3.csv")
             write_text(vs_paper_markdown(table, series), run_dir / "table3_vs_paper.md")
+    if tables:
+        combined = pd.concat(tables, ignore_index=True)
+        write_csv(combined[["method", *combined.columns[:-1]]], run_dir / "table3.csv")
     measures = read_table(run_dir / "trial_measures.csv")
     methods = methods_table(trials, measures, [(m, names.labels[m]) for m in names.names], names.reference)
     write_csv(methods, run_dir / "table3_methods.csv")
@@ -70,7 +74,7 @@ def write_series_outputs(run_dir: Path) -> dict:
                 + markdown_table(methods, float_format="{:.2f}"))
     write_text("\n\n".join([overview, *sections]), run_dir / "table3.md")
     write_text(json.dumps(summary, indent=2) + "\n", run_dir / "summary.json")
-    if series == "series1":
+    if examples:  # Fig. 4 draws the series' example trials; Fig. 5 every trial's path
         fig4_series1(run_dir, examples, names)
     else:
         fig5_series2(run_dir, names)

@@ -4,8 +4,8 @@ in the paper), from a run's `trials.csv`.
 Per trial: guidance steps of the method and their signed difference to the reference (method -
 reference), the distance between the two end points [mm], the start size, the method's final
 size [% image] and the absolute difference of the two final sizes [points]. Rows: mean, max,
-min over the trials of each column, then the example trials (Ex 1-4). The column names keep the
-paper's "deep" for the compared method, so the paper's table3.csv keeps its bytes.
+min over the trials of each column, then the example trials (Ex 1-4). table3.csv holds one such
+block of rows for each compared method, named in its `method` column.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from mts.analysis.markdown import markdown_table
 from mts.core.errors import UserError
 from mts.paper_numbers import TABLE3, TABLE3_CRITERIA, UNOCCLUDED_FINAL
 
-COLUMNS = ("steps_deep", "steps_delta", "final_position_delta_mm", "start_size_pct", "final_size_deep_pct",
+COLUMNS = ("steps", "steps_delta", "final_position_delta_mm", "start_size_pct", "final_size_pct",
            "final_size_delta_pp")
 # trials.csv's stop reasons (mts.control.stopping, which this layer does not import)
 SIZE_REACHED, GRADIENT_CONVERGED = "size_reached", "gradient_converged"
@@ -28,8 +28,8 @@ def cleared(rows: pd.DataFrame) -> pd.Series:
     """Trials that cleared the target: final occlusion <= 5 %, and not ended on another fruit
     (whose view may leave the target unhidden but is a failure all the same)."""
     return (rows.final_occlusion <= UNOCCLUDED_FINAL) & (rows.stop_reason != WRONG_FRUIT)
-HEADERS = ("Guidance steps: Deep 3DMTS", "Guidance steps: Δ_BL", "Final position Δ_BL [mm]",
-           "Fruit size [% image]: Start", "Fruit size [% image]: Deep 3DMTS", "Fruit size [% image]: Δ_BL")
+HEADERS = ("Guidance steps", "Guidance steps: Δ_BL", "Final position Δ_BL [mm]",
+           "Fruit size [% image]: Start", "Fruit size [% image]: Final", "Fruit size [% image]: Δ_BL")
 
 
 def paired_rows(trials: pd.DataFrame, method: str, reference: str) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -46,11 +46,11 @@ def per_trial(trials: pd.DataFrame, method: str, reference: str) -> pd.DataFrame
         raise UserError(f"trials.csv lacks a {reference} row for trials " + str(list(deep.index[base.steps.isna()])))
     xyz = ["final_x", "final_y", "final_z"]
     return pd.DataFrame({
-        "steps_deep": deep.steps,
+        "steps": deep.steps,
         "steps_delta": deep.steps - base.steps,
         "final_position_delta_mm": 1000 * np.sqrt(((deep[xyz] - base[xyz]) ** 2).sum(axis=1)),
         "start_size_pct": 100 * deep.start_size,
-        "final_size_deep_pct": 100 * deep.final_size,
+        "final_size_pct": 100 * deep.final_size,
         "final_size_delta_pp": 100 * (deep.final_size - base.final_size).abs(),
     }, index=deep.index)
 

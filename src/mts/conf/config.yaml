@@ -20,6 +20,14 @@ defaults:
   - soak: default
   - paths: default
   - executor: local   # or ray (conf/executor/ray.yaml): where simulations run
+  # The methods evaluation.methods and bench.methods may name, each at method.<name> (conf/method/);
+  # a user's joins with +method@method.<name>=<name> on the command line or in an experiment's defaults.
+  - method@method.3dmts: 3dmts
+  - method@method.3dmts_noise_floor: 3dmts_noise_floor
+  - method@method.deep_3dmts: deep_3dmts
+  - method@method.deep_3dmts_full: deep_3dmts_full
+  - method@method.hybrid: hybrid
+  - method@method.hybrid_laplace: hybrid_laplace
   - _self_
 
 progress: true  # progress bars on stderr

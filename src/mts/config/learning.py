@@ -9,6 +9,7 @@ from pathlib import Path
 
 from mts.config.checks import ConfigError, creatable_dir, in_range, interval, require, unit_interval, workers_in_range
 from mts.config.files import available_options
+from mts.paper_numbers import TABLE3
 
 MAX_JITTER_PX = 64  # train.jitter_px's range: [0, MAX_JITTER_PX] input pixels
 N_OUTPUTS_RANGE = (1, 6)  # model.n_outputs: a run's, and a checkpoint's (mts.models.checkpoint)
@@ -192,8 +193,8 @@ class EvaluationConfig:
     segmentation: Any  # a segmentation node (built by validate_config) or None
 
     def check(self, key: str) -> None:
-        require(self.series in ("series1", "series2"), f"{key}.series", self.series,
-                 "must be series1 or series2")
+        require(self.series in TABLE3, f"{key}.series", self.series,
+                f"must be one of the paper's series, {', '.join(TABLE3)} (the Table 3 it is read beside)")
         interval(self.start_offset, f"{key}.start_offset")
         require(all(e >= 0 for e in self.examples), f"{key}.examples", list(self.examples),
                  "trial indices must be >= 0")

@@ -1,35 +1,30 @@
-"""Method files: `conf/method/<name>.yaml`, one servo method each, named by `evaluation.methods`.
+"""Method files: `conf/method/<name>.yaml`, one servo method each, composed by Hydra as
+`method.<name>` (conf/config.yaml lists the shipped ones; a user's joins with
+`+method@method.<name>=<name>` or its experiment file's defaults) and named by `evaluation.methods`.
 
 A method file is a `_target_` node: the factory that builds the method (called with a
 `mts.control.methods.MethodContext` and the file's other keys), optionally a `prepare` callable
-(dotted path) run once in the main process before any trial, whose result the context carries, its `name` and `label` (the
-method's column value and its legend text), the running-mean window of its stop rule and any
-keys of its own. A learned method also has `checkpoint` (a trained .ckpt of its own, or null)
-and `recipe` (`run`: trained by this run's dataset, model and train settings, cached; or null).
-Interpolations such as `${controller.grad_window}` resolve against the run's config.
-
-The files are looked up on Hydra's config search path, so a user's `--config-dir` can add
-methods without any edit inside `mts`; a name found twice is refused (Hydra would take the
-shipped file). The nodes are resolved here, read-only: the run records them as they ran in
-`methods.yaml`.
+(dotted path) run once in the main process before any trial, whose result the context carries,
+its `name` and `label` (the method's column value and its legend text), the running-mean window
+of its stop rule and any keys of its own. A learned method also has `checkpoint` (a trained .ckpt
+of its own, or null) and `recipe` (`run`: trained by this run's dataset, model and train settings,
+cached; or null). Its keys are config like any other: `method.hybrid.error_tolerance=0.1`
+overrides one, `-m` sweeps it, and the run's record holds them as they ran.
 """
 
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, fields, is_dataclass, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
 import yaml
-from omegaconf import OmegaConf, open_dict
-from omegaconf.errors import OmegaConfBaseException
 
 from mts.config.checks import ConfigError, importable, require
 from mts.config.factory_keys import check_factory_keys
 from mts.config.learning import MAX_JITTER_PX
 
-GROUP = "method"
 RECIPES = ("run",)  # what trains a learned method without a checkpoint of its own
 COMMON_KEYS = ("_target_", "name", "label", "grad_window")
 # The groups whose keys a learned method's file may change for its recipe alone (its own model key).
@@ -48,7 +43,6 @@ class MethodSpec:
     label: str
     grad_window: int
     node: dict[str, Any]  # the whole resolved node, `_target_` included
-    file: str  # where it was found
 
     @property
     def learned(self) -> bool:
@@ -78,60 +72,24 @@ class MethodSpec:
         return {k: v for k, v in self.node.items() if k not in ("_target_", "prepare", "read_prepared", *RECIPE_GROUPS)}
 
 
-def available_methods(folders: list[Path]) -> list[str]:
-    return sorted({p.stem for folder in folders for p in (folder / GROUP).glob("*.yaml")})
-
-
-def _find(name: str, folders: list[Path], listed_in: str = "evaluation.methods") -> Path:
-    """The one file method/<name>.yaml on the search path. Hydra puts the shipped configs before a
-    `--config-dir`, so a user's file of a shipped method's name would silently lose: refused."""
-    found: dict[Path, Path] = {}  # real path -> the path as the search path names it (one entry per file)
-    for candidate in (folder / GROUP / f"{name}.yaml" for folder in folders):
-        if candidate.is_file():
-            found.setdefault(candidate.resolve(), candidate)
-    if len(found) > 1:
-        raise ConfigError(f"{listed_in}={name!r} is ambiguous: method/{name}.yaml is in "
-                          f"{' and '.join(str(c.parent.parent) for c in found.values())}; give your copy a name "
-                          "of its own (its `name` key too)")
-    if found:
-        return next(iter(found.values()))
-    raise ConfigError(f"{listed_in}={name!r} is invalid: no such method file method/{name}.yaml; "
-                      f"available: {', '.join(available_methods(folders))}")
-
-
-def _resolve(node: Any, run_config: Any, where: str) -> dict[str, Any]:
-    """The node with its interpolations resolved against the run's config (not changed)."""
-    base = OmegaConf.structured(run_config) if is_dataclass(run_config) else OmegaConf.create(run_config)
-    base = OmegaConf.create(OmegaConf.to_container(base))  # a plain copy, so the key can be added
-    try:
-        with open_dict(base):
-            base["_method_"] = node
-        resolved = OmegaConf.to_container(base["_method_"], resolve=True)
-    except OmegaConfBaseException as err:
-        raise ConfigError(f"{where}: {str(getattr(err, 'msg', err)).splitlines()[0]}") from None
-    return resolved
-
-
-def read_method(name: str, folders: list[Path], run_config: Any, listed_in: str = "evaluation.methods") -> MethodSpec:
-    path = _find(name, folders, listed_in)
-    try:
-        node = yaml.safe_load(path.read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
-        raise ConfigError(f"method file {path}: not a readable YAML mapping ({type(err).__name__})") from None
-    require(isinstance(node, dict), f"method file {path}", type(node).__name__, "must be a mapping")
-    for key in COMMON_KEYS:
-        require(key in node, f"method file {path}", sorted(node), f"must have the key {key}")
-    spec_node = _resolve(node, run_config, f"method file {path}")
+def read_method(name: str, run_config: Any, listed_in: str = "evaluation.methods") -> MethodSpec:
+    """The run's `method.<name>` node as a MethodSpec, every key checked (its factory's, its hooks',
+    a prepare hook's own check) before any work."""
+    composed = run_config.method
+    require(name in composed, listed_in, name, f"no such method in the run's method node (a file method/{name}.yaml joins "
+            f"with +method@method.{name}={name}); available: {', '.join(composed)}")
+    spec_node = composed[name]
     key = f"method.{name}"
-    require("file" not in spec_node, f"{key}.file", spec_node.get("file"),
-            "is reserved: methods.yaml records the method file's path under it; name the key otherwise")
+    require(isinstance(spec_node, dict), key, type(spec_node).__name__, "must be a mapping")
+    for common in COMMON_KEYS:
+        require(common in spec_node, key, sorted(spec_node), f"must have the key {common}")
     require(spec_node["name"] == name, f"{key}.name", spec_node["name"], f"must be the file's name, {name}")
     require(isinstance(spec_node["label"], str) and spec_node["label"] != "", f"{key}.label", spec_node["label"],
             "must be a non-empty string")
     window = spec_node["grad_window"]
     require(isinstance(window, int) and not isinstance(window, bool) and window >= 1, f"{key}.grad_window", window,
             "must be an integer >= 1")
-    spec = MethodSpec(spec_node["name"], spec_node["label"], window, spec_node, str(path))
+    spec = MethodSpec(spec_node["name"], spec_node["label"], window, spec_node)
     require((spec.prepare is None) == (spec.read_prepared is None), f"{key}.read_prepared", spec.read_prepared,
             "must name the callable that reads the prepare result back (trial workers get it from the run "
             "folder), exactly where `prepare` is set")
@@ -193,7 +151,7 @@ def _check_recipe_keys(changes: dict[str, Any], run_config: Any, group: str, key
     replace(getattr(run_config, group), **changes).check(key)
 
 
-def load_methods(run_config: Any, folders: list[Path], key: str = "evaluation.methods") -> list[MethodSpec]:
+def load_methods(run_config: Any, key: str = "evaluation.methods") -> list[MethodSpec]:
     """The methods the run's `key` names (a list, or one name: the baseline runs
     evaluation.reference alone) as resolved method files, in the order given, with the checks
     that span them: no method twice, the reference among them, every learned method with a model."""
@@ -204,7 +162,7 @@ def load_methods(run_config: Any, folders: list[Path], key: str = "evaluation.me
     twice = sorted({n for n in names if names.count(n) > 1})
     require(not twice, key, names, f"must name each method once ({', '.join(twice)} twice)")
     require(reference in names, "evaluation.reference", reference, f"must be one of {key} ({', '.join(names)})")
-    specs = [read_method(name, folders, run_config, key) for name in names]
+    specs = [read_method(name, run_config, key) for name in names]
     for spec in specs:
         if spec.learned:
             require(spec.checkpoint is not None or spec.recipe is not None or evaluation.checkpoint is not None,
@@ -216,7 +174,7 @@ def load_methods(run_config: Any, folders: list[Path], key: str = "evaluation.me
 def methods_record(specs: list[MethodSpec], reference: str, checkpoints: dict[str, Path] | None = None) -> str:
     """`methods.yaml` of a run: the methods as they ran, in order, the reference and, where given,
     each learned method's checkpoint as the run resolved it."""
-    record: dict[str, Any] = {"reference": reference, "methods": [{"file": s.file, **s.node} for s in specs]}
+    record: dict[str, Any] = {"reference": reference, "methods": [s.node for s in specs]}
     if checkpoints is not None:
         record["checkpoints"] = {name: str(path) for name, path in checkpoints.items()}
     return yaml.safe_dump(record, sort_keys=False)
@@ -226,8 +184,7 @@ def read_methods_record(text: str, where: str) -> tuple[list[MethodSpec], str, d
     """(the specs, the reference, the checkpoints) of a `methods.yaml`, or a one-line error."""
     try:
         record = yaml.safe_load(text)
-        specs = [MethodSpec(m["name"], m["label"], m["grad_window"], {k: v for k, v in m.items() if k != "file"},
-                            m["file"]) for m in record["methods"]]
+        specs = [MethodSpec(m["name"], m["label"], m["grad_window"], m) for m in record["methods"]]
         return specs, record["reference"], {n: Path(p) for n, p in (record.get("checkpoints") or {}).items()}
     except (yaml.YAMLError, TypeError, KeyError) as err:
         raise ConfigError(f"{where}: not a methods record ({type(err).__name__}: {err})") from None

@@ -59,6 +59,7 @@ class RootConfig:
     bench: BenchConfig
     soak: SoakConfig
     executor: Any  # a `_target_` node, built as its executor class (typed_executor)
+    method: dict[str, Any]  # name -> method node (conf/method/), checked by mts.config.methods when named
     paths: PathsConfig
     progress: bool  # progress bars on stderr
     paper_series: list[str]  # for runner=paper: the experiment files of the series to run

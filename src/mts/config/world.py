@@ -112,16 +112,13 @@ def typed_segmentation(node: Any, key: str) -> "SegmentationConfig":
     return seg
 
 
-# The 3DMTS array layouts (their cameras: mts.geometry.ARRAY_LAYOUT_CAMERAS).
-ARRAY_LAYOUTS = ("grid9", "plus5", "row3", "column3")
-
-
 FOV_DEG_RANGE = (1, 170)  # camera.fov_deg, degrees: a run's and a dataset's (mts.pipeline.dataset_meta)
 
 
 @dataclass
 class CameraConfig:
-    layout: str  # which cameras of the 3x3 array 3DMTS uses (ARRAY_LAYOUTS)
+    layout: str  # which of `layouts` 3DMTS uses
+    layouts: dict[str, list[int]]  # name -> the cameras it uses, indices into the 3x3 grid (row-major, 4 = reference)
     radius: float  # paper Table 1
     angle_step_deg: float
     image_size: int
@@ -130,7 +127,11 @@ class CameraConfig:
     far: float
 
     def check(self, key: str) -> None:
-        require(self.layout in ARRAY_LAYOUTS, f"{key}.layout", self.layout, f"must be one of {', '.join(ARRAY_LAYOUTS)}")
+        require(self.layout in self.layouts, f"{key}.layout", self.layout, f"must be one of {', '.join(self.layouts)}")
+        for name, cameras in self.layouts.items():
+            require(len(set(cameras)) == len(cameras) and set(cameras) <= set(range(9)) and 4 in cameras,
+                    f"{key}.layouts.{name}", cameras,
+                    "must list distinct cameras of the 3x3 grid (0-8), the reference (4) among them")
         positive(self.radius, f"{key}.radius")
         require(0 < self.angle_step_deg < 90, f"{key}.angle_step_deg", self.angle_step_deg, "must lie in (0, 90)")
         require(32 <= self.image_size <= 2048, f"{key}.image_size", self.image_size, "must lie in [32, 2048]")

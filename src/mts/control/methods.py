@@ -41,9 +41,10 @@ class MethodContext:
 
 def array_source(cfg: RootConfig, segmentation: SegmentationConfig) -> ArraySource:
     camera = cfg.camera
-    offsets = camera_array_offsets(camera.radius, camera.angle_step_deg, camera.layout)
+    cameras = camera.layouts[camera.layout]
+    offsets = camera_array_offsets(camera.radius, camera.angle_step_deg, cameras)
     return ArraySource(offsets, FruitSegmenter(segmentation), cfg.controller.w1, cfg.controller.w2,
-                       reference=reference_index(camera.layout))
+                       reference=reference_index(cameras))
 
 
 def array_method(context: MethodContext, name: str, label: str, grad_window: int,

@@ -231,7 +231,7 @@ class BenchRunner(Runner):
         if cfg.bench.datagen_trajectories is not None:
             cfg.within_candidates(cfg.bench.datagen_trajectories, "bench.datagen_trajectories")
         cfg.within_candidates(cfg.bench.trials, "bench.trials")  # each timed trial is an eligible scene
-        load_methods(cfg, folders, "bench.methods")  # the methods it times
+        load_methods(cfg, "bench.methods")  # the methods it times
         super().check(cfg, folders)
 
     def run(self, cfg: RootConfig, out_dir: Path) -> float:

@@ -15,7 +15,6 @@ def check_sub_runs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfi
     first pipeline instead of after it; returns the scenes' configs."""
     from hydra.errors import HydraException
 
-    from mts.config.files import running_search_path
     from mts.config.methods import load_methods
     from mts.config.schema import ConfigError, validate_config
     from mts.experiments.compose import compose_overrides
@@ -25,7 +24,7 @@ def check_sub_runs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfi
         for name in cfg.bench.recipes:
             recipe = validate_config(compose_overrides(recipe_overrides(name, overrides, unused_cache)))
             for key in ("evaluation.methods", "bench.methods"):
-                load_methods(recipe, running_search_path(), key)
+                load_methods(recipe, key)
         return scene_configs(cfg, overrides)
     except HydraException as err:
         raise ConfigError(f"bench: {' '.join(str(err).split())[:300]}") from None

@@ -55,10 +55,10 @@ def recorded_overrides(out_dir: Path) -> list[str]:
 
 def checked_run(cfg: DictConfig, folders: list[Path]) -> tuple[RootConfig, Runner]:
     """The composed config validated, its runner built and its own checks passed, and its
-    methods loaded (read_method checks each file), on the config search path `folders`: every
+    methods loaded (read_method checks each), with the config search path `folders`: every
     check that needs no work done, in one line for the first that fails."""
     root = validate_config(cfg)
     runner = build_runner(root.runner)
     runner.check(root, folders)
-    load_methods(root, folders)
+    load_methods(root)
     return root, runner

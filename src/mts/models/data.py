@@ -181,8 +181,7 @@ class GradientDataModule(L.LightningDataModule):
             rows = samples[samples.split == split]
             images = normalised_channels_last(load_images(self.dataset_dir, rows.image.tolist(), self.image_size))
             targets = torch.tensor(rows[list(self.targets)].to_numpy(), dtype=torch.float32)
-            if len(self.targets) > 3:  # the gradient's scales are 1: 3-output data keeps its bytes
-                targets = targets * torch.tensor(TARGET_SCALES[:len(self.targets)])
+            targets = targets * torch.tensor(TARGET_SCALES[:len(self.targets)])
             setattr(self, f"{split}_set", GradientImages(images, targets))
 
     def train_dataloader(self) -> DataLoader:

@@ -14,16 +14,13 @@ from mts.config.content import DATASET_GROUPS, DATASET_KEYS, content_of
 from mts.config.schema import RootConfig
 from mts.config.setting import data_setting
 from mts.core.cache import CacheEntry, fingerprint
-from mts.sim.table1 import Table1Scene
-from mts.vision.targets import LargestBlob
 from mts.pipeline.dataset_assembly import assemble, rendered_views
 from mts.pipeline.dataset_simulation import simulate
 
 log = logging.getLogger(__name__)
 
-# Bump when the folder layout, the sampling rule or the rendering changes. 2: observations come
-# from a world that does nothing else, and every image is independent of the renders before it.
-FORMAT_VERSION = 2
+# Bump when the folder layout, the sampling rule or the rendering changes. 3: meshes in memory.
+FORMAT_VERSION = 3
 REBUILD = "python -m mts.experiments +experiment=datagen"
 
 
@@ -38,18 +35,8 @@ def content_config(cfg: RootConfig) -> dict:
     content["segmentation"] = content_of(asdict(setting.segmentation), "segmentation")
     for name in ("scene", "segmentation"):
         del content["dataset"][name]
-    if type(setting.scene) is Table1Scene:
-        # The paper's scene, the only one before scenes named their class: its datasets keep their keys.
-        del content["scene"]["_target_"]
-    if type(setting.segmentation.target) is LargestBlob:
-        # The paper's rule, the only one before the rule was a component: its datasets keep their keys.
-        del content["segmentation"]["target"]
-    if not content["dataset"]["beyond_best_view"]:
-        # The paper's data, the only kind before the key existed: its datasets keep their keys.
-        del content["dataset"]["beyond_best_view"]
-    if content["camera"]["layout"] == "grid9":
-        # The paper's array, the only one before camera.layout existed: its datasets keep their keys.
-        del content["camera"]["layout"]
+    camera = content["camera"]  # the cameras 3DMTS uses, not the names of the layouts it could
+    camera["cameras"] = camera.pop("layouts")[camera.pop("layout")]
     content["eligibility"] = {key.split(".", 1)[1]: getattr(cfg.trials, key.split(".", 1)[1]) for key in DATASET_KEYS}
     return content
 

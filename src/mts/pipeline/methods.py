@@ -11,7 +11,6 @@ from typing import Annotated, Any
 
 
 from mts.config.checks import ConfigError, NonEmpty, Within, locate
-from mts.config.files import running_search_path
 from mts.config.learning import TRAINER_MIRRORS
 from mts.config.methods import MethodSpec, load_methods, methods_record, read_methods_record, recipe_changes
 from mts.config.record import METHODS_FILE, PREPARED
@@ -133,10 +132,9 @@ def prepared_record(value: Any) -> Any:
     return value.record() if hasattr(value, "record") else str(value)
 
 
-def run_methods(cfg: RootConfig, stages: dict, folders: list[Path] | None = None,
-                key: str = "evaluation.methods") -> RunMethods:
-    """The methods at `key` of the run's config resolved and every learned method's checkpoint ready."""
-    specs = load_methods(cfg, folders or running_search_path(), key)  # its hooks and keys checked
+def run_methods(cfg: RootConfig, stages: dict, key: str = "evaluation.methods") -> RunMethods:
+    """The methods at `key` of the run's config and every learned method's checkpoint ready."""
+    specs = load_methods(cfg, key)  # its hooks and keys checked
     checkpoints = {s.name: resolve_checkpoint(cfg, s, stages) for s in specs if s.learned}
     prepared = {}
     for spec in specs:

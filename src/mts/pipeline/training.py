@@ -23,38 +23,25 @@ from mts.config.schema import RootConfig
 from mts.core.cache import MANIFEST, CacheEntry, fingerprint, folder_digest, verify_folder
 from mts.core.errors import UserError
 from mts.core.weights_files import find_weights, weights_identity
-from mts.models.targets import moves_with_image
 from mts.pipeline.dataset import ensure_dataset
 from mts.pipeline.dataset_meta import read_dataset_meta
 from mts.pipeline.training_run import cpu_threads, fit_in_best_process, resolve_precision
 
 log = logging.getLogger(__name__)
 
-FORMAT_VERSION = 2  # 2: data order from (seed, epoch), Trainer from config, manifest
+FORMAT_VERSION = 3  # 3: every training keyed by its thread count (or as a GPU's)
 REBUILD = "python -m mts.experiments +experiment=finetune"
 MODEL_FILES = ("metrics.json", "fig3_loss.png", "fig3_loss.pdf", "csv/metrics.csv",
                "checkpoints/best.ckpt", "checkpoints/last.ckpt")
 
 
-# CPU trainings on this many intra-op threads keep the keys they had before the count was keyed:
-# a single run on the 2-core machines this project's caches were made on always had 2.
-KEYLESS_CPU_THREADS = 2
-
-
-def model_key(cfg: RootConfig, dataset_key: str, weights: Path | None, precision: str,
-              threads: int | None = KEYLESS_CPU_THREADS) -> str:
+def model_key(cfg: RootConfig, dataset_key: str, weights: Path | None, precision: str, threads: int | None) -> str:
     """Every value that changes the weights (mts.config.content), the dataset's key, the ImageNet
     file's identity (weights_identity), the resolved precision and a CPU training's thread count (None: on a GPU)."""
     groups = {name: content_of(_plain(getattr(cfg, name)), name) for name in MODEL_GROUPS}
-    groups["model"]["weights_path"] = None  # as the key has held it since the path was a key: models keep their keys
-    # Jittered images move the orientation targets with them since this entry was added; named only
-    # where that happens, so that every other model keeps its key.
-    moved = cfg.train.jitter_px > 0 and moves_with_image(cfg.model.n_outputs)
     return fingerprint({"format": FORMAT_VERSION, "dataset": dataset_key, **groups,
                         "weights": weights_identity(weights) if weights else None, "precision": precision,
-                        **({"targets_follow_jitter": True} if moved else {}),
-                        **({} if threads == KEYLESS_CPU_THREADS else
-                           {"trained_on": "gpu"} if threads is None else {"cpu_threads": threads})})
+                        "cpu_threads": threads})  # None: on a GPU
 
 
 def _plain(values) -> dict:
