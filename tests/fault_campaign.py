@@ -10,7 +10,8 @@ process group at that time, reruns it to the end and compares trials.csv, trajec
 table3.csv and the model's best.ckpt with the reference's, and looks for .partial, .work or
 .lock leftovers. Then it sends SIGINT (Ctrl-C, to the command line) and SIGTERM (a scheduler's
 stop, to the whole process group) once in each stage: the run must end with exit status 130 or
-143 and one line, with no process of its group left, and its rerun must match too. Prints one line per point and a summary;
+143 and one line, with no process of its group left, and its rerun must match too.
+Prints one line per point and a summary;
 exit status 0 when every point matched.
 """
 

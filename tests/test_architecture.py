@@ -1,4 +1,5 @@
-"""The package's shape: layers point one way (import-linter), and every module stays small."""
+"""The package's shape: layers point one way (import-linter), and the code passes ruff (line
+length and a complexity bound; the rule set is in pyproject.toml)."""
 
 import shutil
 import subprocess
@@ -7,18 +8,20 @@ from pathlib import Path
 
 from conftest import REPO
 
-MAX_LINES = 300
+
+def _tool(name: str) -> str:
+    path = shutil.which(name, path=str(Path(sys.executable).parent))
+    assert path, f"{name} is installed with the dev extra"
+    return path
 
 
 def test_import_contracts_hold():
-    lint = shutil.which("lint-imports", path=str(Path(sys.executable).parent))
-    assert lint, "import-linter is installed with the dev extra"
-    result = subprocess.run([lint], cwd=REPO, capture_output=True, text=True)
+    result = subprocess.run([_tool("lint-imports")], cwd=REPO, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout[-3000:]
     assert "0 broken" in result.stdout
 
 
-def test_no_module_is_over_300_lines():
-    long = {str(p.relative_to(REPO)): n for p in (REPO / "src" / "mts").rglob("*.py")
-            if (n := len(p.read_text().splitlines())) > MAX_LINES}
-    assert not long, long
+def test_ruff_passes():
+    result = subprocess.run([_tool("ruff"), "check", "src", "tests", "examples"], cwd=REPO, capture_output=True,
+                            text=True)
+    assert result.returncode == 0, result.stdout[-3000:]

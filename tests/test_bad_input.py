@@ -28,7 +28,8 @@ from command_line import run_command_line
 from conftest import TINY_DATA, TINY_TRAIN
 from mts.config.files import CONF_DIR
 
-USER_METHODS = Path(__file__).parent / "user_method" / "conf"  # a learned method with no model, a misspelt one, two overjittered
+# a learned method with no model, a misspelt one, two overjittered
+USER_METHODS = Path(__file__).parent / "user_method" / "conf"
 
 CONFIG_ON_THE_COMMAND_LINE = [  # (overrides, key the message names); all exit with status 2
     (["camera.radius=wide"], "camera.radius"),  # a wrong type
@@ -36,11 +37,15 @@ CONFIG_ON_THE_COMMAND_LINE = [  # (overrides, key the message names); all exit w
     (["runner=paper", "paper_series=[paper]"], "paper_series"),  # the paper runs series, never itself
     (["executor=ray", "executor.address=127.0.0.1:9"], "executor.address"),  # nothing listens there
     (["evaluation.methods=[3dmts,nope]"], "evaluation.methods='nope'"),  # method files
-    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.misspelt=misspelt", "evaluation.methods=[3dmts,misspelt]"],
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.misspelt=misspelt",
+      "evaluation.methods=[3dmts,misspelt]"],
      "method.misspelt._target_"),  # a user's method folder
     (["runner=bench", "scene.leaf.length=0.12"], "bench: "),  # a bench scene that cannot take the override
+    (["--config-dir", "/nonexistent/mts-conf"], "--config-dir='/nonexistent/mts-conf' is invalid"),
+    (["--config-dir", str(USER_METHODS), "scene=not_yaml"], "not_yaml.yaml line 4: not valid YAML"),
     (["+trainer.gradient_clip_vall=1"],  # a Trainer flag, against the class before the dataset stage
-     "trainer.gradient_clip_vall=1 is invalid: not a key of lightning.pytorch.Trainer, did you mean gradient_clip_val?"),
+     "trainer.gradient_clip_vall=1 is invalid: not a key of lightning.pytorch.Trainer, "
+     "did you mean gradient_clip_val?"),
 ]
 
 CONFIG = [  # (overrides, key the message names); all refused with status 2, checked in this process
@@ -97,20 +102,28 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["runner=soak", "soak.episodes=6000"], "soak.episodes=6000 is invalid: must be <= trials.max_candidates"),
     (["runner=bench", "bench.trials=3", "trials.max_candidates=2"], "bench.trials=3 is invalid: must be <= trials.max"),
     (["runner=bench", "bench.methods=[3dmts,nosuch]"], "bench.methods='nosuch' is invalid: no such method"),
-    (["runner=bench", "bench.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid: must be one of bench.methods"),
+    (["runner=bench", "bench.methods=[deep_3dmts]"],
+     "evaluation.reference='3dmts' is invalid: must be one of bench.methods"),
     (["~logger.csv"], "logger"),
     (["+callbacks.extra=5"], "callbacks.extra"),
     (["train.dataset_dir=/nonexistent/dataset"], "train.dataset_dir"),
     (["evaluation.methods=[3dmts,deep_3dmts,3dmts]"], "evaluation.methods"),
     (["evaluation.reference=deep"], "evaluation.reference"),
-    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.untrained=untrained", "evaluation.methods=[3dmts,untrained]"], "method.untrained"),
-    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.overjittered=overjittered", "evaluation.methods=[3dmts,overjittered]"],
+    (["trials.seed=100100"], "trials.seed=100100 is invalid: its candidate seeds"),  # the training data's, before it
+    (["scene.fruit.position=[0.4,-2.0,0.7]"], "out of sight from the start"),  # no eligible trial: at once
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.untrained=untrained",
+      "evaluation.methods=[3dmts,untrained]"], "method.untrained"),
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.overjittered=overjittered",
+      "evaluation.methods=[3dmts,overjittered]"],
      "method.overjittered.train.jitter_px"),  # a recipe's train key out of its range
-    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.overturned=overturned", "evaluation.methods=[3dmts,overturned]"],
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.overturned=overturned",
+      "evaluation.methods=[3dmts,overturned]"],
      "method.overturned.train.jitter_deg"),  # a recipe's jitter angle past half the field of view
-    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.mistyped=mistyped", "evaluation.methods=[3dmts,mistyped]"],
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.mistyped=mistyped",
+      "evaluation.methods=[3dmts,mistyped]"],
      "method.mistyped.start_shfit"),  # a key its factory does not take
-    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.one_seed=one_seed", "evaluation.methods=[3dmts,one_seed]"],
+    ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.one_seed=one_seed",
+      "evaluation.methods=[3dmts,one_seed]"],
      "method.one_seed.ensemble_seeds=1 is invalid: must be a list of integers or null"),  # its factory's type
 ]
 
@@ -292,14 +305,16 @@ FILE_ROWS = [
     ("finetune", "train.dataset_dir={edited_csv}", 3, "edited_csv: samples.csv has"),
     ("finetune", "train.dataset_dir={missing_column}", 1, "lacks the column(s) grad_y"),
     ("finetune", "train.dataset_dir={foreign_meta}", 1,
-     "dataset.json's scene_seeds='1-50' is invalid: must be a non-empty list of integers (not a dataset this project wrote)"),
+     "dataset.json's scene_seeds='1-50' is invalid: must be a non-empty list of integers "
+     "(not a dataset this project wrote)"),
     ("finetune", "train.dataset_dir={text_target}", 1, "samples.csv: grad_x on line 3 is 'abc'"),
     ("finetune", "train.dataset_dir={dataset} train.limit_train_batches=0.2", 2,  # 13 samples: 4 batches of 4
      "train.limit_train_batches=0.2 is invalid: must be >= 0.25"),
     ("finetune", "model.pretrained=true model.weights_path={notes_weights}", 1,
      "notes.pth is not torchvision's ResNet18 ImageNet weights"),
     ("finetune", "model.pretrained=true model.weights_path={other_network_weights}", 1,
-     "other_network.pth is not torchvision's ResNet18 ImageNet weights (99 tensor(s) missing, 0 unexpected, 1 of another shape, e.g. conv1.weight)"),
+     "other_network.pth is not torchvision's ResNet18 ImageNet weights "
+     "(99 tensor(s) missing, 0 unexpected, 1 of another shape, e.g. conv1.weight)"),
     ("finetune", "model.pretrained=true model.weights_path={partial_weights}", 1,
      "(25 tensor(s) missing, 0 unexpected, 0 of another shape, e.g. layer4."),
     ("table3_series1", "evaluation.checkpoint={other_architecture}", 1, "is not a Deep-3DMTS checkpoint"),

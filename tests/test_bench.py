@@ -37,7 +37,8 @@ def test_bench_produces_every_figure(tmp_path, narrowed):
     assert not (tmp_path / "cache").exists()  # the pipelines ran in empty caches of their own
     for recipe in recipes:  # each pipeline is a series run with its own record
         record = OmegaConf.load(out / "pipelines" / recipe / ".hydra" / "config.yaml")
-        assert record.runner._target_.endswith("SeriesRunner") and (out / "pipelines" / recipe / "trials.csv").stat().st_size > 0
+        assert (record.runner._target_.endswith("SeriesRunner") and
+                (out / "pipelines" / recipe / "trials.csv").stat().st_size > 0)
     numbers = bench[bench.section != "machine"]
     values = pd.to_numeric(numbers.value)
     assert (values > 0).all(), numbers[values <= 0]
@@ -74,6 +75,7 @@ def test_each_recipe_is_the_command_line_with_its_recipe(tmp_path):
                for name in ("paper", "fast")}
     fast = validate_config(compose_raw(["recipe=fast"]))
     assert [c.model.input_size for c in configs.values()] == [224, fast.model.input_size]
-    assert all(c.trials.n_trials == 2 and c.renderer.backend.endswith("EglRenderer") and c.runner["_target_"].endswith("SeriesRunner") and not c.progress
+    assert all(c.trials.n_trials == 2 and c.renderer.backend.endswith("EglRenderer") and
+               c.runner["_target_"].endswith("SeriesRunner") and not c.progress
                for c in configs.values())  # the user's other overrides reach every recipe, run as a series
     assert configs["fast"].paths.cache_dir == str(tmp_path / "fast")

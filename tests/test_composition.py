@@ -102,7 +102,6 @@ def test_a_config_dir_is_composed_with_in_either_form(tmp_path, capsys):
     import pytest
 
     from mts.cli.app import check_composition, check_experiment_names, config_dirs
-    from pathlib import Path
 
     import shutil
 
@@ -124,7 +123,6 @@ def test_the_files_a_bench_or_the_paper_names_may_be_a_users(tmp_path):
     group override does: a user's folder on the search path counts, checked by the command line
     before the run and by the run itself (inside Hydra, where the config has no hydra node)."""
     import shutil
-    from pathlib import Path
 
     import pytest
     from hydra import compose, initialize_config_dir

@@ -43,7 +43,6 @@ def test_in_process_validation_names_the_key():
 
 
 def test_every_experiment_file_composes_and_validates():
-    from mts.config.files import CONF_DIR
     from mts.config.methods import load_methods
 
     for path in sorted((REPO / "conf" / "experiment").glob("*.yaml")):

@@ -77,9 +77,11 @@ def test_a_method_file_whose_name_is_not_its_own_is_refused(tmp_path):
     ("hybrid", {"error_tolerance": 3}, "method.mine.error_tolerance=3 is invalid: must lie in [0.0, 2.0]"),
     ("hybrid", {"error_tolerance": "0.05"}, "method.mine.error_tolerance='0.05' is invalid: must be a number"),
     ("hybrid", {"ensemble_seeds": []}, "method.mine.ensemble_seeds=[] is invalid: must hold at least one item"),
-    ("hybrid", {"ensemble_seeds": [1, "2"]}, "method.mine.ensemble_seeds=[1, '2'] is invalid: must be a list of integers"),
+    ("hybrid", {"ensemble_seeds": [1, "2"]},
+     "method.mine.ensemble_seeds=[1, '2'] is invalid: must be a list of integers"),
     ("3dmts_noise_floor", {"start_shift": 0.1}, "method.mine.start_shift=0.1 is invalid: must lie in [0.0, 0.05]"),
-    ("deep_3dmts", {"threshold": 0.5}, "method.mine.threshold=0.5 is invalid: not a key of mts.pipeline.methods.cnn_method"),
+    ("deep_3dmts", {"threshold": 0.5},
+     "method.mine.threshold=0.5 is invalid: not a key of mts.pipeline.methods.cnn_method"),
 ])
 def test_a_method_files_keys_are_checked_against_its_factory_before_anything_runs(tmp_path, shipped, change,
                                                                                    fragment):
@@ -101,7 +103,8 @@ def test_the_ensembles_members_need_training_seeds_of_their_own(tmp_path, change
     (tmp_path / "method").mkdir()
     node = {**yaml.safe_load((CONF_DIR / "method" / "hybrid.yaml").read_text()), "name": "mine", **change}
     (tmp_path / "method" / "mine.yaml").write_text(yaml.safe_dump(node))
-    with pytest.raises(ConfigError, match=rf"method\.mine\.ensemble_seeds=.* each once and none the first member's \({first}\)"):
+    with pytest.raises(ConfigError,
+                       match=rf"method\.mine\.ensemble_seeds=.* each once and none the first member's \({first}\)"):
         load_methods(joined([tmp_path], ["mine"], "evaluation.methods=[3dmts,mine]"))
 
 

@@ -6,7 +6,6 @@ import os
 import subprocess
 import sys
 from dataclasses import fields
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -288,3 +287,15 @@ def test_the_last_candidate_seed_may_give_the_last_trial_and_too_few_is_one_line
     with pytest.raises(UserError, match=r"only 1 of 2 eligible scenes among trials.max_candidates=1 seeds"):
         for trial in eligible_trials(cfg, setting, seed, Counter(), 2):
             trial.scene.close()
+
+
+def test_other_fruit_with_the_largest_region_rule_is_one_warning_line(caplog):
+    from mts.experiments.runner import warn_if_other_fruit
+
+    with caplog.at_level("WARNING", logger="mts"):
+        warn_if_other_fruit(data_setting(compose_config(GREENHOUSE)), "scene")
+        warn_if_other_fruit(data_setting(compose_config([*GREENHOUSE, "segmentation=hsv_red_tracked"])), "scene")
+        warn_if_other_fruit(data_setting(compose_config([])), "scene")
+        warn_if_other_fruit(data_setting(compose_config([*GREENHOUSE, "scene.neighbours.count=[0,0]"])), "scene")
+    (record,) = caplog.records
+    assert "\n" not in record.getMessage() and "segmentation=hsv_red_tracked" in record.getMessage()

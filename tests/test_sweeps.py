@@ -148,7 +148,8 @@ def test_the_jobs_checked_are_the_grid_with_intervals_at_both_ends(monkeypatch):
     assert len(jobs) == 8 and ["camera.radius=2.0", "train.epochs=3", "controller.w1=0.6", "trials.n_trials=1"] in jobs
     monkeypatch.setattr(jobs_of, "MAX_JOBS_CHECKED_TOGETHER", 4)
     alone = jobs_of.sweep_jobs(config)
-    assert len(alone) == 4 and ["camera.radius=0.05", "train.epochs=1", "controller.w1=0.6", "trials.n_trials=1"] in alone
+    assert len(alone) == 4 and ["camera.radius=0.05", "train.epochs=1", "controller.w1=0.6",
+                                "trials.n_trials=1"] in alone
 
 
 @pytest.mark.parametrize("task", [["+experiment=ood_series"], ["+experiment=study_start_offset"],

@@ -60,7 +60,8 @@ def test_the_criteria_judge_deep_3dmts_against_the_baseline(hand_made):
     assert holds[0] is False and holds[2:] == [True, True, True]  # 8 of 12 clear fails; the rest hold
     assert table3_criteria(trials.assign(final_occlusion=0.0), "deep_3dmts", "3dmts").holds.iloc[0]  # 12 of 12 clear
     on_a_neighbour = trials.assign(final_occlusion=0.0,
-                                   stop_reason=trials.method.map({"3dmts": "gradient_converged", "deep_3dmts": "wrong_fruit"}))
+                                   stop_reason=trials.method.map({"3dmts": "gradient_converged",
+                                                                  "deep_3dmts": "wrong_fruit"}))
     assert table3_criteria(on_a_neighbour, "deep_3dmts", "3dmts").value.iloc[0] == 0.0  # none cleared the target
 
 

@@ -95,10 +95,13 @@ def _write_samples(folder: Path, rows: list[list[str]]) -> Path:
     (lambda rows: rows[0].__setitem__(2, ""), "grad_x on line 2 is empty or NA, not a finite number"),
     (lambda rows: rows[1].__setitem__(2, "null"), "grad_x on line 3 is empty or NA, not a finite number"),
     (lambda rows: [row.__setitem__(4, "True") for row in rows], "grad_z on line 2 is 'True', not a finite number"),
-    (lambda rows: rows[0].__setitem__(1, "/elsewhere/00000.png"), "image on line 2 is '/elsewhere/00000.png', not a path inside"),
-    (lambda rows: rows[1].__setitem__(1, "../other/00001.png"), "image on line 3 is '../other/00001.png', not a path inside"),
+    (lambda rows: rows[0].__setitem__(1, "/elsewhere/00000.png"),
+     "image on line 2 is '/elsewhere/00000.png', not a path inside"),
+    (lambda rows: rows[1].__setitem__(1, "../other/00001.png"),
+     "image on line 3 is '../other/00001.png', not a path inside"),
     (lambda rows: rows[1].__setitem__(1, ""), "image on line 3 is empty or NA, not a path inside"),
-    (lambda rows: rows[1].__setitem__(1, "linked/00001.png"), "image on line 3 is 'linked/00001.png', not a path inside"),
+    (lambda rows: rows[1].__setitem__(1, "linked/00001.png"),
+     "image on line 3 is 'linked/00001.png', not a path inside"),
     (lambda rows: rows[1].__setitem__(1, "loop/00001.png"), "image on line 3 is 'loop/00001.png', not a path inside"),
     (lambda rows: rows[1].__setitem__(0, "train"), "has no val rows: it needs both splits"),
     (lambda rows: rows.extend([["", "images/00002.png", "1", "1", "1"], ["test", "images/00003.png", "1", "1", "1"]]),
@@ -123,7 +126,8 @@ def test_valid_samples_read_as_pandas_reads_them(tmp_path):
 def test_weights_of_another_network_are_refused_before_any_tensor_is_copied():
     net = GradientRegressor()
     before = {k: v.clone() for k, v in net.state_dict().items()}
-    short = {k: torch.ones_like(v) for k, v in resnet18(weights=None).state_dict().items() if not k.startswith("layer4.")}
+    short = {k: torch.ones_like(v) for k, v in resnet18(weights=None).state_dict().items()
+             if not k.startswith("layer4.")}
     with pytest.raises(ValueError, match="25 tensor"):
         net.load_imagenet(short)
     assert all(torch.equal(before[k], v) for k, v in net.state_dict().items())
@@ -153,8 +157,10 @@ def _checkpoint(path: Path, **run_config_changes) -> Path:
     ({"model__input_size": 5000}, "model.input_size=5000 is invalid: must lie in [32, 1024]"),
     ({"model__n_outputs": 9}, "model.n_outputs=9 is invalid: must lie in [1, 6]"),
     ({"precision": 16}, "precision=16 is invalid: must be bf16-mixed or 32-true"),
-    ({"dataset_fingerprint": "../../elsewhere"}, "dataset_fingerprint='../../elsewhere' is invalid: must be one folder name"),
-    ({"dataset_fingerprint": ".0123abcd.partial"}, "dataset_fingerprint='.0123abcd.partial' is invalid: must be one folder name"),
+    ({"dataset_fingerprint": "../../elsewhere"},
+     "dataset_fingerprint='../../elsewhere' is invalid: must be one folder name"),
+    ({"dataset_fingerprint": ".0123abcd.partial"},
+     "dataset_fingerprint='.0123abcd.partial' is invalid: must be one folder name"),
     ({"model__input_size": 224.0}, "model.input_size=224.0 is invalid: must be an integer in [32, 1024]"),
     ({"dataset_scene_seeds": "1-50"}, "dataset_scene_seeds='1-50' is invalid: must be a non-empty list of integers"),
     ({"dataset_scene_seeds": []}, "dataset_scene_seeds=[] is invalid"),

@@ -86,7 +86,8 @@ def reference_index(cameras: tuple[int, ...] | list[int]) -> int:
     return list(cameras).index(REFERENCE_INDEX)
 
 
-def camera_array_offsets(radius: float, angle_step_deg: float, cameras: tuple[int, ...] | list[int] = GRID9) -> np.ndarray:
+def camera_array_offsets(radius: float, angle_step_deg: float,
+                         cameras: tuple[int, ...] | list[int] = GRID9) -> np.ndarray:
     """Centres of a layout's cameras (indices into the 3x3 grid) in the reference camera's frame,
     in grid order; the grid is row-major (a, b) in {-1,0,1}^2.
 

@@ -32,7 +32,8 @@ class RayLauncher(Launcher):
         for name in ("cpus_per_job", "num_cpus"):
             value = node.get(name)
             require(value is None and name == "num_cpus" or isinstance(value, int) and value >= 1,
-                    f"hydra.launcher.{name}", value, "must be an integer >= 1" + (" or null" if name == "num_cpus" else ""))
+                    f"hydra.launcher.{name}", value,
+                    "must be an integer >= 1" + (" or null" if name == "num_cpus" else ""))
         if node.address not in (None, "auto"):
             answering(str(node.address), "hydra.launcher.address")
 

@@ -176,7 +176,8 @@ def write_overshoot_report(runs: dict[str, Path], out_dir: Path) -> pd.DataFrame
 
 def main(argv: list[str]) -> int:
     runs = dict(arg.split("=", 1) for arg in argv[1:] if "=" in arg)
-    if len(argv) < 2 or len(runs) != len(argv) - 1 or not all((Path(p) / "trials.csv").is_file() for p in runs.values()):
+    if len(argv) < 2 or len(runs) != len(argv) - 1 or not all((Path(p) / "trials.csv").is_file()
+                                                              for p in runs.values()):
         print("usage: python -m mts.analysis.overshoot OUT_DIR LABEL=RUN_DIR [LABEL=RUN_DIR ...]"
               "  (series run folders holding trials.csv)", file=sys.stderr)
         return 2

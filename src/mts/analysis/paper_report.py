@@ -25,11 +25,14 @@ def write_report(out_dir: Path, series_dirs: list[str]) -> Path:
         deep, base = summary[names.studied], summary[names.reference]
         lines += [f"## {settings['series']} ({name}, first scene seed {settings['first_seed']})", "",
                   (folder / "table3_vs_paper.md").read_text().split("\n", 2)[2].strip(), "",
-                  f"- Deep-3DMTS final occlusion ≤ {100 * UNOCCLUDED_FINAL:g} %: {deep['final_occlusion_le_5pct']} of {deep['trials']} "
+                  f"- Deep-3DMTS final occlusion ≤ {100 * UNOCCLUDED_FINAL:g} %: "
+                  f"{deep['final_occlusion_le_5pct']} of {deep['trials']} "
                   f"(baseline {base['final_occlusion_le_5pct']})",
                   f"- final/start fruit size, ratio of the means: Deep-3DMTS {deep['final_over_start_of_means']:.1f}, "
-                  f"baseline {base['final_over_start_of_means']:.1f} (paper, Series 2: {SERIES2_GROWTH[0]} / {SERIES2_GROWTH[1]}); "
-                  f"mean of the per-trial ratios {deep['final_over_start_mean']:.1f} / {base['final_over_start_mean']:.1f}",
+                  f"baseline {base['final_over_start_of_means']:.1f} "
+                  f"(paper, Series 2: {SERIES2_GROWTH[0]} / {SERIES2_GROWTH[1]}); "
+                  f"mean of the per-trial ratios {deep['final_over_start_mean']:.1f} / "
+                  f"{base['final_over_start_mean']:.1f}",
                   f"- stop reasons: Deep-3DMTS {deep['stop_reasons']}, baseline {base['stop_reasons']}", ""]
         for figure in sorted(folder.glob("fig*.png")):
             lines += [f"![{figure.stem}]({name}/{figure.name})", ""]
@@ -53,11 +56,14 @@ def _network_sections(out_dir: Path, settings: dict) -> tuple[list[str], list[st
     for name in ("fig3_loss.png", "fig3_loss.pdf", "metrics.json"):
         copy_file(model_dir / name, out_dir / name)
     final = metrics["final"]
-    network = [f"- CNN: ResNet18, {'ImageNet-pretrained' if metrics['pretrained'] else 'random initialisation (no ImageNet weights on this machine)'}, "
+    weights = ("ImageNet-pretrained" if metrics["pretrained"]
+               else "random initialisation (no ImageNet weights on this machine)")
+    network = [f"- CNN: ResNet18, {weights}, "
                f"precision {metrics['precision']}, checkpoint `{checkpoint}`"]
     return network, ["## Fig. 3: fine-tuning", "", "![Fig. 3](fig3_loss.png)", "",
                      "| | ours | paper |", "|---|---|---|",
                      f"| final train MSE | {final['train/mse']:.3f} | {FINAL_TRAIN_MSE} |",
                      f"| final validation MSE | {final['val/mse']:.3f} | {FINAL_VAL_MSE} |",
-                     f"| validation R² x / y / z | {final['val/r2_x']:.2f} / {final['val/r2_y']:.2f} / {final['val/r2_z']:.2f} | |",
+                     f"| validation R² x / y / z | {final['val/r2_x']:.2f} / {final['val/r2_y']:.2f} / "
+                     f"{final['val/r2_z']:.2f} | |",
                      f"| validation median cosine | {final['val/median_cos']:.3f} | |", ""]

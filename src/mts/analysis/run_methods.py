@@ -35,7 +35,8 @@ def from_settings(settings: dict, where: str = "settings.json") -> RunMethodName
         raise UserError(f"{where} names no methods: the run was written before method files; rerun it")
     methods = settings["methods"]
     if not (isinstance(methods, list) and methods and all(
-            isinstance(m, dict) and isinstance(m.get("name"), str) and isinstance(m.get("label"), str) for m in methods)):
+            isinstance(m, dict) and isinstance(m.get("name"), str) and isinstance(m.get("label"), str)
+            for m in methods)):
         raise UserError(f"{where} is not a run's settings: its methods must be a list of {{name, label}} entries")
     names = [m["name"] for m in methods]
     if settings.get("reference") not in names or len(set(names)) < len(names):

@@ -140,6 +140,22 @@ def _one_line(err: Exception) -> str:
     return message.removeprefix("In 'hydra/config': ").removeprefix("In 'config': ")
 
 
+def _yaml_error_line(err: Exception) -> str:
+    """A YAML parser's error as `FILE line N: not valid YAML (what it found)`."""
+    mark = getattr(err, "problem_mark", None) or getattr(err, "context_mark", None)
+    problem = getattr(err, "problem", None) or type(err).__name__
+    where = f"{mark.name} line {mark.line + 1}" if mark is not None else "a config file"
+    return f"{where}: not valid YAML ({problem})"
+
+
+def check_config_dirs(argv: list[str]) -> None:
+    """A --config-dir that is not a folder is one line, before Hydra's four."""
+    for folder in config_dirs(argv):
+        if not Path(folder).is_dir():
+            print(f"mts: config error: --config-dir={folder!r} is invalid: not a folder", file=sys.stderr)
+            sys.exit(2)
+
+
 def check_composition(argv: list[str]) -> None:
     """Compose the config as Hydra is about to, so that an unknown key, an unknown group option
     (a sweeper or launcher too) or a malformed value fails in one line with status 2 instead of
@@ -152,6 +168,8 @@ def check_composition(argv: list[str]) -> None:
     from hydra.errors import HydraException
     from hydra.types import RunMode
 
+    import yaml
+
     multirun = any(arg in ("-m", "--multirun") for arg in argv)
     searched = searchpath_override([Path(d) for d in dirs])
     try:
@@ -160,6 +178,9 @@ def check_composition(argv: list[str]) -> None:
             cfg = compose(config_name="config", overrides=single, return_hydra_config=True)
     except HydraException as err:
         print(f"mts: {_one_line(err)}", file=sys.stderr)
+        sys.exit(2)
+    except yaml.YAMLError as err:  # a user's config file that is not YAML: its file and line
+        print(f"mts: config error: {_yaml_error_line(err)}", file=sys.stderr)
         sys.exit(2)
     if multirun or cfg.hydra.mode == RunMode.MULTIRUN:
         os.environ[SWEEP_JOBS] = str(grid_size(sweep_lines(cfg.hydra.sweeper.get("params"), overrides)))
@@ -224,6 +245,7 @@ def command_line(run: Run) -> Callable[[], None]:
 
     def main() -> None:
         try:
+            check_config_dirs(sys.argv[1:])
             check_experiment_names(sys.argv[1:])
             check_composition(sys.argv[1:])
             with stops_as_exceptions():

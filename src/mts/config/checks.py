@@ -93,7 +93,8 @@ def importable(path: Any, key: str) -> Any:
         return locate(path)
     except Exception as err:  # noqa: BLE001 - whatever importing a user's module raises
         reason = " ".join(str(err).split()) or type(err).__name__
-        raise ConfigError(f"{key}={path!r} is invalid: cannot import it ({type(err).__name__}: {reason[:200]})") from None
+        raise ConfigError(f"{key}={path!r} is invalid: cannot import it "
+                          f"({type(err).__name__}: {reason[:200]})") from None
 
 
 @dataclass(frozen=True)

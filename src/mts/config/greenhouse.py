@@ -121,6 +121,10 @@ class GreenhouseConfig(SceneBase):
     light: LightRanges
     backdrop: BackdropConfig
 
+    def shows_other_fruit(self) -> bool:
+        """Whether a start may see red fruit besides the target (the target rule must follow it)."""
+        return self.neighbours.count[1] > 0
+
     def check(self, key: str) -> None:
         super().check(key)
         vector(self.target_position, f"{key}.target_position")

@@ -141,7 +141,8 @@ class TrainConfig:
         unit_interval(self.momentum, f"{key}.momentum", open_high=True)
         require(self.lr_decay_epoch >= 1, f"{key}.lr_decay_epoch", self.lr_decay_epoch, "must be >= 1")
         unit_interval(self.lr_decay_factor, f"{key}.lr_decay_factor", open_low=True)
-        require(0 <= self.jitter_px <= MAX_JITTER_PX, f"{key}.jitter_px", self.jitter_px, f"must lie in [0, {MAX_JITTER_PX}]")
+        require(0 <= self.jitter_px <= MAX_JITTER_PX, f"{key}.jitter_px", self.jitter_px,
+                f"must lie in [0, {MAX_JITTER_PX}]")
         require(self.precision in ("auto", *PRECISIONS), f"{key}.precision", self.precision,
                  f"must be auto, {' or '.join(PRECISIONS)}")
         require(self.seed >= 0, f"{key}.seed", self.seed, "must be >= 0")
@@ -186,7 +187,8 @@ class EvaluationConfig:
     methods: list[str]  # method files (conf/method/) run on every scene, in this order
     reference: str  # the method the paired Δ columns of Table 3 are taken against
     device: str  # where the CNN runs: auto (GPU if present), cpu or cuda
-    workers: int  # trial worker processes, 0 = one per available CPU (1 with a GPU); results are the same for any number
+    # trial worker processes, 0 = one per available CPU (1 with a GPU); results are the same for any number
+    workers: int
     # The scene and the segmentation the trials are drawn and servoed in; null: the run's. The
     # training data keeps the run's `scene` and `segmentation` (and its models their keys).
     scene: Any  # a scene node (built by validate_config) or None

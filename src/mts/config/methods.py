@@ -76,7 +76,8 @@ def read_method(name: str, run_config: Any, listed_in: str = "evaluation.methods
     """The run's `method.<name>` node as a MethodSpec, every key checked (its factory's, its hooks',
     a prepare hook's own check) before any work."""
     composed = run_config.method
-    require(name in composed, listed_in, name, f"no such method in the run's method node (a file method/{name}.yaml joins "
+    require(name in composed, listed_in, name,
+            f"no such method in the run's method node (a file method/{name}.yaml joins "
             f"with +method@method.{name}={name}); available: {', '.join(composed)}")
     spec_node = composed[name]
     key = f"method.{name}"
@@ -125,7 +126,8 @@ def recipe_changes(spec_node: dict[str, Any], run_config: Any, key: str) -> dict
     train = changes["train"]
     if JITTER_ANGLE_KEY in train:
         where = f"{key}.train.{JITTER_ANGLE_KEY}"
-        require("jitter_px" not in train, where, train[JITTER_ANGLE_KEY], "replaces train.jitter_px: set one of the two")
+        require("jitter_px" not in train, where, train[JITTER_ANGLE_KEY],
+                "replaces train.jitter_px: set one of the two")
         train["jitter_px"] = _jitter_px(train.pop(JITTER_ANGLE_KEY), changes["model"], run_config, where)
     _check_recipe_keys(train, run_config, "train", f"{key}.train")
     return {group: keys for group, keys in changes.items() if keys}
@@ -147,7 +149,8 @@ def _check_recipe_keys(changes: dict[str, Any], run_config: Any, group: str, key
     their ranges."""
     known = [f.name for f in fields(getattr(run_config, group))] + ([JITTER_ANGLE_KEY] if group == "train" else [])
     unknown = sorted(set(changes) - set(known))
-    require(not unknown, key, sorted(changes), f"unknown {group} key(s) {', '.join(unknown)}; known: {', '.join(known)}")
+    require(not unknown, key, sorted(changes),
+            f"unknown {group} key(s) {', '.join(unknown)}; known: {', '.join(known)}")
     replace(getattr(run_config, group), **changes).check(key)
 
 

@@ -16,6 +16,9 @@ class SceneMixtureConfig(SceneBase):
     members: dict[str, Any]  # name -> a scene node with its own _target_
     weights: dict[str, float]  # name -> relative weight of the member (> 0)
 
+    def shows_other_fruit(self) -> bool:
+        return any(getattr(m, "shows_other_fruit", lambda: False)() for m in self.built_members("scene").values())
+
     def built_members(self, key: str) -> dict[str, SceneBase]:
         """The member nodes built as their scene classes, in the order of their names (so the
         draw does not depend on the order the defaults list composed them in)."""

@@ -23,8 +23,8 @@ from omegaconf.errors import OmegaConfBaseException
 from mts.config.checks import ConfigError, require
 from mts.config.executor import typed_executor
 from mts.config.files import config_folders
-from mts.config.learning import (TRAINER_MIRRORS, BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig, PathsConfig,
-                                 SoakConfig, TrainConfig)
+from mts.config.learning import (TRAINER_MIRRORS, BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig,
+                                 PathsConfig, SoakConfig, TrainConfig)
 from mts.config.world import (CameraConfig, ControllerConfig, RendererConfig, SceneBase, SceneConfig,
                               SegmentationConfig, TrialsConfig, typed_scene,
                               typed_segmentation, typed_target_rule)

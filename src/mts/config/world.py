@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
@@ -166,6 +166,7 @@ class TargetRule:
     dataclass of this and its own keys with `choose(contours, shape, near, min_area)`."""
 
     _target_: str
+    follows_target: ClassVar[bool] = False  # keeps to the target among other red fruit (TrackedBlob)
 
     def check(self, key: str) -> None:
         pass

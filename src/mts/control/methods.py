@@ -57,7 +57,8 @@ def array_method(context: MethodContext, name: str, label: str, grad_window: int
 def data_servo(cfg: RootConfig) -> Method:
     """The 3DMTS servo whose trajectories are the training data (its window: controller.grad_window),
     segmenting as the data's setting says."""
-    return Method("dataset_servo", "3DMTS", array_source(cfg, data_setting(cfg).segmentation), cfg.controller.grad_window)
+    return Method("dataset_servo", "3DMTS", array_source(cfg, data_setting(cfg).segmentation),
+                  cfg.controller.grad_window)
 
 
 def build_method(spec: MethodSpec, context: MethodContext) -> Method:

@@ -37,7 +37,8 @@ def die_with_parent() -> None:
 
 
 @contextlib.contextmanager
-def spawn_pool(workers: int, initializer: Callable | None = None, initargs: tuple = ()) -> Iterator[ProcessPoolExecutor]:
+def spawn_pool(workers: int, initializer: Callable | None = None,
+               initargs: tuple = ()) -> Iterator[ProcessPoolExecutor]:
     """A pool of fresh interpreter processes. Spawned rather than forked: a forked child would share
     the parent's pybullet and torch state, and a result must not depend on what the parent did.
     If the block fails or is interrupted, the workers are killed at once instead of finishing

@@ -15,7 +15,7 @@ from tqdm import tqdm
 from mts.config.schema import RootConfig
 from mts.config.setting import data_setting
 from mts.core.files import write_csv, write_text
-from mts.experiments.runner import Runner
+from mts.experiments.runner import Runner, check_in_sight
 from mts.pipeline.methods import run_methods
 from mts.pipeline.records import TrialRecord, run_trial
 from mts.sim.scenarios import eligible_trials
@@ -24,6 +24,9 @@ log = logging.getLogger(__name__)
 
 
 class BaselineRunner(Runner):
+    def check(self, cfg: RootConfig, folders: list[Path]) -> None:
+        check_in_sight(data_setting(cfg), cfg.trials.seed, "scene")  # its trials are drawn where the data is
+
     def run(self, cfg: RootConfig, out_dir: Path) -> float:
         return run_baseline(cfg, out_dir)
 

@@ -10,6 +10,7 @@ is a subclass in their own module, named by its dotted path (docs/extending.md).
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,11 @@ from mts.config.checks import ConfigError, importable, require
 from mts.config.methods import load_methods
 from mts.config.record import read_record
 from mts.config.schema import RootConfig, validate_config
+from mts.config.setting import Setting, data_setting
+
+
+log = logging.getLogger("mts")
+SIGHT_SEEDS = 3  # the first scenes of a setting whose target must be in sight from the start
 
 
 class Runner:
@@ -32,9 +38,50 @@ class Runner:
         `folders` is the run's config search path."""
         if self.makes_data:
             cfg.check_training_data()
+            if not (cfg.train.dataset_dir or cfg.evaluation.checkpoint):
+                check_in_sight(data_setting(cfg), cfg.dataset.seed, "dataset.scene" if cfg.dataset.scene else "scene")
+
+
+def warn_if_other_fruit(setting: Setting, key: str) -> None:
+    """A scene with other red fruit in view and a target rule that takes the largest red region
+    servos toward whichever fruit looks biggest: one warning line."""
+    if getattr(setting.scene, "shows_other_fruit", lambda: False)() and not setting.segmentation.target.follows_target:
+        log.warning("mts: warning: %s=%s shows other fruit beside the target, and the segmentation's target rule "
+                    "takes the largest red region; segmentation=hsv_red_tracked follows the target", key,
+                    setting.scene._target_)
+
+
+def check_in_sight(setting: Setting, first_seed: int, key: str) -> None:
+    """A scene whose target is out of sight from its start even without its occluders (a body
+    between them, a start that looks away) gives no eligible trial: refused at once instead of
+    after every candidate seed. It holds for a scene when any of its first SIGHT_SEEDS does."""
+    from mts.sim.scenarios import scene_for_seed
+
+    warn_if_other_fruit(setting, key)
+    for seed in range(first_seed, first_seed + SIGHT_SEEDS):
+        with scene_for_seed(setting, seed) as scene:
+            if scene.fruit_pixels(scene.layout.start, with_leaf=False) > 0:
+                return
+    raise ConfigError(f"{key}={setting.scene._target_!r} is invalid: its target is out of sight from the start "
+                      f"of seeds {first_seed}-{first_seed + SIGHT_SEEDS - 1} even without the occluders (a body "
+                      "between the start and the fruit, or a start looking away), so no trial is eligible")
 
     def run(self, cfg: RootConfig, out_dir: Path) -> float:
         raise NotImplementedError
+
+
+def check_trial_seeds(cfg: RootConfig, names: list[str]) -> None:
+    """Where a method of `names` is trained by this run on data it makes, the evaluation's
+    candidate seeds must not reach the data's: refused here, not after the training."""
+    trained_here = [name for name in names if name in cfg.method and cfg.method[name].get("recipe") == "run"
+                    and cfg.method[name].get("checkpoint") is None]
+    if not trained_here or cfg.evaluation.checkpoint or cfg.train.dataset_dir:
+        return
+    span = cfg.trials.max_candidates
+    first, data = cfg.trials.seed, cfg.dataset.seed
+    require(first + span <= data or data + span <= first, "trials.seed", first,
+            f"its candidate seeds [{first}, {first + span}) reach the training data's [{data}, {data + span}) "
+            f"(dataset.seed, trials.max_candidates), which {trained_here[0]} trains on; move trials.seed")
 
 
 def build_runner(node: dict[str, Any]) -> Runner:

@@ -53,7 +53,8 @@ def check_sweep_jobs(config: DictConfig) -> None:
     loader = GlobalHydra.instance().config_loader()
     try:
         for job in sweep_jobs(config, loader):
-            exit_on_config_error(loader.load_sweep_config(config, job), "hydra.sweep.dir", f"sweep job {' '.join(job)}: ")
+            exit_on_config_error(loader.load_sweep_config(config, job), "hydra.sweep.dir",
+                                 f"sweep job {' '.join(job)}: ")
     except HydraException as err:
         exit_with(ConfigError(_one_line(err)))
 

@@ -42,7 +42,8 @@ def _check_fields(meta: Any) -> None:
     made_with = meta.get("config", {})
     require(isinstance(made_with, dict), "config", made_with, "must be a JSON object")
     for group in ("camera", "controller"):
-        require(isinstance(made_with.get(group, {}), dict), f"config.{group}", made_with.get(group), "must be a JSON object")
+        require(isinstance(made_with.get(group, {}), dict), f"config.{group}", made_with.get(group),
+                "must be a JSON object")
     # A value it does not record is the run's (targets_made_with), checked with the run's config.
     camera, controller = made_with.get("camera", {}), made_with.get("controller", {})
     if "fov_deg" in camera:

@@ -1,7 +1,8 @@
 """Simulating candidate seeds for the training data (paper section 3.1).
 
 Candidate scene seeds dataset.seed, dataset.seed + 1, ... are simulated (in worker processes or
-Ray tasks if asked: the `executor` group) and each finished seed is stored at once in the entry's work folder, so an interrupted
+Ray tasks if asked: the `executor` group) and each finished seed is stored at once in the entry's
+work folder, so an interrupted
 run resumes where it stopped. The dataset uses the first n_trajectories eligible seeds in seed
 order, which makes it independent of the number of workers and of interruptions.
 """
@@ -115,7 +116,8 @@ def views_beyond_best(cfg: RootConfig, scene, best: Pose) -> list[StepRecord]:
     records = []
     for offset in cfg.dataset.beyond_best_view:
         pose = best.moved(np.array([0.0, 0.0, offset]), np.zeros(3))
-        record = observe_at(scene.render, source, pose, len(records), cfg.controller, cfg.camera, keep_image=True).record
+        record = observe_at(scene.render, source, pose, len(records), cfg.controller, cfg.camera,
+                            keep_image=True).record
         if record.grad is not None:
             records.append(record)
     return records

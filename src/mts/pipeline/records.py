@@ -81,7 +81,8 @@ def steps_to_clear(result: EpisodeResult, occlusion) -> int | None:
 def measure_row(trial_index: int, result: EpisodeResult, occlusion) -> dict:
     """One row of trial_measures.csv: what Table 3's methods table adds per trial and method."""
     cleared = steps_to_clear(result, occlusion)
-    return {"trial": trial_index, "method": result.method, "steps_to_clear": float("nan") if cleared is None else cleared,
+    return {"trial": trial_index, "method": result.method,
+            "steps_to_clear": float("nan") if cleared is None else cleared,
             "renders_per_step": sum(result.renders) / len(result.renders), "observed_steps": len(result.records),
             "fallback_steps": int(sum(rec.extras.get("fell_back", 0.0) for rec in result.records))}
 

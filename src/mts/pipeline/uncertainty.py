@@ -188,7 +188,8 @@ def laplace_calibration(train_features: np.ndarray, val_features: np.ndarray, er
     laplace = fit_last_layer_laplace(train_features, prior)
     uncertainty = laplace.uncertainty(val_features)
     threshold, quantile = threshold_by_rule(uncertainty, error, tolerance)
-    return LaplaceCalibration(threshold, quantile, spearman(uncertainty, error), float((uncertainty > threshold).mean()),
+    return LaplaceCalibration(threshold, quantile, spearman(uncertainty, error),
+                              float((uncertainty > threshold).mean()),
                               laplace)
 
 
@@ -252,7 +253,8 @@ def ensemble_for(cfg, spec, checkpoint: Path) -> Calibration:
     base = recipe_config(cfg, spec)
     members = [ensure_model(replace(base, train=replace(base.train, seed=seed)))[0] / "checkpoints" / "best.ckpt"
                for seed in spec.node["ensemble_seeds"]]
-    return calibrate_ensemble(checkpoint, members, _trained_on(cfg, spec, checkpoint), float(spec.node["error_tolerance"]))
+    return calibrate_ensemble(checkpoint, members, _trained_on(cfg, spec, checkpoint),
+                              float(spec.node["error_tolerance"]))
 
 
 ensemble_for.check = check_ensemble  # read with the method file, before the networks train

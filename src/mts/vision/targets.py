@@ -39,6 +39,7 @@ class TrackedBlob(TargetRule):
     passed over; a target farther than `max_jump_px` from where it was is lost."""
 
     max_jump_px: float
+    follows_target = True
 
     def check(self, key: str) -> None:
         positive(self.max_jump_px, f"{key}.max_jump_px")
