@@ -24,6 +24,7 @@ from pathlib import Path
 class Finished:
     returncode: int
     stderr: str
+    stdout: str = ""
 
 
 @contextlib.contextmanager
@@ -62,14 +63,14 @@ def run_command_line(cwd: Path, args: list[str]) -> Finished:
     """`python -m mts.experiments *args` from `cwd`, in this process."""
     from mts.experiments.__main__ import main
 
-    err = io.StringIO()
+    err, out = io.StringIO(), io.StringIO()
     with _put_back_what_a_run_sets():
         os.chdir(cwd)
         sys.argv = ["mts.experiments", *args]
         try:
-            with contextlib.redirect_stderr(err):
+            with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
                 main()
             code = 0
         except SystemExit as stopped:
             code = stopped.code if isinstance(stopped.code, int) else 1
-    return Finished(code, err.getvalue())
+    return Finished(code, err.getvalue(), out.getvalue())

@@ -42,7 +42,7 @@ CONFIG_ON_THE_COMMAND_LINE = [  # (overrides, key the message names); all exit w
      "method.misspelt._target_"),  # a user's method folder
     (["runner=bench", "scene.leaf.length=0.12"], "bench: "),  # a bench scene that cannot take the override
     (["--config-dir", "/nonexistent/mts-conf"], "--config-dir='/nonexistent/mts-conf' is invalid"),
-    (["--config-dir", str(USER_METHODS), "scene=not_yaml"], "not_yaml.yaml line 4: not valid YAML"),
+    (["scene=not_yaml", "--config-dir", str(USER_METHODS)], "not_yaml.yaml line 4: not valid YAML"),
     (["+trainer.gradient_clip_vall=1"],  # a Trainer flag, against the class before the dataset stage
      "trainer.gradient_clip_vall=1 is invalid: not a key of lightning.pytorch.Trainer, "
      "did you mean gradient_clip_val?"),
@@ -253,7 +253,7 @@ def test_a_ray_cluster_that_nothing_answers_for_is_refused_before_the_sweep(tmp_
 
 
 def test_an_unknown_experiment_lists_the_known_ones(tmp_path, cache):
-    _assert_refused(_cli(tmp_path, ["+experiment=nope"]), 2, "unknown experiment 'nope'", tmp_path, cache,
+    _assert_refused(_cli(tmp_path, ["+experiment=nope"]), 2, "Could not find 'experiment/nope'", tmp_path, cache,
                     _snapshot(cache))
 
 

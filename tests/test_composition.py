@@ -96,26 +96,24 @@ def test_the_cluster_launcher_examples_compose():
     assert ray.hydra.launcher.cpus_per_job == 2
 
 
-def test_a_config_dir_is_composed_with_in_either_form(tmp_path, capsys):
-    """`--config-dir DIR` and `--config-dir=DIR` both add the user's folder before anything runs:
-    its scene composes, an unknown one is one line listing it, its experiments are known."""
-    import pytest
-
-    from mts.cli.app import check_composition, check_experiment_names, config_dirs
-
+def test_a_config_dir_is_composed_with_in_either_form(tmp_path):
+    """`--config-dir DIR` and `--config-dir=DIR` both add the user's folder: its scene composes,
+    an unknown one is one line listing it beside the shipped ones."""
     import shutil
+
+    from command_line import run_command_line
+    from mts.cli.app import config_dirs
 
     folder = str(EXAMPLES / "conf")
     odd = tmp_path / "my conf, 'copy'"  # a folder name Hydra's grammar must see quoted
     shutil.copytree(folder, odd)
     for given in (["--config-dir", folder], [f"--config-dir={folder}"], ["-cd", folder], ["--config-dir", str(odd)]):
         assert config_dirs([*given, "scene=lone_fruit"]) == [given[-1].removeprefix("--config-dir=")]
-        check_composition([*given, "scene=lone_fruit", "+experiment=scene_preview"])
-        check_experiment_names([*given, "+experiment=scene_preview"])
-        with pytest.raises(SystemExit) as stopped:
-            check_composition([*given, "scene=nope"])
-        err = capsys.readouterr().err.strip().splitlines()
-        assert stopped.value.code == 2 and len(err) == 1 and "lone_fruit" in err[0] and "table1" in err[0], err
+        shown = run_command_line(tmp_path, [*given, "scene=lone_fruit", "+experiment=scene_preview", "--cfg", "job"])
+        assert shown.returncode == 0 and "lone_fruit.LoneFruit" in shown.stdout, shown.stderr[-2000:]
+        refused = run_command_line(tmp_path, [*given, "scene=nope"])
+        err = refused.stderr.strip().splitlines()
+        assert refused.returncode == 2 and len(err) == 1 and "lone_fruit" in err[0] and "table1" in err[0], err
 
 
 def test_the_files_a_bench_or_the_paper_names_may_be_a_users(tmp_path):

@@ -33,7 +33,7 @@ def test_bad_value_fails_in_one_line_and_writes_nothing(tmp_path, override, key)
 def test_unknown_experiment_lists_the_known_ones(tmp_path):
     result = _cli(tmp_path, "+experiment=nope")
     assert result.returncode == 2
-    assert "unknown experiment 'nope'" in result.stderr and "baseline_3dmts" in result.stderr
+    assert "Could not find 'experiment/nope'" in result.stderr and "baseline_3dmts" in result.stderr
     assert list(tmp_path.iterdir()) == []
 
 

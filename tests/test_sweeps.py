@@ -46,17 +46,25 @@ def test_the_job_count_multiplies_the_value_lists():
     assert grid_size(["lr=interval(0,1)"]) == 1
 
 
-def test_the_command_line_counts_a_sweep_as_hydras_sweeper_runs_it(monkeypatch):
+def test_the_start_check_counts_a_sweep_as_hydras_sweeper_runs_it(monkeypatch):
     """The command line's value for a key the experiment's sweeper also sweeps wins, as in Hydra's
     basic sweeper: study_input_size with model.input_size=128 is one job, so it keeps every CPU
     (and so the model key of the same config run alone)."""
-    from mts.cli.app import check_composition
+    from hydra import compose, initialize_config_dir
+    from omegaconf import open_dict
+
+    from mts.config.files import CONF_DIR
+    from mts.experiments.start import ValidateOnStart
 
     monkeypatch.setenv(SWEEP_JOBS, "0")  # put back as it was after the test
-    check_composition(["+experiment=study_input_size", "model.input_size=128"])
-    assert os.environ[SWEEP_JOBS] == "1"
-    check_composition(["+experiment=study_input_size"])
-    assert os.environ[SWEEP_JOBS] == "4"
+    for task, jobs in ((["+experiment=study_input_size", "model.input_size=128"], "1"),
+                       (["+experiment=study_input_size"], "4")):
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            master = compose(config_name="config", overrides=task, return_hydra_config=True)
+            with open_dict(master):
+                master.hydra.overrides.task = task
+            ValidateOnStart().on_multirun_start(master)
+        assert os.environ[SWEEP_JOBS] == jobs, task
 
 
 def test_side_by_side_jobs_divide_the_cpus(monkeypatch):

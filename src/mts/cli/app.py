@@ -23,8 +23,8 @@ from typing import Callable, Iterator, NoReturn
 
 from omegaconf import DictConfig
 
-from mts.cli.sweep_jobs import SWEEP_JOBS, first_of_each_sweep, grid_size, parallel_jobs, sweep_lines
-from mts.config.files import CONF_DIR, available_experiments, searchpath_override, split_override
+from mts.cli.sweep_jobs import parallel_jobs
+from mts.config.files import CONF_DIR
 from mts.config.record import RECORD_ONLY
 from mts.core.cpus import share_with_parallel_jobs
 from mts.core.errors import UserError, user_error_of
@@ -92,21 +92,6 @@ def exit_with(err: UserError) -> NoReturn:
     sys.exit(err.exit_code)  # SystemExit passes through Hydra's guards (they catch Exception)
 
 
-def check_experiment_names(argv: list[str]) -> None:
-    """Fail in one line, listing what exists, when +experiment= names an unknown experiment."""
-    known = available_experiments(tuple(Path(d) for d in config_dirs(argv)))
-    for arg in _overrides(argv):
-        key, value = split_override(arg)
-        if key != "experiment" or not value:
-            continue
-        for name in value.split(","):
-            if name not in known:
-                print(f"mts: unknown experiment '{name}'; available: {', '.join(known)}", file=sys.stderr)
-                sys.exit(2)
-
-
-_HYDRA_OWN_FLAGS = ("-h", "--help", "--hydra-help", "-i", "--info", "-c", "--cfg", "-p", "--package", "-sc",
-                    "--shell-completion", "-cn", "--config-name", "-cp", "--config-path", "--resolve", "--version")
 _CONFIG_DIR_FLAGS = ("-cd", "--config-dir")  # a folder of the user's configs: composed with, not skipped
 
 
@@ -119,12 +104,6 @@ def config_dirs(argv: list[str]) -> list[str]:
         if flag in _CONFIG_DIR_FLAGS:
             dirs.append(value if eq else argv[i + 1] if i + 1 < len(argv) else "")
     return dirs
-
-
-def _overrides(argv: list[str]) -> list[str]:
-    """The overrides among the arguments: not a flag, nor the folder after a spaced --config-dir."""
-    return [arg for i, arg in enumerate(argv)
-            if not arg.startswith("-") and not (i > 0 and argv[i - 1] in _CONFIG_DIR_FLAGS)]
 
 
 def _one_line(err: Exception) -> str:
@@ -156,34 +135,33 @@ def check_config_dirs(argv: list[str]) -> None:
             sys.exit(2)
 
 
-def check_composition(argv: list[str]) -> None:
-    """Compose the config as Hydra is about to, so that an unknown key, an unknown group option
-    (a sweeper or launcher too) or a malformed value fails in one line with status 2 instead of
-    Hydra's several lines; nothing is written."""
-    overrides, dirs = _overrides(argv), config_dirs(argv)
-    if any(arg.partition("=")[0] in _HYDRA_OWN_FLAGS for arg in argv) or (
-            dirs and any(split_override(o)[0] == "hydra.searchpath" for o in overrides)):
-        return  # Hydra's own flags, or two search paths to merge: Hydra reports those itself
-    from hydra import compose, initialize_config_dir
-    from hydra.errors import HydraException
-    from hydra.types import RunMode
-
+@contextlib.contextmanager
+def composition_errors_in_one_line() -> Iterator[None]:
+    """Hydra composes the config once; an unknown key, group option or experiment, a malformed
+    value or a config file that is not YAML is one line with status 2 instead of Hydra's several
+    (Hydra hands its errors on when HYDRA_FULL_ERROR is set, which the user may set to see all)."""
     import yaml
+    from hydra.errors import HydraException
 
-    multirun = any(arg in ("-m", "--multirun") for arg in argv)
-    searched = searchpath_override([Path(d) for d in dirs])
+    asked = os.environ.get("HYDRA_FULL_ERROR")
+    os.environ["HYDRA_FULL_ERROR"] = "1"
     try:
-        single = [*(first_of_each_sweep(overrides) if multirun else overrides), *searched]
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            cfg = compose(config_name="config", overrides=single, return_hydra_config=True)
+        yield
     except HydraException as err:
+        if asked == "1":
+            raise
         print(f"mts: {_one_line(err)}", file=sys.stderr)
         sys.exit(2)
-    except yaml.YAMLError as err:  # a user's config file that is not YAML: its file and line
+    except yaml.YAMLError as err:
+        if asked == "1":
+            raise
         print(f"mts: config error: {_yaml_error_line(err)}", file=sys.stderr)
         sys.exit(2)
-    if multirun or cfg.hydra.mode == RunMode.MULTIRUN:
-        os.environ[SWEEP_JOBS] = str(grid_size(sweep_lines(cfg.hydra.sweeper.get("params"), overrides)))
+    finally:
+        if asked is None:
+            os.environ.pop("HYDRA_FULL_ERROR", None)
+        else:
+            os.environ["HYDRA_FULL_ERROR"] = asked
 
 
 def run_job(run: Run, cfg: DictConfig, out_dir: Path, overrides: list[str], multirun: bool) -> float:
@@ -246,9 +224,7 @@ def command_line(run: Run) -> Callable[[], None]:
     def main() -> None:
         try:
             check_config_dirs(sys.argv[1:])
-            check_experiment_names(sys.argv[1:])
-            check_composition(sys.argv[1:])
-            with stops_as_exceptions():
+            with stops_as_exceptions(), composition_errors_in_one_line():
                 hydra_entry()
         except Stopped as stop:
             _say_stopped(stop.said, stop.exit_code)

@@ -96,7 +96,7 @@ def grid_size(overrides: list[str]) -> int:
 def parallel_jobs(launcher: DictConfig) -> int:
     """How many jobs of this sweep share the machine at once: joblib's n_jobs (-1 = one per
     CPU) and submitit-local's array_parallelism, neither more than the sweep has jobs (the
-    command line counts them into MTS_SWEEP_JOBS before Hydra starts the sweep); on Ray, as
+    start-of-sweep check counts them into MTS_SWEEP_JOBS before the first job); on Ray, as
     many as the node has room for at cpus_per_job each. Other launchers start jobs with CPUs
     of their own (SLURM sets each job's affinity)."""
     from mts.core.cpus import available_cpus, machine_cpus

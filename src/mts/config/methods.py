@@ -154,13 +154,24 @@ def _check_recipe_keys(changes: dict[str, Any], run_config: Any, group: str, key
     replace(getattr(run_config, group), **changes).check(key)
 
 
-def load_methods(run_config: Any, key: str = "evaluation.methods") -> list[MethodSpec]:
-    """The methods the run's `key` names (a list, or one name: the baseline runs
-    evaluation.reference alone) as resolved method files, in the order given, with the checks
-    that span them: no method twice, the reference among them, every learned method with a model."""
-    evaluation = run_config.evaluation
+def named_methods(run_config: Any, key: str) -> list[str]:
+    """The names at the run's `key`: a list, or one name (the baseline runs evaluation.reference alone)."""
     value = functools.reduce(getattr, key.split("."), run_config)
-    names, reference = [value] if isinstance(value, str) else list(value), evaluation.reference
+    return [value] if isinstance(value, str) else list(value)
+
+
+def method_specs(run_config: Any, key: str = "evaluation.methods") -> list[MethodSpec]:
+    """The methods at `key` as the run validated them (load_methods), read without the checks."""
+    return [MethodSpec(name, run_config.method[name]["label"], run_config.method[name]["grad_window"],
+                       run_config.method[name]) for name in named_methods(run_config, key)]
+
+
+def load_methods(run_config: Any, key: str = "evaluation.methods") -> list[MethodSpec]:
+    """The methods the run's `key` names, each checked (read_method), in the order given, with the
+    checks that span them: no method twice, the reference among them, every learned method with
+    a model. A run loads each once, before any work."""
+    evaluation = run_config.evaluation
+    names, reference = named_methods(run_config, key), evaluation.reference
     require(len(names) >= 1, key, names, "must name at least one method")
     twice = sorted({n for n in names if names.count(n) > 1})
     require(not twice, key, names, f"must name each method once ({', '.join(twice)} twice)")

@@ -125,8 +125,15 @@ class RootConfig:
 
 def validate_config(cfg: DictConfig | dict) -> RootConfig:
     """Type-check and range-check a composed config; return it as typed dataclasses."""
+    root = read_config(cfg)
+    root.check(tuple(config_folders(cfg)))
+    return root
+
+
+def read_config(cfg: DictConfig | dict) -> RootConfig:
+    """A config as typed dataclasses, its `_target_` nodes built, without the range checks: for a
+    process that builds from a record the run validated (a trial, data or training worker)."""
     raw = OmegaConf.create(cfg) if isinstance(cfg, dict) else cfg.copy()
-    config_dirs = config_folders(raw)
     if "hydra" in raw:
         with read_write(raw), open_dict(raw):
             del raw["hydra"]
@@ -146,5 +153,4 @@ def validate_config(cfg: DictConfig | dict) -> RootConfig:
         key = getattr(err, "full_key", None) or "config"
         message = str(getattr(err, "msg", err)).splitlines()[0]
         raise ConfigError(f"{key}: {message}") from None
-    root.check(tuple(config_dirs))
     return root

@@ -103,12 +103,12 @@ def _bare_rate_in_process(dataset_dir: Path, cfg: RootConfig, precision: str, n_
 
 
 if __name__ == "__main__":  # one bare training-loop measurement, for _bare_rate_in_process
-    from mts.config.schema import validate_config
+    from mts.config.schema import read_config
     from mts.models.data import GradientDataModule
     from mts.pipeline.training_run import skip_nan_fill_of_new_tensors
 
     spec = json.loads(Path(sys.argv[1]).read_text())
-    job_cfg = validate_config(spec["cfg"])
+    job_cfg = read_config(spec["cfg"])
     job_data = GradientDataModule(Path(spec["dataset_dir"]), job_cfg.train.batch_size, job_cfg.model.input_size)
     job_data.setup()
     skip_nan_fill_of_new_tensors()

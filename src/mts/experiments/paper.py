@@ -14,6 +14,7 @@ from pathlib import Path
 from omegaconf import DictConfig
 
 from mts.config.checks import importable, require
+from mts.config.methods import load_methods
 from mts.config.files import available_experiments, experiment_runner, running_search_path
 from mts.config.record import write_record
 from mts.config.schema import RootConfig, validate_config
@@ -58,6 +59,7 @@ def run_paper(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
     checked = {name: validate_config(c) for name, c in composed.items()}  # every series, before anything is written
     for series in checked.values():
         SeriesRunner().check(series, running_search_path())
+        load_methods(series)
     objectives = []
     for name, series_cfg in composed.items():
         log.info("paper: running %s", name)

@@ -10,7 +10,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from mts.config.files import running_search_path
 from mts.config.record import RECORD, write_record, write_resolved
-from mts.experiments.runner import checked_run
+from mts.experiments.runner import built_run, checked_run
 
 log = logging.getLogger("mts")
 
@@ -26,8 +26,28 @@ def _recorded_by_hydra(out_dir: Path) -> bool:
     return hydra.output_subdir == RECORD and output_dir is not None and Path(output_dir).resolve() == out_dir.resolve()
 
 
+def _checked_on_start() -> bool:
+    """Whether Hydra started this run with the start-of-run check (ValidateOnStart) among its
+    callbacks: then the config was validated once, before the run folder existed."""
+    from hydra.core.hydra_config import HydraConfig
+
+    from mts.experiments.start import ValidateOnStart
+
+    if not HydraConfig.initialized():
+        return False
+    callbacks = OmegaConf.select(HydraConfig.get(), "callbacks", default=None) or {}
+    started = f"{ValidateOnStart.__module__}.{ValidateOnStart.__qualname__}"
+    return any(node.get("_target_") == started for node in callbacks.values())
+
+
 def run(cfg: DictConfig, out_dir: Path, overrides: list[str] = ()) -> float:
-    root, runner = checked_run(cfg, running_search_path())  # as the command line checks it, before any file
+    """Run a composed config into `out_dir`. Started by the command line, it was checked before
+    the run folder existed and is read here; started from Python (a test, a notebook, a rerun),
+    it is checked here, before any file is written."""
+    if _recorded_by_hydra(out_dir) and _checked_on_start():
+        root, runner = built_run(cfg)
+    else:
+        root, runner = checked_run(cfg, running_search_path())
     out_dir.mkdir(parents=True, exist_ok=True)
     if _recorded_by_hydra(out_dir):
         write_resolved(cfg, out_dir)

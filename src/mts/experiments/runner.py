@@ -19,7 +19,7 @@ from omegaconf import DictConfig
 from mts.config.checks import ConfigError, importable, require
 from mts.config.methods import load_methods
 from mts.config.record import read_record
-from mts.config.schema import RootConfig, validate_config
+from mts.config.schema import RootConfig, read_config, validate_config
 from mts.config.setting import Setting, data_setting
 
 
@@ -98,6 +98,12 @@ def build_runner(node: dict[str, Any]) -> Runner:
 def recorded_overrides(out_dir: Path) -> list[str]:
     """The command line's overrides of the run recorded in `out_dir`."""
     return read_record(out_dir)[1]
+
+
+def built_run(cfg: DictConfig) -> tuple[RootConfig, Runner]:
+    """The config and its runner, read from what the start-of-run check validated (checked_run)."""
+    root = read_config(cfg)
+    return root, build_runner(root.runner)
 
 
 def checked_run(cfg: DictConfig, folders: list[Path]) -> tuple[RootConfig, Runner]:

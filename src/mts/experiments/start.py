@@ -3,6 +3,7 @@ bad input writes nothing: the config, its runner's checks and its method files, 
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -10,6 +11,7 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from mts.cli.app import exit_with
+from mts.cli.sweep_jobs import SWEEP_JOBS, grid_size, sweep_lines
 from mts.config.checks import creatable_dir, require
 from mts.config.files import config_folders
 from mts.config.schema import ConfigError
@@ -36,6 +38,9 @@ class ValidateOnStart(Callback):
         exit_on_config_error(config, "hydra.sweep.dir")
         check_sweep_jobs(config)
         check_launcher(config.hydra.launcher)
+        # How many jobs the sweep holds, as its sweeper takes the overrides: the jobs' CPU share.
+        params = config.hydra.sweeper.get("params")
+        os.environ[SWEEP_JOBS] = str(grid_size(sweep_lines(params, list(config.hydra.overrides.task))))
 
 
 def check_sweep_jobs(config: DictConfig) -> None:

@@ -15,7 +15,7 @@ import cv2
 from tqdm import tqdm
 
 from mts.config.record import read_resolved
-from mts.config.schema import RootConfig, validate_config
+from mts.config.schema import RootConfig, read_config
 from mts.config.setting import Setting, evaluation_setting
 from mts.control.episode import Method
 from mts.core.errors import UserError
@@ -84,7 +84,7 @@ def _start_trial_worker(run_dir: Path, device: str, threads: int | None) -> None
     # workers records the same bytes.
     if threads is not None:
         torch.set_num_threads(threads)
-    cfg = validate_config(read_resolved(run_dir))
+    cfg = read_config(read_resolved(run_dir))  # the run validated it
     setting = evaluation_setting(cfg)
     _worker = cfg, setting, RunMethods.read(run_dir).build(cfg, setting, device)
 

@@ -12,7 +12,7 @@ from typing import Annotated, Any
 
 from mts.config.checks import ConfigError, NonEmpty, Within, locate
 from mts.config.learning import TRAINER_MIRRORS
-from mts.config.methods import MethodSpec, load_methods, methods_record, read_methods_record, recipe_changes
+from mts.config.methods import MethodSpec, method_specs, methods_record, read_methods_record, recipe_changes
 from mts.config.record import METHODS_FILE, PREPARED
 from mts.config.schema import RootConfig
 from mts.config.setting import Setting
@@ -133,8 +133,9 @@ def prepared_record(value: Any) -> Any:
 
 
 def run_methods(cfg: RootConfig, stages: dict, key: str = "evaluation.methods") -> RunMethods:
-    """The methods at `key` of the run's config and every learned method's checkpoint ready."""
-    specs = load_methods(cfg, key)  # its hooks and keys checked
+    """The methods at `key` of the run's config (checked when the run started: load_methods) and
+    every learned method's checkpoint ready."""
+    specs = method_specs(cfg, key)
     checkpoints = {s.name: resolve_checkpoint(cfg, s, stages) for s in specs if s.learned}
     prepared = {}
     for spec in specs:

@@ -7,7 +7,7 @@ import logging
 import sys
 from pathlib import Path
 
-from mts.config.schema import validate_config
+from mts.config.schema import read_config
 from mts.core.errors import UserError, user_error_of
 from mts.pipeline.training_run import train_model
 
@@ -17,7 +17,8 @@ def main(job_file: str) -> int:
     job = json.loads(Path(job_file).read_text())
     try:
         try:
-            train_model(validate_config(job["cfg"]), Path(job["dataset_dir"]), job["dataset_key"],
+            train_model(read_config(job["cfg"]),  # the parent validated it
+                        Path(job["dataset_dir"]), job["dataset_key"],
                         Path(job["weights"]) if job["weights"] else None, job["precision"], Path(job["work"]),
                         job["threads"])
         except OSError as err:
