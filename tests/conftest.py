@@ -35,7 +35,10 @@ def compose_raw(overrides: list[str] | None = None):
 
 
 def compose_config(overrides: list[str] | None = None) -> RootConfig:
-    return validate_config(compose_raw(overrides))
+    """A composed config as a run works on it: validated, its `_target_` nodes built."""
+    from mts.pipeline.components import built
+
+    return built(validate_config(compose_raw(overrides)))
 
 
 @pytest.fixture(scope="session")

@@ -45,7 +45,7 @@ if os.environ.get("MTS_COUNTS"):
         return wrapper
 
     from hydra._internal.hydra import Hydra
-    import mts.config.methods as methods
+    import mts.pipeline.method_files as methods
     from mts.config.schema import RootConfig
 
     # Hydra's main composes once more in get_mode, to read hydra.mode before it runs: Hydra's own.
@@ -95,3 +95,28 @@ def test_a_run_composes_validates_and_loads_its_methods_once_and_its_workers_nev
     assert parent == {"start": 1, "compose": 1, "validate": 1, "load_method": 2}, parent  # 3dmts, deep_3dmts
     assert others == {"start": others["start"]} and others["start"] >= 5, others  # 2 + 2 workers, the training
     assert len(list((tmp_path / "run" / "start_images").glob("*.png"))) == 2  # the trials ran
+
+
+RUNTIME_CHECK = '''
+import sys
+from hydra import compose, initialize_config_dir
+from mts.config.files import CONF_DIR, available_experiments
+from mts.config.schema import validate_config
+
+with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+    for name in available_experiments():
+        validate_config(compose(config_name="config", overrides=[f"+experiment={name}"], return_hydra_config=True))
+higher = ("mts.experiments", "mts.cli", "mts.pipeline", "mts.analysis", "mts.models", "mts.sim", "mts.control",
+          "mts.vision", "pybullet", "torch", "lightning", "cv2")
+print(sorted(m for m in sys.modules if m.split(".")[0] in higher or m.rsplit(".", 1)[0] in higher
+             or any(m.startswith(h + ".") for h in higher)))
+'''
+
+
+def test_validating_every_shipped_experiment_imports_no_higher_layer():
+    """The config is data at run time too: validate_config builds none of the objects a config
+    names (scenes, target rules, executors, renderer backends, methods), so it imports none."""
+    result = subprocess.run([sys.executable, "-c", RUNTIME_CHECK], cwd=REPO, capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert result.stdout.strip() == "[]", result.stdout

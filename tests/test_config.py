@@ -43,7 +43,7 @@ def test_in_process_validation_names_the_key():
 
 
 def test_every_experiment_file_composes_and_validates():
-    from mts.config.methods import load_methods
+    from mts.pipeline.method_files import load_methods
 
     for path in sorted((REPO / "conf" / "experiment").glob("*.yaml")):
         cfg = compose_config([f"+experiment={path.stem}"])

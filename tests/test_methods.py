@@ -15,7 +15,7 @@ from omegaconf import OmegaConf
 from conftest import EXAMPLES, TINY_DATA, TINY_TRAIN, compose_config
 from mts.config.checks import ConfigError
 from mts.config.files import CONF_DIR
-from mts.config.methods import load_methods
+from mts.pipeline.method_files import load_methods
 from mts.config.setting import data_setting, evaluation_setting
 
 USER = Path(__file__).parent / "user_method"  # method files that are wrong on purpose

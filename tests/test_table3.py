@@ -151,12 +151,19 @@ def test_smoke_experiment_runs_the_whole_pipeline(tmp_path, smoke_cache, capsys)
             assert (on_ray / name).read_bytes() == (out / name).read_bytes(), name
 
 
-def test_evaluation_seeds_must_not_touch_the_training_seeds(tmp_path, smoke_cache):
+def test_evaluation_seeds_must_not_touch_the_training_seeds(tmp_path, smoke_cache, tiny_model):
+    """Refused before any work where the run makes the data; from the data's own seeds after
+    reading a given checkpoint."""
     from mts.experiments.run import run
 
-    with pytest.raises(UserError, match="used to make the training"):
+    with pytest.raises(UserError, match="trials.seed=100000 is invalid: its candidate seeds"):
         run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}", "trials.seed=100000"]),
             tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+    checkpoint = tiny_model / "checkpoints" / "best.ckpt"
+    with pytest.raises(UserError, match="used to make the training"):
+        run(compose_raw(["+experiment=smoke", f"paths.cache_dir={smoke_cache}", "trials.seed=100000",
+                         f"evaluation.checkpoint={checkpoint}"]), tmp_path / "given")
 
 
 def test_paper_experiment_reports_both_series(tmp_path, smoke_cache):

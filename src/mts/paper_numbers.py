@@ -25,6 +25,13 @@ TABLE3 = {
     },
 }
 
+
+
+def has_examples(series: str) -> bool:
+    """Whether the paper reports example trials for the series (Table 3's Ex rows, Fig. 4)."""
+    return any(row.startswith("Ex ") for row in TABLE3[series])
+
+
 # Series 2: final over start fruit size, ratio of the means (Deep-3DMTS, baseline).
 SERIES2_GROWTH = (17.8, 16.8)
 

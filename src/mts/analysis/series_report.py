@@ -14,7 +14,7 @@ from mts.analysis.markdown import markdown_table
 from mts.analysis.run_methods import from_settings
 from mts.analysis.table3 import build_table3, methods_table, per_trial, table3_markdown, vs_paper_markdown
 from mts.core.files import write_csv, write_text
-from mts.paper_numbers import CLEAR_OCCLUSION, UNOCCLUDED_FINAL
+from mts.paper_numbers import CLEAR_OCCLUSION, UNOCCLUDED_FINAL, has_examples
 
 
 def method_summary(trials: pd.DataFrame) -> dict:
@@ -48,7 +48,7 @@ def write_series_outputs(run_dir: Path) -> dict:
     names = from_settings(settings, str(run_dir / "settings.json"))
     series = settings["series"]
     trials = read_table(run_dir / "trials.csv")
-    examples = settings["examples"]
+    examples = settings["examples"] if has_examples(series) else []
     summary = method_summary(trials)
     sections, tables = [], []
     for method in names.compared:
@@ -74,7 +74,7 @@ def write_series_outputs(run_dir: Path) -> dict:
                 + markdown_table(methods, float_format="{:.2f}"))
     write_text("\n\n".join([overview, *sections]), run_dir / "table3.md")
     write_text(json.dumps(summary, indent=2) + "\n", run_dir / "summary.json")
-    if examples:  # Fig. 4 draws the series' example trials; Fig. 5 every trial's path
+    if has_examples(series):  # Fig. 4 draws the series' example trials; Fig. 5 every trial's path
         fig4_series1(run_dir, examples, names)
     else:
         fig5_series2(run_dir, names)

@@ -2,20 +2,13 @@
 
 from __future__ import annotations
 
-import importlib
 import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mts.core.errors import UserError
-
-
-class ConfigError(UserError, ValueError):
-    """A config value is of the wrong type, unknown, or outside its allowed range."""
-
-    exit_code = 2
+from mts.core.errors import ConfigError
 
 
 def require(ok: bool, key: str, value: Any, rule: str) -> None:
@@ -46,6 +39,18 @@ def one_name(value: Any, key: str) -> None:
     require(isinstance(value, str) and not value.startswith(".") and not set(value) & set("/\\\0")
             and 0 < len(value.encode()) <= 255, key, value,
             "must be one folder name (a cache key; no leading '.', which marks unfinished entries)")
+
+
+def dotted(value: Any, key: str) -> None:
+    """value a dotted path (module.attribute) of a class the layer that uses it builds."""
+    require(isinstance(value, str) and "." in value.strip(".") and " " not in value, key, value,
+            "must be a dotted path (module.Class)")
+
+
+def names_class(node: Any, key: str) -> None:
+    """node a `_target_` node: a mapping whose `_target_` is a dotted path."""
+    require(hasattr(node, "get") and node.get("_target_") is not None, key, node, "must name its class in _target_")
+    dotted(node["_target_"], f"{key}._target_")
 
 
 def positive(value: float, key: str) -> None:
@@ -79,22 +84,6 @@ def creatable_dir(path: Path) -> bool:
     while not path.exists():
         path = path.parent
     return path.is_dir() and os.access(path, os.W_OK | os.X_OK)
-
-
-def locate(path: str) -> Any:
-    """The object a dotted path names (module.attribute), imported."""
-    module, _, attribute = path.rpartition(".")
-    return getattr(importlib.import_module(module), attribute)
-
-
-def importable(path: Any, key: str) -> Any:
-    """`locate(path)`, or a one-line ConfigError naming the key (a user's module may raise anything)."""
-    try:
-        return locate(path)
-    except Exception as err:  # noqa: BLE001 - whatever importing a user's module raises
-        reason = " ".join(str(err).split()) or type(err).__name__
-        raise ConfigError(f"{key}={path!r} is invalid: cannot import it "
-                          f"({type(err).__name__}: {reason[:200]})") from None
 
 
 @dataclass(frozen=True)

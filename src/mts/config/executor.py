@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
-
-from mts.config.world import typed_node
 
 
 @dataclass
@@ -18,9 +15,3 @@ class ExecutorBase:
 
     def check(self, key: str) -> None:
         pass
-
-
-def typed_executor(node: Any, key: str = "executor") -> ExecutorBase:
-    executor = typed_node(node, key, ExecutorBase, "an executor class (an ExecutorBase dataclass with pool())")
-    executor.check(key)
-    return executor

@@ -10,15 +10,14 @@ import types
 import typing
 from typing import Any
 
-from mts.config.checks import ConfigError, importable, require
+from mts.config.checks import ConfigError, require
 
 
-def check_factory_keys(target: str, own: dict[str, Any], key: str) -> None:
-    """A method file's keys `own` against its factory's (`target`) keyword parameters: each one a
+def check_factory_keys(factory: Any, target: str, own: dict[str, Any], key: str) -> None:
+    """A method file's keys `own` against its factory's (`factory`, named `target`) keyword parameters: each one a
     key the factory takes, every key it needs given, each of the type its annotation names and in
     the range an `Annotated[..., Within(low, high)]` gives. Checked before anything runs, so a
     misspelt key is one line instead of a TypeError after the training."""
-    factory = importable(target, f"{key}._target_")
     try:
         parameters = list(inspect.signature(factory).parameters.values())[1:]  # after the context
     except (TypeError, ValueError):
@@ -29,12 +28,11 @@ def check_factory_keys(target: str, own: dict[str, Any], key: str) -> None:
 HYDRA_KEYS = ("_target_", "_partial_", "_recursive_", "_convert_", "_args_")  # instantiate's own
 
 
-def check_class_keys(node: dict[str, Any], key: str) -> None:
+def check_class_keys(cls: Any, node: dict[str, Any], key: str) -> None:
     """A `_target_` node's keys against its class's constructor (a Lightning Trainer, callback or
     logger): each one a key it takes, of the type its annotation names. The arguments the code
     adds when it builds the node are not asked for."""
     target = node["_target_"]
-    cls = importable(target, f"{key}._target_")
     try:
         parameters = list(inspect.signature(cls).parameters.values())
     except (TypeError, ValueError):  # a builtin without a signature: its own error, when built

@@ -7,7 +7,8 @@ from dataclasses import dataclass, field
 from typing import Any
 from pathlib import Path
 
-from mts.config.checks import ConfigError, creatable_dir, in_range, interval, require, unit_interval, workers_in_range
+from mts.config.checks import (ConfigError, creatable_dir, in_range, interval, names_class, require, unit_interval,
+                               workers_in_range)
 from mts.config.files import available_options
 from mts.paper_numbers import TABLE3
 
@@ -15,6 +16,15 @@ MAX_JITTER_PX = 64  # train.jitter_px's range: [0, MAX_JITTER_PX] input pixels
 N_OUTPUTS_RANGE = (1, 6)  # model.n_outputs: a run's, and a checkpoint's (mts.models.checkpoint)
 INPUT_SIZE_RANGE = (32, 1024)  # model.input_size, px: likewise
 PRECISIONS = ("bf16-mixed", "32-true")  # what train.precision=auto resolves to, and a checkpoint stores
+
+
+def check_stage_nodes(scene: Any, segmentation: Any, key: str) -> None:
+    """A stage's own scene and segmentation nodes, where it names them (built where they are used)."""
+    if scene is not None:
+        names_class(scene, f"{key}.scene")
+    if segmentation is not None:
+        target = segmentation.get("target") if hasattr(segmentation, "get") else None
+        names_class(target, f"{key}.segmentation.target")
 
 
 @dataclass
@@ -36,8 +46,8 @@ class DatasetConfig:
     beyond_best_view: list[float] = field(default_factory=list)
     # The scene and the segmentation the training data is drawn and servoed in; null: the run's
     # (dataset=randomized: Table 1 and the greenhouse, with the tracked target rule). The evaluation keeps its own.
-    scene: Any = None  # a scene node (built by validate_config) or None
-    segmentation: Any = None  # a segmentation node (built by validate_config) or None
+    scene: Any = None  # a scene node (built by mts.pipeline.components) or None
+    segmentation: Any = None  # a segmentation node (built by mts.pipeline.components) or None
 
     def shortest_trajectory(self) -> int:
         """Fewest recorded steps a trajectory needs for the sampling rule: 30 for the paper."""
@@ -88,10 +98,7 @@ class DatasetConfig:
         for offset in self.beyond_best_view:
             require(0 < offset <= 0.1, f"{key}.beyond_best_view", list(self.beyond_best_view),
                     "every displacement must lie in (0, 0.1] m")
-        if self.scene is not None:
-            self.scene.check(f"{key}.scene")
-        if self.segmentation is not None:
-            self.segmentation.check(f"{key}.segmentation")
+        check_stage_nodes(self.scene, self.segmentation, key)
 
 
 @dataclass
@@ -191,8 +198,8 @@ class EvaluationConfig:
     workers: int
     # The scene and the segmentation the trials are drawn and servoed in; null: the run's. The
     # training data keeps the run's `scene` and `segmentation` (and its models their keys).
-    scene: Any  # a scene node (built by validate_config) or None
-    segmentation: Any  # a segmentation node (built by validate_config) or None
+    scene: Any  # a scene node (built by mts.pipeline.components) or None
+    segmentation: Any  # a segmentation node (built by mts.pipeline.components) or None
 
     def check(self, key: str) -> None:
         require(self.series in TABLE3, f"{key}.series", self.series,
@@ -207,10 +214,7 @@ class EvaluationConfig:
         require(self.device in ("auto", "cpu", "cuda"), f"{key}.device", self.device,
                  "must be auto, cpu or cuda")
         workers_in_range(self.workers, f"{key}.workers")
-        if self.scene is not None:
-            self.scene.check(f"{key}.scene")
-        if self.segmentation is not None:
-            self.segmentation.check(f"{key}.segmentation")
+        check_stage_nodes(self.scene, self.segmentation, key)
 
 
 # The Trainer flags that are `train` keys (conf/trainer/default.yaml interpolates them): the

@@ -20,18 +20,17 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 from omegaconf.errors import OmegaConfBaseException
 
-from mts.config.checks import ConfigError, require
-from mts.config.executor import typed_executor
+from mts.config.checks import ConfigError, names_class, require
 from mts.config.files import config_folders
 from mts.config.learning import (TRAINER_MIRRORS, BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig,
                                  PathsConfig, SoakConfig, TrainConfig)
 from mts.config.world import (CameraConfig, ControllerConfig, RendererConfig, SceneBase, SceneConfig,
-                              SegmentationConfig, TrialsConfig, typed_scene,
-                              typed_segmentation, typed_target_rule)
+                              SegmentationConfig, TrialsConfig)
 
 __all__ = ["ConfigError", "RootConfig", "validate_config", "CameraConfig", "ControllerConfig", "RendererConfig",
            "SceneBase", "SceneConfig", "SegmentationConfig", "TrialsConfig", "BenchConfig", "DatasetConfig",
            "EvaluationConfig", "ModelConfig", "PathsConfig", "SoakConfig", "TrainConfig"]
+
 
 def _targets(nodes: dict[str, Any], key: str) -> None:
     """Every entry of a logger or callback group is a node that names its class."""
@@ -43,7 +42,7 @@ def _targets(nodes: dict[str, Any], key: str) -> None:
 @dataclass
 class RootConfig:
     runner: dict[str, Any]  # the experiment's runner (`_target_` node), built by mts.experiments.runner
-    scene: Any  # a `_target_` node, built as its scene class by validate_config (typed_scene)
+    scene: Any  # a `_target_` node, built as its scene class by mts.pipeline.components
     camera: CameraConfig
     renderer: RendererConfig
     segmentation: SegmentationConfig
@@ -58,7 +57,7 @@ class RootConfig:
     evaluation: EvaluationConfig
     bench: BenchConfig
     soak: SoakConfig
-    executor: Any  # a `_target_` node, built as its executor class (typed_executor)
+    executor: Any  # a `_target_` node, built as its executor class by mts.pipeline.components
     method: dict[str, Any]  # name -> method node (conf/method/), checked by mts.config.methods when named
     paths: PathsConfig
     progress: bool  # progress bars on stderr
@@ -68,7 +67,9 @@ class RootConfig:
         """Every group's values; the names of config files (bench's, paper_series) among those
         of the shipped configs and `config_dirs` (the run's --config-dir and hydra.searchpath)."""
         require(isinstance(self.runner.get("_target_"), str), "runner", self.runner, "must name its class in _target_")
-        for name in ("scene", "camera", "renderer", "segmentation", "controller", "trials", "dataset",
+        for node in ("scene", "executor"):  # built and checked where they are used (mts.pipeline.components)
+            names_class(self.__dict__[node], node)
+        for name in ("camera", "renderer", "segmentation", "controller", "trials", "dataset",
                      "model", "train", "evaluation", "soak", "paths"):
             getattr(self, name).check(name)
         self.bench.check("bench", config_dirs)
@@ -131,26 +132,16 @@ def validate_config(cfg: DictConfig | dict) -> RootConfig:
 
 
 def read_config(cfg: DictConfig | dict) -> RootConfig:
-    """A config as typed dataclasses, its `_target_` nodes built, without the range checks: for a
-    process that builds from a record the run validated (a trial, data or training worker)."""
+    """A config as typed dataclasses, without the range checks: for a process that builds from a
+    record the run validated (a trial, data or training worker). Its `_target_` nodes stay nodes
+    (mts.pipeline.components builds them)."""
     raw = OmegaConf.create(cfg) if isinstance(cfg, dict) else cfg.copy()
     if "hydra" in raw:
         with read_write(raw), open_dict(raw):
             del raw["hydra"]
     try:
-        merged = OmegaConf.merge(OmegaConf.structured(RootConfig), raw)
-        root: RootConfig = OmegaConf.to_object(merged)  # type: ignore[assignment]
-        root.executor = typed_executor(root.executor)
-        root.scene = typed_scene(root.scene)  # the typed views of the `_target_` nodes (the config is unchanged)
-        root.segmentation.target = typed_target_rule(root.segmentation.target, "segmentation.target")
-        for name in ("dataset", "evaluation"):  # a stage's own scene and segmentation, where it names them
-            stage = getattr(root, name)
-            if stage.scene is not None:
-                stage.scene = typed_scene(stage.scene, f"{name}.scene")
-            if stage.segmentation is not None:
-                stage.segmentation = typed_segmentation(stage.segmentation, f"{name}.segmentation")
+        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(RootConfig), raw))  # type: ignore[return-value]
     except OmegaConfBaseException as err:
         key = getattr(err, "full_key", None) or "config"
         message = str(getattr(err, "msg", err)).splitlines()[0]
         raise ConfigError(f"{key}: {message}") from None
-    return root

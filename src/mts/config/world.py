@@ -7,10 +7,8 @@ import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-from omegaconf import OmegaConf
-from omegaconf.errors import OmegaConfBaseException
 
-from mts.config.checks import ConfigError, importable, in_range, interval, positive, require, unit_interval, vector
+from mts.config.checks import dotted, in_range, interval, names_class, positive, require, unit_interval, vector
 
 
 @dataclass
@@ -93,25 +91,6 @@ class SceneConfig(SceneBase):
         super().check(key)
 
 
-def typed_target_rule(node: Any, key: str) -> TargetRule:
-    return typed_node(node, key, TargetRule, "a target rule (a TargetRule dataclass with choose)")
-
-
-def typed_scene(node: Any, key: str = "scene") -> SceneBase:
-    """The scene node built as the dataclass its `_target_` names, every key type-checked."""
-    scene = typed_node(node, key, SceneBase, "a scene class (a SceneBase dataclass with draw(seed, start_offset))")
-    require(hasattr(scene, "draw"), f"{key}._target_", node["_target_"],
-            "must name a scene class (a SceneBase dataclass with draw(seed, start_offset))")
-    return scene
-
-
-def typed_segmentation(node: Any, key: str) -> "SegmentationConfig":
-    """A segmentation node (the evaluation's own) type-checked like the run's."""
-    seg = structured(SegmentationConfig, node, key)
-    seg.target = typed_target_rule(seg.target, f"{key}.target")
-    return seg
-
-
 FOV_DEG_RANGE = (1, 170)  # camera.fov_deg, degrees: a run's and a dataset's (mts.pipeline.dataset_meta)
 
 
@@ -140,9 +119,6 @@ class CameraConfig:
         require(self.far > self.near, f"{key}.far", self.far, f"must exceed {key}.near")
 
 
-RENDERER_PROTOCOL = ("connect", "visual_shape", "after_image")  # a backend's methods (mts.sim.renderers)
-
-
 @dataclass
 class RendererConfig:
     backend: str  # the backend class's dotted path (mts.sim.renderers: TinyRenderer, EglRenderer, or a user's)
@@ -152,9 +128,7 @@ class RendererConfig:
     specular: float
 
     def check(self, key: str) -> None:
-        backend = importable(self.backend, f"{key}.backend")
-        require(isinstance(backend, type) and all(callable(getattr(backend, m, None)) for m in RENDERER_PROTOCOL),
-                f"{key}.backend", self.backend, f"must name a renderer class (with {', '.join(RENDERER_PROTOCOL)})")
+        dotted(self.backend, f"{key}.backend")  # the class is checked where worlds are built (mts.pipeline.components)
         vector(self.light_direction, f"{key}.light_direction")
         for name in ("ambient", "diffuse", "specular"):
             unit_interval(getattr(self, name), f"{key}.{name}")
@@ -172,25 +146,6 @@ class TargetRule:
         pass
 
 
-def typed_node(node: Any, key: str, base: type, what: str) -> Any:
-    """A `_target_` node built as the dataclass it names (a subclass of `base`), every key type-checked."""
-    require(isinstance(node, dict) and isinstance(node.get("_target_"), str), key, node,
-            "must name its class in _target_")
-    cls = importable(node["_target_"], f"{key}._target_")
-    require(isinstance(cls, type) and issubclass(cls, base), f"{key}._target_", node["_target_"], f"must name {what}")
-    return structured(cls, node, key)
-
-
-def structured(cls: type, node: Any, key: str) -> Any:
-    """The node built as dataclass `cls`, every key type-checked; a failure is one line naming it."""
-    try:
-        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(cls), node))
-    except OmegaConfBaseException as err:
-        inner = getattr(err, "full_key", None)
-        raise ConfigError(f"{key}{'.' + inner if inner else ''}: {str(getattr(err, 'msg', err)).splitlines()[0]}") \
-            from None
-
-
 @dataclass
 class SegmentationConfig:
     low_hue: list[int]  # OpenCV hue, 0-180
@@ -199,10 +154,10 @@ class SegmentationConfig:
     min_value: int
     kernel: int  # erode-then-dilate kernel, px
     min_area_px: int  # a chosen region smaller than this means "no fruit"
-    target: Any  # which red region is the target: a TargetRule node (built by validate_config)
+    target: Any  # which red region is the target: a TargetRule node (built by mts.pipeline.components)
 
     def check(self, key: str) -> None:
-        self.target.check(f"{key}.target")
+        names_class(self.target, f"{key}.target")
         interval(self.low_hue, f"{key}.low_hue", 0, 180)
         interval(self.high_hue, f"{key}.high_hue", 0, 180)
         require(0 <= self.min_saturation <= 255, f"{key}.min_saturation", self.min_saturation, "must lie in [0, 255]")

@@ -13,6 +13,12 @@ class UserError(Exception):
     exit_code = 1
 
 
+class ConfigError(UserError, ValueError):
+    """A config value is of the wrong type, unknown, or outside its allowed range."""
+
+    exit_code = 2
+
+
 class CannotWrite(UserError):
     """The disk is full, a file-size or quota limit was hit, or a folder is read-only."""
 

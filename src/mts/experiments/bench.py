@@ -29,7 +29,7 @@ from mts.config.setting import Setting, data_setting, evaluation_setting
 from mts.core.allocator import active_allocator
 from mts.core.cpus import available_cpus
 from mts.core.files import write_csv, write_text
-from mts.config.methods import load_methods
+from mts.pipeline.method_files import load_methods
 from mts.experiments.bench_configs import check_sub_runs, recipe_overrides
 from mts.experiments.runner import Runner, recorded_overrides
 from mts.pipeline.methods import RunMethods, run_methods
@@ -165,15 +165,16 @@ def pipeline_stages(name: str, overrides: list[str], work_dir: Path, run_dir: Pa
     """Run table3_series2 with recipe `name` from an empty cache in `work_dir`, in `run_dir`,
     which records its config as it ran (mts.config.record); record its stage times and
     return its config (pointing at that cache, which holds its dataset and model)."""
+    from mts.config.record import write_record
     from mts.config.schema import validate_config
     from mts.experiments.compose import compose_overrides
-    from mts.config.record import write_record
+    from mts.pipeline.components import built
     from mts.experiments.series import run_series
 
     series = recipe_overrides(name, overrides, work_dir / "cache")
     composed = compose_overrides(series)
     write_record(composed, series, run_dir)
-    cfg = validate_config(composed)
+    cfg = built(validate_config(composed))
     run_series(cfg, run_dir)
     stages = json.loads((run_dir / "stages.json").read_text())
     for stage, info in stages.items():

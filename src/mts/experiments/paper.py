@@ -13,8 +13,10 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from mts.config.checks import importable, require
-from mts.config.methods import load_methods
+from mts.config.checks import require
+from mts.core.components import importable
+from mts.pipeline.components import built
+from mts.pipeline.method_files import load_methods
 from mts.config.files import available_experiments, experiment_runner, running_search_path
 from mts.config.record import write_record
 from mts.config.schema import RootConfig, validate_config
@@ -56,7 +58,8 @@ def run_paper(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
     from mts.analysis.paper_report import write_report
 
     composed = series_configs(list(cfg.paper_series), overrides)
-    checked = {name: validate_config(c) for name, c in composed.items()}  # every series, before anything is written
+    # Every series checked before anything is written.
+    checked = {name: built(validate_config(c)) for name, c in composed.items()}
     for series in checked.values():
         SeriesRunner().check(series, running_search_path())
         load_methods(series)

@@ -16,11 +16,13 @@ from typing import Any
 
 from omegaconf import DictConfig
 
-from mts.config.checks import ConfigError, importable, require
-from mts.config.methods import load_methods
+from mts.config.checks import ConfigError, require
+from mts.core.components import importable
+from mts.pipeline.components import built
+from mts.pipeline.method_files import load_methods
 from mts.config.record import read_record
 from mts.config.schema import RootConfig, read_config, validate_config
-from mts.config.setting import Setting, data_setting
+from mts.config.setting import Setting, data_setting, evaluation_setting
 
 
 log = logging.getLogger("mts")
@@ -70,6 +72,13 @@ def check_in_sight(setting: Setting, first_seed: int, key: str) -> None:
         raise NotImplementedError
 
 
+def check_evaluated_trials(cfg: RootConfig) -> None:
+    """For a run that evaluates evaluation.methods on trials: their seeds off the training data's,
+    their scene's target in sight from the start."""
+    check_trial_seeds(cfg, list(cfg.evaluation.methods))
+    check_in_sight(evaluation_setting(cfg), cfg.trials.seed, "evaluation.scene" if cfg.evaluation.scene else "scene")
+
+
 def check_trial_seeds(cfg: RootConfig, names: list[str]) -> None:
     """Where a method of `names` is trained by this run on data it makes, the evaluation's
     candidate seeds must not reach the data's: refused here, not after the training."""
@@ -102,7 +111,7 @@ def recorded_overrides(out_dir: Path) -> list[str]:
 
 def built_run(cfg: DictConfig) -> tuple[RootConfig, Runner]:
     """The config and its runner, read from what the start-of-run check validated (checked_run)."""
-    root = read_config(cfg)
+    root = built(read_config(cfg))
     return root, build_runner(root.runner)
 
 
@@ -110,7 +119,7 @@ def checked_run(cfg: DictConfig, folders: list[Path]) -> tuple[RootConfig, Runne
     """The composed config validated, its runner built and its own checks passed, and its
     methods loaded (read_method checks each), with the config search path `folders`: every
     check that needs no work done, in one line for the first that fails."""
-    root = validate_config(cfg)
+    root = built(validate_config(cfg))
     runner = build_runner(root.runner)
     runner.check(root, folders)
     load_methods(root)

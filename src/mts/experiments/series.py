@@ -23,7 +23,7 @@ from mts.config.schema import RootConfig
 from mts.core.files import write_csv, write_text
 from mts.config.checks import require
 from mts.config.setting import evaluation_setting
-from mts.experiments.runner import Runner, check_in_sight, check_trial_seeds
+from mts.experiments.runner import Runner, check_evaluated_trials
 from mts.pipeline.evaluation import checkpoint_run_configs, evaluate_trials, forbidden_seeds, resolve_device
 from mts.pipeline.methods import RunMethods, prepared_record, run_methods
 
@@ -39,9 +39,7 @@ class SeriesRunner(Runner):
             listed = list(getattr(cfg.evaluation, name))
             require(all(t < n_trials for t in listed), f"evaluation.{name}", listed,
                     f"must name trials of this run: indices below trials.n_trials={n_trials}")
-        check_trial_seeds(cfg, list(cfg.evaluation.methods))
-        where = "evaluation.scene" if cfg.evaluation.scene else "scene"
-        check_in_sight(evaluation_setting(cfg), cfg.trials.seed, where)
+        check_evaluated_trials(cfg)
         super().check(cfg, folders)
 
     def run(self, cfg: RootConfig, out_dir: Path) -> float:

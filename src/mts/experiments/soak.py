@@ -28,7 +28,7 @@ from mts.pipeline.methods import run_methods
 from mts.pipeline.records import run_trial
 from mts.sim.scenarios import eligible_trials
 from mts.sim.world import live_clients
-from mts.experiments.runner import Runner, check_in_sight, check_trial_seeds
+from mts.experiments.runner import Runner, check_evaluated_trials
 
 log = logging.getLogger(__name__)
 
@@ -54,9 +54,7 @@ class SoakRunner(Runner):
 
     def check(self, cfg: RootConfig, folders: list[Path]) -> None:
         cfg.within_candidates(cfg.soak.episodes, "soak.episodes")  # each episode is a fresh eligible scene
-        check_trial_seeds(cfg, list(cfg.evaluation.methods))
-        where = "evaluation.scene" if cfg.evaluation.scene else "scene"
-        check_in_sight(evaluation_setting(cfg), cfg.trials.seed, where)
+        check_evaluated_trials(cfg)
         super().check(cfg, folders)
 
     def run(self, cfg: RootConfig, out_dir: Path) -> float:

@@ -22,6 +22,7 @@ from omegaconf import OmegaConf
 from tqdm import tqdm
 
 from mts.config.schema import RootConfig, read_config
+from mts.pipeline.components import built
 from mts.config.setting import data_setting
 from mts.control.episode import StepRecord, observe_at, run_episode
 from mts.control.methods import array_source, data_servo
@@ -142,7 +143,7 @@ def _start_data_worker(work: Path) -> None:
         record = OmegaConf.load(path)
     except (OSError, ValueError) as err:
         raise UserError(f"{path}: not the data build's config ({str(err).splitlines()[0]})") from None
-    _worker = read_config(record)  # the parent validated it
+    _worker = built(read_config(record))  # the parent validated it
 
 
 def _record_job(seed: int, work: Path) -> dict:

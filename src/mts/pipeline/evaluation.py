@@ -20,6 +20,7 @@ from mts.config.setting import Setting, evaluation_setting
 from mts.control.episode import Method
 from mts.core.errors import UserError
 from mts.core.files import write_bytes
+from mts.pipeline.components import built
 from mts.pipeline.dataset_meta import read_dataset_meta
 from mts.pipeline.methods import RunMethods
 from mts.pipeline.records import TrialRecord, run_trial
@@ -84,7 +85,7 @@ def _start_trial_worker(run_dir: Path, device: str, threads: int | None) -> None
     # workers records the same bytes.
     if threads is not None:
         torch.set_num_threads(threads)
-    cfg = read_config(read_resolved(run_dir))  # the run validated it
+    cfg = built(read_config(read_resolved(run_dir)))  # the run validated it
     setting = evaluation_setting(cfg)
     _worker = cfg, setting, RunMethods.read(run_dir).build(cfg, setting, device)
 

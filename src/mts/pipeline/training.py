@@ -19,6 +19,7 @@ from pathlib import Path
 
 from mts.config.content import MODEL_GROUPS, content_of
 from mts.config.factory_keys import check_class_keys
+from mts.core.components import importable
 from mts.config.schema import RootConfig
 from mts.core.cache import MANIFEST, CacheEntry, fingerprint, folder_digest, verify_folder
 from mts.core.errors import UserError
@@ -87,10 +88,10 @@ def _timed(stages: dict, name: str, build):
 def check_training_nodes(cfg: RootConfig) -> None:
     """The trainer's, each callback's and each logger's keys against their classes, before the
     dataset stage: a misspelt flag is one line now, not after the data is made."""
-    check_class_keys(cfg.trainer, "trainer")
-    for group in ("callbacks", "logger"):
-        for name, node in getattr(cfg, group).items():
-            check_class_keys(node, f"{group}.{name}")
+    nodes = {"trainer": cfg.trainer, **{f"{group}.{name}": node for group in ("callbacks", "logger")
+                                         for name, node in getattr(cfg, group).items()}}
+    for key, node in nodes.items():
+        check_class_keys(importable(node["_target_"], f"{key}._target_"), node, key)
 
 
 def ensure_model(cfg: RootConfig, stages: dict | None = None) -> tuple[Path, bool]:

@@ -10,7 +10,8 @@ import numpy as np
 
 from mts.config.mixture import SceneMixtureConfig
 from mts.config.world import SceneBase
-from mts.sim.scene import SceneLayout
+from mts.config.checks import require
+from mts.sim.scene import SceneLayout, typed_scene
 
 # The member choice gets its own stream of the seed: drawn from the seed's own stream, it would be
 # the member's first number too (a Table 1 leaf's height would depend on which member was chosen).
@@ -19,6 +20,23 @@ CHOICE_STREAM = 1
 
 @dataclass
 class SceneMixture(SceneMixtureConfig):
+    def built_members(self, key: str) -> dict[str, SceneBase]:
+        """The member nodes built as their scene classes, in the order of their names (so the
+        draw does not depend on the order the defaults list composed them in)."""
+        return {name: typed_scene(self.members[name], f"{key}.members.{name}") for name in sorted(self.members)}
+
+    def check(self, key: str) -> None:
+        super().check(key)
+        for name, member in self.built_members(key).items():
+            require(not isinstance(member, SceneMixtureConfig), f"{key}.members.{name}._target_",
+                    self.members[name]["_target_"], "must name a scene, not another mixture")
+            require(list(member.start_position) == list(self.start_position), f"{key}.members.{name}.start_position",
+                    list(member.start_position), f"must equal {key}.start_position={list(self.start_position)} "
+                                                  "(the members share the camera's start)")
+
+    def shows_other_fruit(self) -> bool:
+        return any(getattr(m, "shows_other_fruit", lambda: False)() for m in self._scenes.values())
+
     @cached_property
     def _scenes(self) -> dict[str, SceneBase]:
         return self.built_members("scene")  # checked with the config's own key before any draw

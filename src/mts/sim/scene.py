@@ -20,6 +20,9 @@ from typing import Any
 import numpy as np
 
 from mts.config.setting import Setting
+from mts.config.world import SceneBase
+from mts.core.components import typed_node
+from mts.core.errors import ConfigError
 from mts.geometry import Pose
 from mts.sim.world import Body, World
 
@@ -35,6 +38,15 @@ class SceneLayout:
     columns: dict[str, float]
     # Light keys of pybullet's getCameraImage that this scene sets over the renderer's defaults.
     light: dict[str, Any] = field(default_factory=dict)
+
+
+def typed_scene(node: Any, key: str = "scene") -> SceneBase:
+    """A scene node built as the dataclass its `_target_` names, every key type-checked and checked."""
+    scene = typed_node(node, key, SceneBase, "a scene class (a SceneBase dataclass with draw(seed, start_offset))")
+    if not callable(getattr(scene, "draw", None)):
+        raise ConfigError(f"{key}._target_={node['_target_']!r} is invalid: must name a scene class (a SceneBase "
+                          "dataclass with draw(seed, start_offset))")
+    return scene
 
 
 def draw_layout(setting: Setting, seed: int) -> SceneLayout:

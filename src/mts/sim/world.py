@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from mts.config.schema import CameraConfig, RendererConfig
-from mts.config.checks import locate
+from mts.core.components import locate
 from mts.core.files import write_bytes
 from mts.geometry import Pose, matrix_to_quaternion_xyzw
 

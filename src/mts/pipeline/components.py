@@ -1,0 +1,49 @@
+"""The one seam where a run's config becomes the objects it names: its scenes (the run's, the
+data's and the evaluation's), their target rules, its executor and its renderer backend, each
+built as the class its `_target_` names and checked with its own keys. `validate_config` checks
+the plain values and imports none of these; every stage works on the config `built` returns."""
+
+from __future__ import annotations
+
+from mts.config.executor import ExecutorBase
+from mts.config.schema import RootConfig
+from mts.config.world import SegmentationConfig, TargetRule
+from mts.core.components import importable, structured, typed_node
+from mts.core.errors import ConfigError
+from mts.sim.scene import typed_scene
+
+RENDERER_PROTOCOL = ("connect", "visual_shape", "after_image")  # a backend's methods (mts.sim.renderers)
+
+
+def built(cfg: RootConfig) -> RootConfig:
+    """`cfg` with its `_target_` nodes built (in place: the config it was read from is unchanged)."""
+    cfg.executor = typed_node(cfg.executor, "executor", ExecutorBase, "an executor class (an ExecutorBase "
+                                                                      "dataclass with pool())")
+    cfg.scene = typed_scene(cfg.scene)
+    cfg.segmentation.target = _target_rule(cfg.segmentation.target, "segmentation.target")
+    for name in ("dataset", "evaluation"):  # a stage's own scene and segmentation, where it names them
+        stage = getattr(cfg, name)
+        if stage.scene is not None:
+            stage.scene = typed_scene(stage.scene, f"{name}.scene")
+        if stage.segmentation is not None:
+            stage.segmentation = _segmentation(stage.segmentation, f"{name}.segmentation")
+    _check_backend(cfg.renderer.backend, "renderer.backend")
+    return cfg
+
+
+def _target_rule(node: dict, key: str) -> TargetRule:
+    return typed_node(node, key, TargetRule, "a target rule (a TargetRule dataclass with choose)")
+
+
+def _segmentation(node: dict, key: str) -> SegmentationConfig:
+    segmentation = structured(SegmentationConfig, node, key)
+    segmentation.check(key)
+    segmentation.target = _target_rule(segmentation.target, f"{key}.target")
+    return segmentation
+
+
+def _check_backend(path: str, key: str) -> None:
+    backend = importable(path, key)
+    if not (isinstance(backend, type) and all(callable(getattr(backend, m, None)) for m in RENDERER_PROTOCOL)):
+        raise ConfigError(f"{key}={path!r} is invalid: must name a renderer class (with "
+                          f"{', '.join(RENDERER_PROTOCOL)})")
