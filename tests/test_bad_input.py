@@ -110,6 +110,7 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["evaluation.methods=[3dmts,deep_3dmts,3dmts]"], "evaluation.methods"),
     (["evaluation.reference=deep"], "evaluation.reference"),
     (["trials.seed=100100"], "trials.seed=100100 is invalid: its candidate seeds"),  # the training data's, before it
+    (["train.epochs=2", "train.lr_decay_epoch=25"], "train.lr_decay_epoch=25 is invalid: must name an epoch"),
     (["scene.fruit.position=[0.4,-2.0,0.7]"], "out of sight from the start"),  # no eligible trial: at once
     ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.untrained=untrained",
       "evaluation.methods=[3dmts,untrained]"], "method.untrained"),

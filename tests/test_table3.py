@@ -172,6 +172,7 @@ def test_paper_experiment_reports_both_series(tmp_path, smoke_cache):
     overrides = ["+experiment=paper", f"paths.cache_dir={smoke_cache}", "camera.image_size=128",
                  "dataset.n_trajectories=3", "dataset.samples_per_trajectory=6", "dataset.n_early=2",
                  "dataset.n_middle=1", "dataset.n_last=2", "model.input_size=64", "train.epochs=1",
+                 "train.lr_decay_epoch=1",
                  "train.batch_size=4", "trials.n_trials=2", "evaluation.examples=[0,1]", "controller.max_steps=60",
                  "evaluation.videos=[]", "evaluation.workers=2", "progress=false"]  # the smoke test draws the videos
     out = tmp_path / "paper"

@@ -146,7 +146,9 @@ class TrainConfig:
         require(1 <= self.batch_size <= 4096, f"{key}.batch_size", self.batch_size, "must lie in [1, 4096]")
         require(0 < self.lr < 1, f"{key}.lr", self.lr, "must lie in (0, 1)")
         unit_interval(self.momentum, f"{key}.momentum", open_high=True)
-        require(self.lr_decay_epoch >= 1, f"{key}.lr_decay_epoch", self.lr_decay_epoch, "must be >= 1")
+        require(1 <= self.lr_decay_epoch <= self.epochs, f"{key}.lr_decay_epoch", self.lr_decay_epoch,
+                f"must name an epoch of the training: in [1, {key}.epochs={self.epochs}] (at {self.epochs} the lr "
+                "never drops)")
         unit_interval(self.lr_decay_factor, f"{key}.lr_decay_factor", open_low=True)
         require(0 <= self.jitter_px <= MAX_JITTER_PX, f"{key}.jitter_px", self.jitter_px,
                 f"must lie in [0, {MAX_JITTER_PX}]")

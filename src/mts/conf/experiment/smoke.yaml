@@ -17,6 +17,7 @@ model:
   input_size: 64
 train:
   epochs: 1
+  lr_decay_epoch: 1     # an epoch of the training: the drop comes after its last
   batch_size: 4
 trials:
   n_trials: 2

@@ -14,6 +14,8 @@ dataset:
   n_last: 2
 model:
   input_size: 64
+train:
+  lr_decay_epoch: 1   # an epoch of every swept training (1-2 epochs)
 
 hydra:
   sweeper:
