@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mts.config.checks import positive, vector
-from mts.config.world import SceneBase
+from mts.sim.scene_keys import SceneBase
 from mts.sim import meshes
 from mts.sim.scene import SceneLayout
 from mts.sim.table1 import start_pose

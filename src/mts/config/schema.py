@@ -24,11 +24,10 @@ from mts.config.checks import ConfigError, names_class, require
 from mts.config.files import config_folders
 from mts.config.learning import (TRAINER_MIRRORS, BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig,
                                  PathsConfig, SoakConfig, TrainConfig)
-from mts.config.world import (CameraConfig, ControllerConfig, RendererConfig, SceneBase, SceneConfig,
-                              SegmentationConfig, TrialsConfig)
+from mts.config.world import CameraConfig, ControllerConfig, RendererConfig, SegmentationConfig, TrialsConfig
 
 __all__ = ["ConfigError", "RootConfig", "validate_config", "CameraConfig", "ControllerConfig", "RendererConfig",
-           "SceneBase", "SceneConfig", "SegmentationConfig", "TrialsConfig", "BenchConfig", "DatasetConfig",
+           "SegmentationConfig", "TrialsConfig", "BenchConfig", "DatasetConfig",
            "EvaluationConfig", "ModelConfig", "PathsConfig", "SoakConfig", "TrainConfig"]
 
 

@@ -9,9 +9,9 @@ the run's config to run somewhere else: each stage is handed its `Setting`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
-from mts.config.world import CameraConfig, RendererConfig, SceneBase, SegmentationConfig
+from mts.config.world import CameraConfig, RendererConfig, SegmentationConfig
 
 if TYPE_CHECKING:
     from mts.config.schema import RootConfig
@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class Setting:
-    scene: SceneBase
+    scene: Any  # a built scene (mts.sim.scene_keys.SceneBase: draw(seed, start_offset))
     start_offset: tuple[float, float]  # m, the uniform range of each start coordinate's offset
     segmentation: SegmentationConfig
     camera: CameraConfig

@@ -5,12 +5,13 @@ the plain values and imports none of these; every stage works on the config `bui
 
 from __future__ import annotations
 
-from mts.config.executor import ExecutorBase
 from mts.config.schema import RootConfig
-from mts.config.world import SegmentationConfig, TargetRule
+from mts.config.world import SegmentationConfig
 from mts.core.components import importable, structured, typed_node
 from mts.core.errors import ConfigError
+from mts.pipeline.executors import ExecutorBase
 from mts.sim.scene import typed_scene
+from mts.vision.targets import TargetRule
 
 RENDERER_PROTOCOL = ("connect", "visual_shape", "after_image")  # a backend's methods (mts.sim.renderers)
 

@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterator
 
 from mts.config.checks import require
-from mts.config.executor import ExecutorBase
 from mts.core.cpus import available_cpus, worker_count
 from mts.core.errors import UserError
 from mts.core.pools import spawn_pool
@@ -54,6 +53,18 @@ class ProcessPool(_LocalFutures):
 
     def submit(self, fn: Callable, *args: Any) -> Future:
         return self._executor.submit(fn, *args)
+
+
+@dataclass
+class ExecutorBase:
+    """What every executor file holds: `_target_` names a dataclass of these fields and its own,
+    with `check(key)` and `pool(requested, jobs, initializer, initargs)`, a context that hands
+    out futures. Which executor ran never changes a result, so no cache key holds it."""
+
+    _target_: str
+
+    def check(self, key: str) -> None:
+        pass
 
 
 @dataclass

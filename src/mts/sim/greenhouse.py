@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from mts.config.greenhouse import FruitKind, GreenhouseConfig, LeafKind
+from mts.sim.greenhouse_keys import FruitKind, GreenhouseConfig, LeafKind
 from mts.sim import meshes
 from mts.sim.scene import SceneLayout
 from mts.sim.table1 import LEAF_BASE, fruit_bodies, start_pose

@@ -20,10 +20,10 @@ from typing import Any
 import numpy as np
 
 from mts.config.setting import Setting
-from mts.config.world import SceneBase
 from mts.core.components import typed_node
 from mts.core.errors import ConfigError
 from mts.geometry import Pose
+from mts.sim.scene_keys import SceneBase
 from mts.sim.world import Body, World
 
 

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mts.config.greenhouse import Table1PlusConfig
-from mts.config.world import LeafConfig, SceneConfig
+from mts.sim.greenhouse_keys import Table1PlusConfig
+from mts.sim.scene_keys import LeafConfig, SceneConfig
 from mts.geometry import Pose, look_along, rotvec_to_matrix
 from mts.sim import meshes
 from mts.sim.scene import SceneLayout

@@ -10,12 +10,25 @@ target travels in `near`, so an image's blob depends on the image and that point
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import cv2
 import numpy as np
 
 from mts.config.checks import positive
-from mts.config.world import TargetRule
+
+
+@dataclass
+class TargetRule:
+    """Which red region is the target: `segmentation.target._target_` names the rule's class, a
+    dataclass of this and its own keys with `check(key)` and `choose(contours, shape, near,
+    min_area)`, built by mts.pipeline.components."""
+
+    _target_: str
+    follows_target: ClassVar[bool] = False  # keeps to the target among other red fruit (TrackedBlob)
+
+    def check(self, key: str) -> None:
+        pass
 
 
 @dataclass

@@ -1,6 +1,6 @@
-"""The schemas of the scenes beyond Table 1: the greenhouse, a procedural sweet-pepper plant whose
-every range lives in conf/scene/greenhouse.yaml (built by mts.sim.greenhouse.GreenhouseScene),
-and Table 1 with more in it (conf/scene/table1_plus.yaml, mts.sim.table1.Table1Plus)."""
+"""The keys of the scenes beyond Table 1: the greenhouse, a procedural sweet-pepper plant whose
+every range lives in conf/scene/greenhouse.yaml (mts.sim.greenhouse.GreenhouseScene), and Table
+1 with more in it (conf/scene/table1_plus.yaml, mts.sim.table1.Table1Plus)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 
 from mts.config.checks import interval, positive, require, unit_interval, vector
-from mts.config.world import LeafConfig, LeafPlacement, SceneBase, SceneConfig
+from mts.sim.scene_keys import LeafConfig, LeafPlacement, SceneBase, SceneConfig
 
 
 def colour_range(low: list[float], high: list[float], key: str) -> None:
