@@ -390,7 +390,7 @@ def test_a_recipe_that_changes_the_epochs_or_batch_limits_changes_the_trainers_t
 
     cfg = compose_config(["+experiment=table3_series2"])
     (spec,) = [s for s in load_methods(cfg) if s.name == "deep_3dmts"]
-    shorter = replace(spec, node={**spec.node, "train": {"epochs": 3, "limit_val_batches": 0.5}})
+    shorter = replace(spec, node={**spec.node, "train": {"epochs": 3, "lr_decay_epoch": 2, "limit_val_batches": 0.5}})
     recipe = recipe_config(cfg, shorter)
     assert (recipe.train.epochs, recipe.trainer["max_epochs"]) == (3, 3)
     assert recipe.trainer["limit_val_batches"] == 0.5 and recipe.trainer["limit_train_batches"] == 1.0
