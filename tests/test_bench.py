@@ -8,6 +8,7 @@ from omegaconf import OmegaConf
 
 from conftest import compose_raw
 from mts.core.allocator import mimalloc_library
+from mts.experiments.bench_training import SHARE_OF_PEAK
 from mts.config.schema import validate_config
 from mts.experiments.run import run
 
@@ -51,8 +52,11 @@ def test_bench_produces_every_figure(tmp_path, narrowed):
                      "bare loop, system allocator (fresh process)", "dataset", "train", "evaluate", "total",
                      *(f"scene {name}: render time over the run's scene" for name in asked.scenes)):
         assert expected in metrics, expected
-    if mimalloc_library() is not None:
-        assert "mimalloc over system allocator" in metrics
+    for recipe in recipes:  # each recipe's training, under each allocator and against the machine's peak
+        own = set(bench[bench.recipe == recipe].metric)
+        assert {"bare loop, system allocator (fresh process)", "fp32 matrix-product peak", SHARE_OF_PEAK} <= own
+        if mimalloc_library() is not None:
+            assert "mimalloc over system allocator" in own
     if bench[bench.metric == "precision"].value.iloc[0].startswith("bf16"):  # pre-casting is for bf16 models
         assert "pre-cast over autocast per call" in metrics
     machine = set(bench[bench.section == "machine"].metric)

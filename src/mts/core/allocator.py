@@ -4,8 +4,8 @@ Why: a ResNet18 training step at batch 64 allocates about 1 GB of activations an
 many of them larger than glibc's mmap threshold (32 MiB at most). glibc hands such blocks back
 to the kernel when they are freed, so every step maps and zero-fills them again (about 160,000
 page faults a step on the 2-core machine). mimalloc with purging turned off keeps freed memory
-for reuse: 1.1-1.5x the training images per second there over several bench runs (see the
-README's Performance section). The allocator changes no number the software computes, only
+for reuse: 1.1-1.5x the training images per second there over several bench runs (see
+docs/performance.md). The allocator changes no number the software computes, only
 where memory comes from.
 
 The allocator of a process is fixed when it starts, so the training stage runs CPU bf16 training,

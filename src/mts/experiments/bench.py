@@ -31,6 +31,7 @@ from mts.core.cpus import available_cpus
 from mts.core.files import write_csv, write_text
 from mts.pipeline.method_files import load_methods
 from mts.experiments.bench_configs import check_sub_runs, recipe_overrides
+from mts.experiments.bench_training import SHARE_OF_PEAK
 from mts.experiments.runner import Runner, recorded_overrides
 from mts.pipeline.methods import RunMethods, run_methods
 from mts.sim.renderers import EglRenderer
@@ -55,6 +56,8 @@ class Results:
 def machine(results: Results, precision: str) -> None:
     import torch
 
+    from mts.pipeline.training_run import training_allocator
+
     cpu = "unknown"
     try:
         cpu = next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
@@ -68,6 +71,7 @@ def machine(results: Results, precision: str) -> None:
     results.add("machine", "pybullet", version("pybullet"))
     results.add("machine", "precision", precision)
     results.add("machine", "allocator", active_allocator())
+    results.add("machine", "training allocator", training_allocator(precision))
 
 
 def servo_rate(cfg: RootConfig, run: RunMethods, results: Results, device: str, recipe: str,
@@ -198,6 +202,7 @@ HEADLINES = (
     ("Data generation, 2 workers over serial", "datagen", "2 workers over serial", "{:.2f}x"),
     ("Training, Lightning loop over a bare loop", "train", "Lightning over bare", "{:.2f}x"),
     ("Training, mimalloc over glibc malloc", "train", "mimalloc over system allocator", "{:.2f}x"),
+    ("Training step, share of the fp32 matrix-product peak", "train", SHARE_OF_PEAK, "{:.0f} %"),
 )
 
 
@@ -241,7 +246,7 @@ class BenchRunner(Runner):
 
 def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
     from mts.experiments.bench_datagen import datagen_throughput
-    from mts.experiments.bench_training import training_speed
+    from mts.experiments.bench_training import allocator_rates, training_speed
     from mts.pipeline.evaluation import resolve_device
     from mts.pipeline.training import resolve_dataset
     from mts.pipeline.training_run import resolve_precision
@@ -271,6 +276,8 @@ def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
         other_scenes(scenes, limit, runs[next(iter(built))], results, next(iter(built)))
         datagen_throughput(cfg, overrides, limit, results)
         training_speed(first, resolve_dataset(first)[0], precision, results)
+        for name, rcfg in built.items():  # each recipe's input size and batch, on its own data
+            allocator_rates(rcfg, resolve_dataset(rcfg)[0], precision, results, name)
 
     frame = pd.DataFrame(results.rows)
     write_csv(frame, out_dir / "bench.csv")

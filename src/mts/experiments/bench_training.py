@@ -1,5 +1,6 @@
-"""The bench's training figures: our Lightning loop against a bare PyTorch loop, and mimalloc
-against glibc's malloc, each side by side."""
+"""The bench's training figures: our Lightning loop against a bare PyTorch loop; and for each
+recipe the bare loop under mimalloc against glibc's malloc, side by side in fresh processes, and
+the share of the machine's fp32 matrix-product peak that the training's own allocator reaches."""
 
 from __future__ import annotations
 
@@ -42,10 +43,74 @@ def bare_training_rate(data, cfg: RootConfig, precision: str, n_batches: int, wa
     return images / (time.perf_counter() - t0)
 
 
+SHARE_OF_PEAK = "training step's share of the matrix-product peak (the training's allocator)"
+
+
+def matmul_peak_gflops(threads: int, size: int = 2048, passes: int = 3) -> float:
+    """The fp32 matrix-product rate on `threads` threads, the best of `passes` passes of about
+    2e10 FLOP each: the roof a training step's convolutions and products can reach on this CPU."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(threads)
+    try:
+        a, b = torch.randn(size, size), torch.randn(size, size)
+        torch.mm(a, b)
+        repeats, best = max(1, round(2e10 / (2 * size ** 3))), 0.0
+        for _ in range(passes):
+            t0 = time.perf_counter()
+            for _ in range(repeats):
+                torch.mm(a, b)
+            best = max(best, 2 * size ** 3 * repeats / (time.perf_counter() - t0) / 1e9)
+        return best
+    finally:
+        torch.set_num_threads(before)
+
+
+def training_gflop_per_image(cfg: RootConfig) -> float:
+    """The forward and backward floating-point work of one training image at the recipe's input
+    size (torch's FLOP counter: convolutions and products, which are nearly all of it)."""
+    import torch
+    from torch.utils.flop_counter import FlopCounterMode
+
+    from mts.models.network import GradientRegressor
+
+    net = GradientRegressor(cfg.model.n_outputs)
+    x = torch.randn(2, 3, cfg.model.input_size, cfg.model.input_size)
+    with FlopCounterMode(display=False) as counter:
+        net(x).sum().backward()
+    return counter.get_total_flops() / 2 / 1e9
+
+
+def allocator_rates(cfg: RootConfig, dataset_dir: Path, precision: str, results, recipe: str) -> None:
+    """The recipe's bare loop under glibc's malloc and under mimalloc, each in a fresh process, and
+    the share of the matrix-product peak that the allocator the training uses reaches (fp32:
+    the peak is fp32's)."""
+    from mts.models.data import GradientDataModule
+    from mts.pipeline.training_run import cpu_threads, training_allocator
+
+    data = GradientDataModule(dataset_dir, cfg.train.batch_size, cfg.model.input_size)
+    data.setup()
+    available = len(data.train_dataloader())
+    n_batches = min(cfg.bench.train_batches, available)
+    warmup = 1 if available > n_batches else 0
+    rates = {name: _bare_rate_in_process(dataset_dir, cfg, precision, n_batches, warmup, name)
+             for name in ("system", "mimalloc") if name == "system" or mimalloc_library() is not None}
+    for name, rate in rates.items():
+        results.add("train", f"bare loop, {name} allocator (fresh process)", rate, "images/s", recipe)
+    if len(rates) == 2:
+        results.add("train", "mimalloc over system allocator", rates["mimalloc"] / rates["system"], "x", recipe)
+    used = training_allocator(precision) if training_allocator(precision) in rates else "system"
+    peak = matmul_peak_gflops(cpu_threads(cfg) or os.cpu_count() or 1)
+    work = training_gflop_per_image(cfg)
+    results.add("train", "fp32 matrix-product peak", peak, "GFLOPS", recipe)
+    results.add("train", "training work per image (forward and backward)", work, "GFLOP", recipe)
+    results.add("train", SHARE_OF_PEAK, 100 * rates[used] * work / peak, "%", recipe)
+
+
 def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results) -> None:
-    """Training images per second: our Lightning loop against a bare loop, same everything; and the
-    bare loop under glibc's malloc against mimalloc, each in a fresh process. Every loop runs one
-    untimed warm-up batch first (where the data has a batch to spare)."""
+    """Training images per second: our Lightning loop against a bare loop, same everything. Every
+    loop runs one untimed warm-up batch first (where the data has a batch to spare)."""
     import lightning as L
     import torch
 
@@ -76,13 +141,6 @@ def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results) 
     results.add("train", "bare PyTorch loop", bare, "images/s")
     results.add("train", "Lightning loop", ours, "images/s")
     results.add("train", "Lightning over bare", ours / bare, "x")
-
-    rates = {name: _bare_rate_in_process(dataset_dir, cfg, precision, n_batches, warmup, name)
-             for name in ("system", "mimalloc") if name == "system" or mimalloc_library() is not None}
-    for name, rate in rates.items():
-        results.add("train", f"bare loop, {name} allocator (fresh process)", rate, "images/s")
-    if len(rates) == 2:
-        results.add("train", "mimalloc over system allocator", rates["mimalloc"] / rates["system"], "x")
 
 
 def _bare_rate_in_process(dataset_dir: Path, cfg: RootConfig, precision: str, n_batches: int,

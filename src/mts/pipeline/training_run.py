@@ -65,11 +65,17 @@ def cpu_bf16(precision: str) -> bool:
     return precision.startswith("bf16") and not torch.cuda.is_available()
 
 
+def training_allocator(precision: str) -> str:
+    """The allocator a training at `precision` runs under here: mimalloc for CPU bf16 (where the
+    bench shows it pays, and it is installed), else the system's."""
+    return "mimalloc" if cpu_bf16(precision) and mimalloc_wanted() else "system"
+
+
 def fit_in_best_process(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: Path | None,
                         precision: str, threads: int | None, work: Path) -> None:
     """`train_model` here, or for CPU bf16 training in a child process under mimalloc (same
     results bit for bit, 1.1-1.5x faster; see mts.core.allocator), on `threads` either way."""
-    if not (cpu_bf16(precision) and mimalloc_wanted()):
+    if training_allocator(precision) == "system":
         train_model(cfg, dataset_dir, dataset_key, weights, precision, work, threads)
         return
     job = {"cfg": asdict(cfg), "dataset_dir": str(dataset_dir), "dataset_key": dataset_key,
