@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import typing
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -88,14 +89,97 @@ def creatable_dir(path: Path) -> bool:
 
 @dataclass(frozen=True)
 class Within:
-    """The range of a method factory's number key, as its annotation: `Annotated[float,
-    Within(0.0, 0.05)]`; the method file is checked against it before anything runs."""
+    """A number's range, as its field's or factory parameter's annotation:
+    `Annotated[float, Within(0.0, 0.05)]`, `Within(0, open_low=True)` for > 0. Checked by
+    `check_fields` (a schema's fields) and mts.config.factory_keys (a method factory's keys)."""
 
-    low: float
-    high: float
+    low: float = -math.inf
+    high: float = math.inf
+    open_low: bool = False
+    open_high: bool = False
+    integer: bool = False
+
+    def rule(self) -> str:
+        if self.high == math.inf:
+            return f"must be {'>' if self.open_low else '>='} {self.low}"
+        return f"must lie in {'(' if self.open_low else '['}{self.low}, {self.high}{')' if self.open_high else ']'}"
 
     def check(self, value: Any, key: str) -> None:
-        in_range(value, (self.low, self.high), key)
+        kind = "an integer" if self.integer else "a number"
+        require(type(value) in ((int,) if self.integer else (int, float)), key, value, f"must be {kind}")
+        above = value > self.low if self.open_low else value >= self.low
+        below = value < self.high if self.open_high else value <= self.high
+        require(above and below, key, value, self.rule())
+
+
+@dataclass(frozen=True)
+class Odd:
+    """An odd integer (a morphology kernel)."""
+
+    def check(self, value: Any, key: str) -> None:
+        require(value % 2 == 1, key, value, "must be an odd number")
+
+
+@dataclass(frozen=True)
+class Length:
+    """A list of `n` numbers (a position, a colour)."""
+
+    n: int = 3
+
+    def check(self, value: Any, key: str) -> None:
+        vector(value, key, self.n)
+
+
+@dataclass(frozen=True)
+class Span:
+    """A [low, high] pair within [lo, hi]."""
+
+    lo: float = -math.inf
+    hi: float = math.inf
+
+    def check(self, value: Any, key: str) -> None:
+        interval(value, key, self.lo, self.hi)
+
+
+class OneOf:
+    """A value among named choices: `Annotated[str, OneOf("sample", "trajectory")]`."""
+
+    def __init__(self, *choices: Any) -> None:
+        self.choices = choices
+
+    def check(self, value: Any, key: str) -> None:
+        require(value in self.choices, key, value, f"must be one of {', '.join(map(str, self.choices))}")
+
+
+@dataclass(frozen=True)
+class Each:
+    """Every item of a list through `mark`."""
+
+    mark: Any
+
+    def check(self, value: Any, key: str) -> None:
+        for item in value:
+            try:
+                self.mark.check(item, key)
+            except ConfigError:
+                require(False, key, list(value), f"every item {self.mark.rule()}")
+
+
+def check_group(obj: Any, key: str) -> None:
+    """A schema dataclass's values: each field's marks (check_fields), then its `check(key)`, the
+    rules that span its fields."""
+    check_fields(obj, key)
+    obj.check(key)
+
+
+def check_fields(obj: Any, key: str) -> None:
+    """Every field of a schema dataclass against the marks its annotation carries
+    (`Annotated[type, mark, ...]`): the one place a value's own range is stated. Rules that span
+    fields stay in the class's `check`."""
+    for name, hint in typing.get_type_hints(type(obj), include_extras=True).items():
+        if typing.get_origin(hint) is typing.Annotated:
+            for mark in hint.__metadata__:
+                mark.check(getattr(obj, name), f"{key}.{name}")
 
 
 @dataclass(frozen=True)

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Annotated, Any
 from pathlib import Path
 
-from mts.config.checks import (ConfigError, creatable_dir, in_range, interval, names_class, require, unit_interval,
-                               workers_in_range)
+from mts.config.checks import (ConfigError, Each, OneOf, Span, Within, creatable_dir,
+                               interval, names_class, require, workers_in_range)
 from mts.config.files import available_options
 from mts.paper_numbers import TABLE3
 
+WORKERS = Within(0, 256, integer=True)  # worker processes, 0 = one per available CPU
 MAX_JITTER_PX = 64  # train.jitter_px's range: [0, MAX_JITTER_PX] input pixels
 N_OUTPUTS_RANGE = (1, 6)  # model.n_outputs: a run's, and a checkpoint's (mts.models.checkpoint)
 INPUT_SIZE_RANGE = (32, 1024)  # model.input_size, px: likewise
@@ -29,21 +30,25 @@ def check_stage_nodes(scene: Any, segmentation: Any, key: str) -> None:
 
 @dataclass
 class DatasetConfig:
-    n_trajectories: int  # eligible 3DMTS trajectories to record (paper: 55)
-    seed: int  # first scene seed of the data; evaluation seeds must never reach this range
+    n_trajectories: Annotated[int, Within(1, 100000, integer=True)]  # eligible 3DMTS trajectories (paper: 55)
+    # First scene seed of the data; evaluation seeds must never reach this range.
+    seed: Annotated[int, Within(0, integer=True)]
     # Samples per trajectory (paper: 30) = the first step + n_early + n_middle + n_last.
-    samples_per_trajectory: int
-    early_steps: list[int]  # 1-based step window the early samples are drawn from (paper: 2-15)
-    n_early: int
-    n_middle: int
-    n_last: int
-    val_fraction: float  # share of the validation split (paper: 0.3)
-    split_by: str  # sample: at random over samples (paper); trajectory: whole trajectories
-    workers: int  # simulation worker processes, 0 = one per available CPU; the dataset is the same for any number
+    samples_per_trajectory: Annotated[int, Within(2, integer=True)]
+    # 1-based step window the early samples are drawn from (paper: 2-15)
+    early_steps: Annotated[list[int], Span(2)]
+    n_early: Annotated[int, Within(0, integer=True)]
+    n_middle: Annotated[int, Within(0, integer=True)]
+    n_last: Annotated[int, Within(0, integer=True)]
+    val_fraction: Annotated[float, Within(0, 1, open_low=True, open_high=True)]  # the validation share (paper: 0.3)
+    # sample: at random over samples (paper); trajectory: whole trajectories
+    split_by: Annotated[str, OneOf("sample", "trajectory")]
+    # Simulation worker processes, 0 = one per available CPU; the dataset is the same for any number.
+    workers: Annotated[int, WORKERS]
     # Extra samples past 3DMTS's best view (docs/overshoot.md): camera displacements [m] along
     # the optical axis from each trajectory's final pose, labelled with the array's gradient
     # measured there. [] = none (the paper's data).
-    beyond_best_view: list[float] = field(default_factory=list)
+    beyond_best_view: Annotated[list[float], Each(Within(0, 0.1, open_low=True))] = field(default_factory=list)
     # The scene and the segmentation the training data is drawn and servoed in; null: the run's
     # (dataset=randomized: Table 1 and the greenhouse, with the tracked target rule). The evaluation keeps its own.
     scene: Any = None  # a scene node (built by mts.pipeline.components) or None
@@ -68,14 +73,6 @@ class DatasetConfig:
         return total - val, val
 
     def check(self, key: str) -> None:
-        require(1 <= self.n_trajectories <= 100000, f"{key}.n_trajectories", self.n_trajectories,
-                 "must lie in [1, 100000]")
-        require(self.seed >= 0, f"{key}.seed", self.seed, "must be >= 0")
-        require(self.samples_per_trajectory >= 2, f"{key}.samples_per_trajectory",
-                 self.samples_per_trajectory, "must be >= 2")
-        interval(self.early_steps, f"{key}.early_steps", 2)
-        for name in ("n_early", "n_middle", "n_last"):
-            require(getattr(self, name) >= 0, f"{key}.{name}", getattr(self, name), "must be >= 0")
         window = self.early_steps[1] - self.early_steps[0] + 1
         require(self.n_early <= window, f"{key}.n_early", self.n_early,
                  f"must not exceed the {window} steps of {key}.early_steps")
@@ -83,9 +80,6 @@ class DatasetConfig:
         require(total == self.samples_per_trajectory, f"{key}.samples_per_trajectory",
                  self.samples_per_trajectory,
                  f"must equal 1 + n_early + n_middle + n_last = {total}")
-        unit_interval(self.val_fraction, f"{key}.val_fraction", open_low=True, open_high=True)
-        require(self.split_by in ("sample", "trajectory"), f"{key}.split_by", self.split_by,
-                 "must be 'sample' or 'trajectory'")
         # Training needs both splits. Checked at the fewest items the data can have: more (the views
         # beyond the best view) only move both counts further from empty.
         unit = "samples" if self.split_by == "sample" else "trajectories"
@@ -94,29 +88,24 @@ class DatasetConfig:
         require(0 < n_val < fewest, f"{key}.val_fraction", self.val_fraction,
                 f"leaves a split empty: {n_val} of {fewest} {unit} to validation "
                 f"(split_by={self.split_by}, n_trajectories={self.n_trajectories})")
-        workers_in_range(self.workers, f"{key}.workers")
-        for offset in self.beyond_best_view:
-            require(0 < offset <= 0.1, f"{key}.beyond_best_view", list(self.beyond_best_view),
-                    "every displacement must lie in (0, 0.1] m")
         check_stage_nodes(self.scene, self.segmentation, key)
 
 
 @dataclass
 class ModelConfig:
-    n_outputs: int  # regressed values: 3 = (grad_x, grad_y, grad_z); 6 adds (drot_x, drot_y, fruit_size)
+    # Regressed values: 3 = (grad_x, grad_y, grad_z); 6 adds (drot_x, drot_y, fruit_size).
+    n_outputs: Annotated[int, Within(*N_OUTPUTS_RANGE, integer=True)]
     pretrained: str  # auto: ImageNet weights if found locally, else random init; true: required; false: never
     weights_path: str | None  # an explicit ResNet18 ImageNet weight file; null = the torch hub cache
-    input_size: int  # the CNN input, px (images are resized to it)
+    input_size: Annotated[int, Within(*INPUT_SIZE_RANGE, integer=True)]  # the CNN input, px (images resized to it)
 
     def __post_init__(self) -> None:
         # YAML and the command line read true/false as booleans; the schema keeps the words.
         self.pretrained = str(self.pretrained).lower()
 
     def check(self, key: str) -> None:
-        in_range(self.n_outputs, N_OUTPUTS_RANGE, f"{key}.n_outputs", integer=True)
         require(self.pretrained in ("auto", "true", "false"), f"{key}.pretrained", self.pretrained,
-                 "must be auto, true or false")
-        in_range(self.input_size, INPUT_SIZE_RANGE, f"{key}.input_size", integer=True)
+                "must be auto, true or false")  # after __post_init__ made the words of YAML's booleans
         if self.pretrained == "true":
             from mts.core.weights_files import find_weights, missing_weights_message
 
@@ -128,38 +117,28 @@ class ModelConfig:
 
 @dataclass
 class TrainConfig:
-    epochs: int  # paper Table 2: 50 (search range 25-100)
-    batch_size: int  # 64 (40-128)
-    lr: float  # 1e-5 (1e-7 to 1e-3)
-    momentum: float
+    epochs: Annotated[int, Within(1, 10000, integer=True)]  # paper Table 2: 50 (search range 25-100)
+    batch_size: Annotated[int, Within(1, 4096, integer=True)]  # 64 (40-128)
+    lr: Annotated[float, Within(0, 1, open_low=True, open_high=True)]  # 1e-5 (1e-7 to 1e-3)
+    momentum: Annotated[float, Within(0, 1, open_high=True)]
     lr_decay_epoch: int  # the lr is multiplied by lr_decay_factor after this many epochs
-    lr_decay_factor: float
-    jitter_px: int  # random translation of training images, input px (0-64)
-    precision: str  # auto: bf16-mixed where the hardware does it well, else 32-true
-    seed: int
+    lr_decay_factor: Annotated[float, Within(0, 1, open_low=True)]
+    # Random translation of training images, input px.
+    jitter_px: Annotated[int, Within(0, MAX_JITTER_PX, integer=True)]
+    # auto: bf16-mixed where the hardware does it well, else 32-true
+    precision: Annotated[str, OneOf("auto", *PRECISIONS)]
+    seed: Annotated[int, Within(0, integer=True)]
     dataset_dir: str | None  # train on this existing dataset folder instead of generating one
-    limit_train_batches: float  # < 1 for smoke runs: fraction of batches per epoch
-    limit_val_batches: float
+    limit_train_batches: Annotated[float, Within(0, 1, open_low=True)]  # < 1 for smoke runs: share of batches
+    limit_val_batches: Annotated[float, Within(0, 1, open_low=True)]
 
     def check(self, key: str) -> None:
-        require(1 <= self.epochs <= 10000, f"{key}.epochs", self.epochs, "must lie in [1, 10000]")
-        require(1 <= self.batch_size <= 4096, f"{key}.batch_size", self.batch_size, "must lie in [1, 4096]")
-        require(0 < self.lr < 1, f"{key}.lr", self.lr, "must lie in (0, 1)")
-        unit_interval(self.momentum, f"{key}.momentum", open_high=True)
         require(1 <= self.lr_decay_epoch <= self.epochs, f"{key}.lr_decay_epoch", self.lr_decay_epoch,
                 f"must name an epoch of the training: in [1, {key}.epochs={self.epochs}] (at {self.epochs} the lr "
                 "never drops)")
-        unit_interval(self.lr_decay_factor, f"{key}.lr_decay_factor", open_low=True)
-        require(0 <= self.jitter_px <= MAX_JITTER_PX, f"{key}.jitter_px", self.jitter_px,
-                f"must lie in [0, {MAX_JITTER_PX}]")
-        require(self.precision in ("auto", *PRECISIONS), f"{key}.precision", self.precision,
-                 f"must be auto, {' or '.join(PRECISIONS)}")
-        require(self.seed >= 0, f"{key}.seed", self.seed, "must be >= 0")
         if self.dataset_dir is not None:
             require((Path(self.dataset_dir) / "samples.csv").is_file(), f"{key}.dataset_dir", self.dataset_dir,
                      "must be a dataset folder holding samples.csv")
-        unit_interval(self.limit_train_batches, f"{key}.limit_train_batches", open_low=True)
-        unit_interval(self.limit_val_batches, f"{key}.limit_val_batches", open_low=True)
 
     def check_batches(self, train_samples: int, val_samples: int, input_size: int, key: str = "train",
                       exact: bool = True) -> None:

@@ -21,7 +21,7 @@ from typing import Any
 
 import yaml
 
-from mts.config.checks import ConfigError, require
+from mts.config.checks import ConfigError, check_group, require
 from mts.config.learning import MAX_JITTER_PX
 
 RECIPES = ("run",)  # what trains a learned method without a checkpoint of its own
@@ -110,7 +110,7 @@ def _check_recipe_keys(changes: dict[str, Any], run_config: Any, group: str, key
     unknown = sorted(set(changes) - set(known))
     require(not unknown, key, sorted(changes),
             f"unknown {group} key(s) {', '.join(unknown)}; known: {', '.join(known)}")
-    replace(getattr(run_config, group), **changes).check(key)
+    check_group(replace(getattr(run_config, group), **changes), key)
 
 
 def named_methods(run_config: Any, key: str) -> list[str]:

@@ -20,7 +20,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 from omegaconf.errors import OmegaConfBaseException
 
-from mts.config.checks import ConfigError, names_class, require
+from mts.config.checks import ConfigError, check_group, names_class, require
 from mts.config.files import config_folders
 from mts.config.learning import (TRAINER_MIRRORS, BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig,
                                  PathsConfig, SoakConfig, TrainConfig)
@@ -70,7 +70,7 @@ class RootConfig:
             names_class(self.__dict__[node], node)
         for name in ("camera", "renderer", "segmentation", "controller", "trials", "dataset",
                      "model", "train", "evaluation", "soak", "paths"):
-            getattr(self, name).check(name)
+            check_group(getattr(self, name), name)
         self.bench.check("bench", config_dirs)
         require("_target_" in self.trainer, "trainer", sorted(self.trainer), "must name its class in _target_")
         self.check_trainer()
