@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Annotated
 
-from mts.config.checks import interval, positive, require, unit_interval, vector
+from mts.config.checks import Length, Span, check_group, interval, positive, require, unit_interval, vector
 from mts.sim.scene_keys import LeafConfig, LeafPlacement, SceneBase, SceneConfig
 
 
@@ -20,39 +21,29 @@ def colour_range(low: list[float], high: list[float], key: str) -> None:
 
 @dataclass
 class FruitKind:
-    width: list[float]  # m, across the shoulders
-    height_ratio: list[float]  # height / width
-    lobes: list[int]  # [low, high], inclusive
-    lobe_depth: list[float]  # relative radial depth of the lobes
+    width: Annotated[list[float], Span(0.02, 0.2)]  # m, across the shoulders
+    height_ratio: Annotated[list[float], Span(0.5, 2.0)]  # height / width
+    lobes: Annotated[list[int], Span(0, 8)]  # [low, high], inclusive
+    lobe_depth: Annotated[list[float], Span(0.0, 0.49)]  # relative radial depth of the lobes
     color_low: list[float]  # RGB in [0, 1]; each channel drawn in [low, high]
     color_high: list[float]
-    stem_color: list[float]
+    stem_color: Annotated[list[float], Length(3)]
 
     def check(self, key: str) -> None:
-        interval(self.width, f"{key}.width", 0.02, 0.2)
-        interval(self.height_ratio, f"{key}.height_ratio", 0.5, 2.0)
-        interval(self.lobes, f"{key}.lobes", 0, 8)
-        interval(self.lobe_depth, f"{key}.lobe_depth", 0.0, 0.49)
         colour_range(self.color_low, self.color_high, key)
-        vector(self.stem_color, f"{key}.stem_color")
 
 
 @dataclass
 class LeafKind:
-    length: list[float]  # m, blade length
-    width_ratio: list[float]  # blade width / length
-    cup: list[float]  # m, rise of the blade edges above the midrib
-    petiole: list[float]  # m, stalk from the stem to the blade
-    droop: list[float]  # rad below the horizontal, of the petiole and blade
+    length: Annotated[list[float], Span(0.01, 0.5)]  # m, blade length
+    width_ratio: Annotated[list[float], Span(0.1, 1.5)]  # blade width / length
+    cup: Annotated[list[float], Span(0.0, 0.05)]  # m, rise of the blade edges above the midrib
+    petiole: Annotated[list[float], Span(0.0, 0.3)]  # m, stalk from the stem to the blade
+    droop: Annotated[list[float], Span(-math.pi / 2, math.pi / 2)]  # rad below the horizontal
     color_low: list[float]
     color_high: list[float]
 
     def check(self, key: str) -> None:
-        interval(self.length, f"{key}.length", 0.01, 0.5)
-        interval(self.width_ratio, f"{key}.width_ratio", 0.1, 1.5)
-        interval(self.cup, f"{key}.cup", 0.0, 0.05)
-        interval(self.petiole, f"{key}.petiole", 0.0, 0.3)
-        interval(self.droop, f"{key}.droop", -math.pi / 2, math.pi / 2)
         colour_range(self.color_low, self.color_high, key)
 
 
@@ -130,10 +121,10 @@ class GreenhouseConfig(SceneBase):
         vector(self.target_position, f"{key}.target_position")
         require(len(self.fruit) >= 1, f"{key}.fruit", self.fruit, "must hold at least one fruit kind")
         for i, kind in enumerate(self.fruit):
-            kind.check(f"{key}.fruit.{i}")
+            check_group(kind, f"{key}.fruit.{i}")
         require(len(self.leaves) >= 1, f"{key}.leaves", self.leaves, "must hold at least one leaf kind")
         for i, kind in enumerate(self.leaves):
-            kind.check(f"{key}.leaves.{i}")
+            check_group(kind, f"{key}.leaves.{i}")
         self.neighbours.check(f"{key}.neighbours", max(kind.width[1] for kind in self.fruit))
         self.stem.check(f"{key}.stem")
         interval(self.leaf_count, f"{key}.leaf_count", 1, 40)
