@@ -43,6 +43,9 @@ class Runner:
             if not (cfg.train.dataset_dir or cfg.evaluation.checkpoint):
                 check_in_sight(data_setting(cfg), cfg.dataset.seed, "dataset.scene" if cfg.dataset.scene else "scene")
 
+    def run(self, cfg: RootConfig, out_dir: Path) -> float:
+        raise NotImplementedError
+
 
 def warn_if_other_fruit(setting: Setting, key: str) -> None:
     """A scene with other red fruit in view and a target rule that takes the largest red region
@@ -67,9 +70,6 @@ def check_in_sight(setting: Setting, first_seed: int, key: str) -> None:
     raise ConfigError(f"{key}={setting.scene._target_!r} is invalid: its target is out of sight from the start "
                       f"of seeds {first_seed}-{first_seed + SIGHT_SEEDS - 1} even without the occluders (a body "
                       "between the start and the fruit, or a start looking away), so no trial is eligible")
-
-    def run(self, cfg: RootConfig, out_dir: Path) -> float:
-        raise NotImplementedError
 
 
 def check_evaluated_trials(cfg: RootConfig) -> None:
