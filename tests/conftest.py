@@ -14,7 +14,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from mts.config.files import CONF_DIR
-from mts.config.schema import RootConfig, validate_config
+from mts.config.schema import RootConfig
 
 REPO = Path(__file__).resolve().parents[1]
 EXAMPLES = REPO / "examples"  # a user's method, scene and experiment, outside mts
@@ -36,9 +36,9 @@ def compose_raw(overrides: list[str] | None = None):
 
 def compose_config(overrides: list[str] | None = None) -> RootConfig:
     """A composed config as a run works on it: validated, its `_target_` nodes built."""
-    from mts.pipeline.components import built
+    from mts.pipeline.components import validated
 
-    return built(validate_config(compose_raw(overrides)))
+    return validated(compose_raw(overrides))
 
 
 @pytest.fixture(scope="session")

@@ -170,15 +170,14 @@ def pipeline_stages(name: str, overrides: list[str], work_dir: Path, run_dir: Pa
     which records its config as it ran (mts.config.record); record its stage times and
     return its config (pointing at that cache, which holds its dataset and model)."""
     from mts.config.record import write_record
-    from mts.config.schema import validate_config
     from mts.experiments.compose import compose_overrides
-    from mts.pipeline.components import built
+    from mts.pipeline.components import validated
     from mts.experiments.series import run_series
 
     series = recipe_overrides(name, overrides, work_dir / "cache")
     composed = compose_overrides(series)
     write_record(composed, series, run_dir)
-    cfg = built(validate_config(composed))
+    cfg = validated(composed)
     run_series(cfg, run_dir)
     stages = json.loads((run_dir / "stages.json").read_text())
     for stage, info in stages.items():

@@ -15,15 +15,15 @@ def check_sub_runs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfi
     first pipeline instead of after it; returns the scenes' configs."""
     from hydra.errors import HydraException
 
-    from mts.config.schema import ConfigError, validate_config
+    from mts.config.schema import ConfigError
     from mts.experiments.compose import compose_overrides
-    from mts.pipeline.components import built
+    from mts.pipeline.components import validated
     from mts.pipeline.method_files import load_methods
 
     unused_cache = Path(tempfile.gettempdir()) / "mts-bench-check" / "cache"  # never created
     try:
         for name in cfg.bench.recipes:
-            recipe = built(validate_config(compose_overrides(recipe_overrides(name, overrides, unused_cache))))
+            recipe = validated(compose_overrides(recipe_overrides(name, overrides, unused_cache)))
             for key in ("evaluation.methods", "bench.methods"):
                 load_methods(recipe, key)
         return scene_configs(cfg, overrides)
@@ -33,11 +33,10 @@ def check_sub_runs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfi
 
 def scene_configs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfig]:
     """Each scene of `bench.scenes`: this command line with `scene=` set to it."""
-    from mts.config.schema import validate_config
     from mts.experiments.compose import compose_config
-    from mts.pipeline.components import built
+    from mts.pipeline.components import validated
 
-    return {name: built(validate_config(compose_config(overrides, "scene", name))) for name in cfg.bench.scenes}
+    return {name: validated(compose_config(overrides, "scene", name)) for name in cfg.bench.scenes}
 
 
 def recipe_overrides(name: str, overrides: list[str], cache: Path) -> list[str]:

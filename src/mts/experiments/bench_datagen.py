@@ -20,15 +20,14 @@ log = logging.getLogger(__name__)
 def datagen_run(overrides: list[str], trajectories: int, workers: int, cache: str,
                 executor: str | None = None) -> RootConfig:
     """The config of one timed data generation: the command line with these set."""
-    from mts.config.schema import validate_config
-    from mts.pipeline.components import built
+    from mts.pipeline.components import validated
     from mts.experiments.compose import changed_overrides, compose_overrides
 
     changes = {"dataset.n_trajectories": str(trajectories), "dataset.workers": str(workers),
                "paths.cache_dir": cache, "progress": "false"}
     if executor is not None:
         changes["executor"] = executor
-    return built(validate_config(compose_overrides(changed_overrides(overrides, changes))))
+    return validated(compose_overrides(changed_overrides(overrides, changes)))
 
 
 def datagen_throughput(cfg: RootConfig, overrides: list[str], limit: float, results) -> None:

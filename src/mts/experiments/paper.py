@@ -15,11 +15,11 @@ from omegaconf import DictConfig
 
 from mts.config.checks import require
 from mts.core.components import importable
-from mts.pipeline.components import built
+from mts.pipeline.components import validated
 from mts.pipeline.method_files import load_methods
 from mts.config.files import available_experiments, experiment_runner, running_search_path
 from mts.config.record import write_record
-from mts.config.schema import RootConfig, validate_config
+from mts.config.schema import RootConfig
 from mts.experiments.compose import changed_overrides, compose_overrides
 from mts.experiments.runner import Runner, recorded_overrides
 from mts.experiments.series import SeriesRunner, run_series
@@ -59,7 +59,7 @@ def run_paper(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
 
     composed = series_configs(list(cfg.paper_series), overrides)
     # Every series checked before anything is written.
-    checked = {name: built(validate_config(c)) for name, c in composed.items()}
+    checked = {name: validated(c) for name, c in composed.items()}
     for series in checked.values():
         SeriesRunner().check(series, running_search_path())
         load_methods(series)

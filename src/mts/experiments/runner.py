@@ -18,10 +18,10 @@ from omegaconf import DictConfig
 
 from mts.config.checks import ConfigError, require
 from mts.core.components import importable
-from mts.pipeline.components import built
+from mts.pipeline.components import built, validated
 from mts.pipeline.method_files import load_methods
 from mts.config.record import read_record
-from mts.config.schema import RootConfig, read_config, validate_config
+from mts.config.schema import RootConfig, read_config
 from mts.config.setting import Setting, data_setting, evaluation_setting
 
 
@@ -119,7 +119,7 @@ def checked_run(cfg: DictConfig, folders: list[Path]) -> tuple[RootConfig, Runne
     """The composed config validated, its runner built and its own checks passed, and its
     methods loaded (read_method checks each), with the config search path `folders`: every
     check that needs no work done, in one line for the first that fails."""
-    root = built(validate_config(cfg))
+    root = validated(cfg)
     runner = build_runner(root.runner)
     runner.check(root, folders)
     load_methods(root)

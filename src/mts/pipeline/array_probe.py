@@ -79,9 +79,8 @@ def probe_run(cfg: RootConfig, run_dir: Path, predict, names: RunMethodNames) ->
 def main(argv: list[str]) -> int:
     from omegaconf import OmegaConf
 
-    from mts.config.schema import validate_config
 
-    from mts.pipeline.components import built
+    from mts.pipeline.components import validated
     from mts.models.predictor import CnnPredictor
 
     if len(argv) != 1:
@@ -91,7 +90,7 @@ def main(argv: list[str]) -> int:
     try:
         if not ((run_dir / ".hydra" / "config.yaml").exists() and (run_dir / "settings.json").exists()):
             raise UserError(f"{run_dir} is not a series run folder (needs .hydra/config.yaml and settings.json)")
-        cfg = built(validate_config(OmegaConf.load(run_dir / ".hydra" / "config.yaml")))
+        cfg = validated(OmegaConf.load(run_dir / ".hydra" / "config.yaml"))
         settings = json.loads((run_dir / "settings.json").read_text())
         names = from_settings(settings, str(run_dir / "settings.json"))
         if names.studied not in settings["models"]:

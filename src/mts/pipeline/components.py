@@ -5,7 +5,9 @@ the plain values and imports none of these; every stage works on the config `bui
 
 from __future__ import annotations
 
-from mts.config.schema import RootConfig
+from omegaconf import DictConfig
+
+from mts.config.schema import RootConfig, validate_config
 from mts.config.world import SegmentationConfig
 from mts.core.components import importable, structured, typed_node
 from mts.core.errors import ConfigError
@@ -14,6 +16,12 @@ from mts.sim.scene import typed_scene
 from mts.vision.targets import TargetRule
 
 RENDERER_PROTOCOL = ("connect", "visual_shape", "after_image")  # a backend's methods (mts.sim.renderers)
+
+
+def validated(cfg: DictConfig) -> RootConfig:
+    """A composed config checked (validate_config) and its objects built: what a process that
+    composes a config of its own works on."""
+    return built(validate_config(cfg))
 
 
 def built(cfg: RootConfig) -> RootConfig:

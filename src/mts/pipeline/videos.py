@@ -104,9 +104,8 @@ def write_videos(cfg: RootConfig, run_dir: Path, trial_ids: list[int]) -> list[P
 def main(argv: list[str]) -> int:
     from omegaconf import OmegaConf
 
-    from mts.config.schema import validate_config
 
-    from mts.pipeline.components import built
+    from mts.pipeline.components import validated
 
     if not argv:
         print(__doc__.strip().splitlines()[-1].strip(), file=sys.stderr)
@@ -116,7 +115,7 @@ def main(argv: list[str]) -> int:
         config_file = run_dir / ".hydra" / "config.yaml"
         if not (config_file.exists() and (run_dir / "trajectories.csv").exists()):
             raise UserError(f"{run_dir} is not a series run folder (needs .hydra/config.yaml and trajectories.csv)")
-        cfg = built(validate_config(OmegaConf.load(config_file)))
+        cfg = validated(OmegaConf.load(config_file))
         ids = [int(a) for a in argv[1:]] or list(cfg.evaluation.videos)
         for path in write_videos(cfg, run_dir, ids):
             print(path)
