@@ -44,12 +44,13 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] = ()) -> float:
     """Run a composed config into `out_dir`. Started by the command line, it was checked before
     the run folder existed and is read here; started from Python (a test, a notebook, a rerun),
     it is checked here, before any file is written."""
-    if _recorded_by_hydra(out_dir) and _checked_on_start():
+    recorded = _recorded_by_hydra(out_dir)
+    if recorded and _checked_on_start():
         root, runner = built_run(cfg)
     else:
         root, runner = checked_run(cfg, running_search_path())
     out_dir.mkdir(parents=True, exist_ok=True)
-    if _recorded_by_hydra(out_dir):
+    if recorded:
         write_resolved(cfg, out_dir)
     else:  # a run started from Python (a test, a notebook, a rerun), or with hydra.output_subdir=null:
         write_record(cfg, list(overrides), out_dir)  # always its own, never an earlier run's record
