@@ -5,6 +5,7 @@ the share of the machine's fp32 matrix-product peak that the training's own allo
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -86,12 +87,12 @@ def allocator_rates(cfg: RootConfig, dataset_dir: Path, precision: str, results,
     """The recipe's bare loop under glibc's malloc and under mimalloc, each in a fresh process, and
     the share of the matrix-product peak that the allocator the training uses reaches (fp32:
     the peak is fp32's)."""
-    from mts.models.data import GradientDataModule
+    from mts.models.data import read_samples
     from mts.pipeline.training_run import cpu_threads, training_allocator
 
-    data = GradientDataModule(dataset_dir, cfg.train.batch_size, cfg.model.input_size)
-    data.setup()
-    available = len(data.train_dataloader())
+    # The batches its data has, counted from samples.csv: the images are loaded by the timed processes.
+    samples = read_samples(dataset_dir / "samples.csv", ("split",))
+    available = math.ceil(int((samples.split == "train").sum()) / cfg.train.batch_size)
     n_batches = min(cfg.bench.train_batches, available)
     warmup = 1 if available > n_batches else 0
     rates = {name: _bare_rate_in_process(dataset_dir, cfg, precision, n_batches, warmup, name)
