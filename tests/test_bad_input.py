@@ -62,6 +62,7 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["scene=greenhouse", "scene.leaf_count=[12,6]"], "scene.leaf_count"),
     (["dataset=randomized", "dataset.scene.members.greenhouse.leaf_count=[12,6]"],  # the data's own scene
      "dataset.scene.members.greenhouse.leaf_count"),
+    (["dataset=randomized", "dataset.segmentation.kernel=4"], "dataset.segmentation.kernel"),  # the data's own
     (["scene=table1_and_greenhouse", "scene.weights.table1=0"], "scene.weights.table1"),  # a mixture's weights
     (["camera.image_size=16"], "camera.image_size"),
     (["camera.far=0.001"], "camera.far"),  # contradicts camera.near

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import math
-import typing
 import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from mts.core.components import check_fields
 from mts.core.errors import ConfigError
 
 
@@ -166,20 +166,10 @@ class Each:
 
 
 def check_group(obj: Any, key: str) -> None:
-    """A schema dataclass's values: each field's marks (check_fields), then its `check(key)`, the
-    rules that span its fields."""
+    """A schema dataclass's values: each field's marks (mts.core.components.check_fields), then
+    its `check(key)`, the rules that span its fields."""
     check_fields(obj, key)
     obj.check(key)
-
-
-def check_fields(obj: Any, key: str) -> None:
-    """Every field of a schema dataclass against the marks its annotation carries
-    (`Annotated[type, mark, ...]`): the one place a value's own range is stated. Rules that span
-    fields stay in the class's `check`."""
-    for name, hint in typing.get_type_hints(type(obj), include_extras=True).items():
-        if typing.get_origin(hint) is typing.Annotated:
-            for mark in hint.__metadata__:
-                mark.check(getattr(obj, name), f"{key}.{name}")
 
 
 @dataclass(frozen=True)

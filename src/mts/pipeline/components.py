@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from omegaconf import DictConfig
 
+from mts.config.checks import check_group
 from mts.config.schema import RootConfig, validate_config
 from mts.config.world import SegmentationConfig
 from mts.core.components import importable, structured, typed_node
@@ -46,7 +47,7 @@ def _target_rule(node: dict, key: str) -> TargetRule:
 
 def _segmentation(node: dict, key: str) -> SegmentationConfig:
     segmentation = structured(SegmentationConfig, node, key)
-    segmentation.check(key)
+    check_group(segmentation, key)
     segmentation.target = _target_rule(segmentation.target, f"{key}.target")
     return segmentation
 
