@@ -1,13 +1,14 @@
 """A user's own scene, outside `mts`: a bare sweet pepper on its own, no leaf, no plant.
 
 It is a YAML file (conf/scene/lone_fruit.yaml) and this class: a SceneBase dataclass with its
-keys, `check(key)` and `draw(seed, start_offset)`."""
+keys, each range a mark on its field, and `draw(seed, start_offset)`."""
 
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
 
-from mts.config.checks import positive, vector
+from mts.core.checks import Each, Length, Span, Within
 from mts.sim.scene_keys import SceneBase
 from mts.sim import meshes
 from mts.sim.scene import SceneLayout
@@ -17,13 +18,8 @@ from mts.sim.world import TARGET, Body
 
 @dataclass
 class LoneFruit(SceneBase):
-    position: list[float]
-    width: list[float]  # m, [low, high]: each seed draws one
-
-    def check(self, key: str) -> None:
-        super().check(key)
-        vector(self.position, f"{key}.position")
-        positive(self.width[0], f"{key}.width")
+    position: Annotated[list[float], Length(3)]
+    width: Annotated[list[float], Span(), Each(Within(0, open_low=True))]  # m, [low, high]: each seed draws one
 
     def draw(self, seed: int, start_offset: tuple[float, float]) -> SceneLayout:
         rng = np.random.default_rng(seed)

@@ -12,7 +12,7 @@ import json
 from collections import Counter
 from pathlib import Path
 
-from mts.config.checks import require
+from mts.core.checks import require
 from mts.config.schema import RootConfig
 from mts.config.setting import data_setting
 from mts.experiments.runner import Runner

@@ -13,7 +13,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import pytest
 from hydra import compose, initialize_config_dir
 
-from mts.config.files import CONF_DIR
+from mts.core.conf_files import CONF_DIR
 from mts.config.schema import RootConfig
 
 REPO = Path(__file__).resolve().parents[1]

@@ -100,7 +100,7 @@ def test_a_run_composes_validates_and_loads_its_methods_once_and_its_workers_nev
 RUNTIME_CHECK = '''
 import sys
 from hydra import compose, initialize_config_dir
-from mts.config.files import CONF_DIR, available_experiments
+from mts.core.conf_files import CONF_DIR, available_experiments
 from mts.config.schema import validate_config
 
 with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):

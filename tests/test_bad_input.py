@@ -26,7 +26,7 @@ from torchvision.models import resnet18
 
 from command_line import run_command_line
 from conftest import TINY_DATA, TINY_TRAIN
-from mts.config.files import CONF_DIR
+from mts.core.conf_files import CONF_DIR
 
 # a learned method with no model, a misspelt one, two overjittered
 USER_METHODS = Path(__file__).parent / "user_method" / "conf"
@@ -64,6 +64,11 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
      "dataset.scene.members.greenhouse.leaf_count"),
     (["dataset=randomized", "dataset.segmentation.kernel=4"], "dataset.segmentation.kernel"),  # the data's own
     (["scene=table1_and_greenhouse", "scene.weights.table1=0"], "scene.weights.table1"),  # a mixture's weights
+    (["scene=greenhouse", "scene.backdrop.variants=0"], "scene.backdrop.variants"),  # a group inside a group
+    (["scene=greenhouse", "scene.fruit.0.width=[0.01,0.1]"], "scene.fruit.0.width"),  # a group in a list
+    (["scene=table1_plus", "scene.light={direction:[1,1,1],diffuse:0.5,ambient:2}"],
+     "scene.light.ambient"),  # an optional group, given
+    (["segmentation=hsv_red_tracked", "segmentation.target.max_jump_px=0"], "segmentation.target.max_jump_px"),
     (["camera.image_size=16"], "camera.image_size"),
     (["camera.far=0.001"], "camera.far"),  # contradicts camera.near
     (["camera.layout=ring"], "camera.layout"),
@@ -94,6 +99,10 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["model.input_size=32", "train.batch_size=3"], "train.batch_size=3 is invalid: leaves a training batch of one"),
     (["evaluation.workers=-1"], "evaluation.workers"),
     (["evaluation.series=series3"], "evaluation.series"),
+    (["evaluation.device=tpu"], "evaluation.device"),
+    (["evaluation.examples=[0,-1]"], "evaluation.examples"),
+    (["bench.recipes=[fast,fast]"], "bench.recipes"),
+    (["soak.warmup=0"], "soak.warmup"),
     (["bench.trials=0"], "bench.trials"),
     (["bench.datagen_trajectories=0"], "bench.datagen_trajectories"),
     (["runner=bench", "trials.max_candidates=5", "bench.datagen_trajectories=6"], "bench.datagen_trajectories"),
@@ -359,7 +368,7 @@ def test_a_rerun_of_a_record_with_a_bad_value_writes_nothing(tmp_path, capsys):
     """python -m mts.experiments.record checks the recorded config, its methods too, before the
     new folder gets a record: one line, status 2, no folder."""
     from conftest import compose_raw
-    from mts.config.record import write_record
+    from mts.core.run_record import write_record
     from mts.experiments.record import main
 
     for number, bad in enumerate((["train.lr=5.0"], ["evaluation.methods=[3dmts,nope]"])):

@@ -9,7 +9,7 @@ from omegaconf import OmegaConf
 from conftest import EXAMPLES, TINY_DATA, TINY_TRAIN, compose_config, compose_raw
 from mts.cli.sweep_jobs import parallel_jobs
 from mts.experiments.runner import checked_run
-from mts.config.files import config_folders
+from mts.core.conf_files import config_folders
 from mts.config.schema import validate_config
 from mts.experiments.paper import series_configs
 
@@ -83,7 +83,7 @@ def test_parallel_joblib_jobs_divide_the_cpus():
 def test_the_cluster_launcher_examples_compose():
     from hydra import compose, initialize_config_dir
 
-    from mts.config.files import CONF_DIR
+    from mts.core.conf_files import CONF_DIR
 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         slurm = compose(config_name="config", overrides=["+experiment=smoke", "hydra/launcher=slurm",
@@ -127,7 +127,7 @@ def test_the_files_a_bench_or_the_paper_names_may_be_a_users(tmp_path):
     from hydra.core.hydra_config import HydraConfig
     from omegaconf import OmegaConf
 
-    from mts.config.files import CONF_DIR
+    from mts.core.conf_files import CONF_DIR
     from mts.config.schema import ConfigError, validate_config
     from mts.experiments.record import search_path_of
 

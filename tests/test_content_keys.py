@@ -101,7 +101,7 @@ def test_a_rerun_of_a_sweep_jobs_record_trains_on_the_share_the_job_had(tmp_path
     takes that share, so its training has the job's thread count (its model key, its weights)."""
     import mts.experiments.run as runner
     from conftest import compose_raw
-    from mts.config.record import write_record
+    from mts.core.run_record import write_record
     from mts.core.cpus import available_cpus, machine_cpus, parallel_jobs, share_with_parallel_jobs
     from mts.experiments.record import rerun
 

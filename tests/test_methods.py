@@ -13,8 +13,8 @@ import yaml
 from omegaconf import OmegaConf
 
 from conftest import EXAMPLES, TINY_DATA, TINY_TRAIN, compose_config
-from mts.config.checks import ConfigError
-from mts.config.files import CONF_DIR
+from mts.core.checks import ConfigError
+from mts.core.conf_files import CONF_DIR
 from mts.pipeline.method_files import load_methods
 from mts.config.setting import data_setting, evaluation_setting
 

@@ -53,7 +53,7 @@ def test_the_start_check_counts_a_sweep_as_hydras_sweeper_runs_it(monkeypatch):
     from hydra import compose, initialize_config_dir
     from omegaconf import open_dict
 
-    from mts.config.files import CONF_DIR
+    from mts.core.conf_files import CONF_DIR
     from mts.experiments.start import ValidateOnStart
 
     monkeypatch.setenv(SWEEP_JOBS, "0")  # put back as it was after the test
@@ -172,7 +172,7 @@ def test_a_valid_sweep_passes_the_check_of_every_job(task):
 
     from mts.experiments.start import check_sweep_jobs
     from mts.cli.sweep_jobs import first_of_each_sweep, sweep_jobs
-    from mts.config.files import CONF_DIR
+    from mts.core.conf_files import CONF_DIR
 
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
         master = compose(config_name="config", overrides=first_of_each_sweep(task), return_hydra_config=True)

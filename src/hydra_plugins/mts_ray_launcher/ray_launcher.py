@@ -24,7 +24,7 @@ class RayLauncher(Launcher):
         bad value or an address nothing answers on."""
         from omegaconf import OmegaConf
 
-        from mts.config.checks import require
+        from mts.core.checks import require
         from mts.pipeline.executors import answering
 
         require(not OmegaConf.is_missing(node, "address"), "hydra.launcher.address", "???",

@@ -24,7 +24,7 @@ import yaml
 from mts.analysis.markdown import markdown_table
 from mts.analysis.plotting import save_figure
 from mts.analysis.trial_figures import trial_figures
-from mts.config.files import split_override
+from mts.core.conf_files import split_override
 from mts.core.files import write_csv, write_text
 
 OUTCOME = ("job", "status", "wall_s", "error")

@@ -24,8 +24,8 @@ from typing import Callable, Iterator, NoReturn
 from omegaconf import DictConfig
 
 from mts.cli.sweep_jobs import parallel_jobs
-from mts.config.files import CONF_DIR
-from mts.config.record import RECORD_ONLY
+from mts.core.conf_files import CONF_DIR
+from mts.core.run_record import RECORD_ONLY
 from mts.core.cpus import share_with_parallel_jobs
 from mts.core.errors import UserError, user_error_of
 from mts.core.files import write_text

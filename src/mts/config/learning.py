@@ -5,14 +5,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from typing import Annotated, Any
-from pathlib import Path
 
-from mts.config.checks import (ConfigError, Each, OneOf, Span, Within, creatable_dir,
-                               interval, names_class, require, workers_in_range)
-from mts.config.files import available_options
+from mts.core.checks import (ConfigError, Distinct, Each, FileAt, NonEmpty, OneOf, Span, Within, WritableFolder,
+                             names_class, require)
 from mts.paper_numbers import TABLE3
 
 WORKERS = Within(0, 256, integer=True)  # worker processes, 0 = one per available CPU
+AT_LEAST_ONE = Within(1, integer=True)
 MAX_JITTER_PX = 64  # train.jitter_px's range: [0, MAX_JITTER_PX] input pixels
 N_OUTPUTS_RANGE = (1, 6)  # model.n_outputs: a run's, and a checkpoint's (mts.models.checkpoint)
 INPUT_SIZE_RANGE = (32, 1024)  # model.input_size, px: likewise
@@ -95,7 +94,8 @@ class DatasetConfig:
 class ModelConfig:
     # Regressed values: 3 = (grad_x, grad_y, grad_z); 6 adds (drot_x, drot_y, fruit_size).
     n_outputs: Annotated[int, Within(*N_OUTPUTS_RANGE, integer=True)]
-    pretrained: str  # auto: ImageNet weights if found locally, else random init; true: required; false: never
+    # auto: ImageNet weights if found locally, else random init; true: required; false: never
+    pretrained: Annotated[str, OneOf("auto", "true", "false")]
     weights_path: str | None  # an explicit ResNet18 ImageNet weight file; null = the torch hub cache
     input_size: Annotated[int, Within(*INPUT_SIZE_RANGE, integer=True)]  # the CNN input, px (images resized to it)
 
@@ -104,8 +104,6 @@ class ModelConfig:
         self.pretrained = str(self.pretrained).lower()
 
     def check(self, key: str) -> None:
-        require(self.pretrained in ("auto", "true", "false"), f"{key}.pretrained", self.pretrained,
-                "must be auto, true or false")  # after __post_init__ made the words of YAML's booleans
         if self.pretrained == "true":
             from mts.core.weights_files import find_weights, missing_weights_message
 
@@ -128,7 +126,8 @@ class TrainConfig:
     # auto: bf16-mixed where the hardware does it well, else 32-true
     precision: Annotated[str, OneOf("auto", *PRECISIONS)]
     seed: Annotated[int, Within(0, integer=True)]
-    dataset_dir: str | None  # train on this existing dataset folder instead of generating one
+    # train on this existing dataset folder instead of generating one
+    dataset_dir: Annotated[str | None, FileAt("samples.csv")]
     limit_train_batches: Annotated[float, Within(0, 1, open_low=True)]  # < 1 for smoke runs: share of batches
     limit_val_batches: Annotated[float, Within(0, 1, open_low=True)]
 
@@ -136,9 +135,6 @@ class TrainConfig:
         require(1 <= self.lr_decay_epoch <= self.epochs, f"{key}.lr_decay_epoch", self.lr_decay_epoch,
                 f"must name an epoch of the training: in [1, {key}.epochs={self.epochs}] (at {self.epochs} the lr "
                 "never drops)")
-        if self.dataset_dir is not None:
-            require((Path(self.dataset_dir) / "samples.csv").is_file(), f"{key}.dataset_dir", self.dataset_dir,
-                     "must be a dataset folder holding samples.csv")
 
     def check_batches(self, train_samples: int, val_samples: int, input_size: int, key: str = "train",
                       exact: bool = True) -> None:
@@ -165,36 +161,27 @@ class TrainConfig:
 
 @dataclass
 class EvaluationConfig:
-    series: str  # series1 (Table 1 start) or series2 (random start offset)
+    # the paper's Table 3 it is read beside: series1 (Table 1 start) or series2 (random start offset)
+    series: Annotated[str, OneOf(*TABLE3)]
     # Uniform offset on each start coordinate of the evaluation trials only (Series 2:
     # [-0.05, 0.05]); the training data always starts where scene.start_offset says.
-    start_offset: list[float]
-    examples: list[int]  # trials shown as Ex 1-4 in Table 3 and Fig. 4 (Series 1)
-    videos: list[int]  # trials drawn as side-by-side GIFs in videos/ (default: the examples)
-    checkpoint: str | None  # evaluate this trained checkpoint instead of the cached pipeline model
+    start_offset: Annotated[list[float], Span()]
+    # trials shown as Ex 1-4 in Table 3 and Fig. 4 (Series 1)
+    examples: Annotated[list[int], Each(Within(0, integer=True))]
+    # trials drawn as side-by-side GIFs in videos/ (default: the examples)
+    videos: Annotated[list[int], Each(Within(0, integer=True))]
+    checkpoint: Annotated[str | None, FileAt()]  # evaluate this trained checkpoint instead of the cached pipeline model
     methods: list[str]  # method files (conf/method/) run on every scene, in this order
     reference: str  # the method the paired Δ columns of Table 3 are taken against
-    device: str  # where the CNN runs: auto (GPU if present), cpu or cuda
+    device: Annotated[str, OneOf("auto", "cpu", "cuda")]  # where the CNN runs: auto (GPU if present), cpu or cuda
     # trial worker processes, 0 = one per available CPU (1 with a GPU); results are the same for any number
-    workers: int
+    workers: Annotated[int, WORKERS]
     # The scene and the segmentation the trials are drawn and servoed in; null: the run's. The
     # training data keeps the run's `scene` and `segmentation` (and its models their keys).
     scene: Any  # a scene node (built by mts.pipeline.components) or None
     segmentation: Any  # a segmentation node (built by mts.pipeline.components) or None
 
     def check(self, key: str) -> None:
-        require(self.series in TABLE3, f"{key}.series", self.series,
-                f"must be one of the paper's series, {', '.join(TABLE3)} (the Table 3 it is read beside)")
-        interval(self.start_offset, f"{key}.start_offset")
-        require(all(e >= 0 for e in self.examples), f"{key}.examples", list(self.examples),
-                 "trial indices must be >= 0")
-        require(all(v >= 0 for v in self.videos), f"{key}.videos", list(self.videos), "trial indices must be >= 0")
-        if self.checkpoint is not None:
-            require(Path(self.checkpoint).is_file(), f"{key}.checkpoint", self.checkpoint,
-                     "must be an existing checkpoint file")
-        require(self.device in ("auto", "cpu", "cuda"), f"{key}.device", self.device,
-                 "must be auto, cpu or cuda")
-        workers_in_range(self.workers, f"{key}.workers")
         check_stage_nodes(self.scene, self.segmentation, key)
 
 
@@ -206,55 +193,30 @@ TRAINER_MIRRORS = {"max_epochs": "epochs", "limit_train_batches": "limit_train_b
 
 @dataclass
 class BenchConfig:
-    trials: int  # eligible scenes whose steps are timed for each method
-    render_repeats: int  # bare renders timed for the render limit
-    datagen_trajectories: int | None  # trajectories of each timed data generation; None = the run's dataset's
-    train_batches: int  # training batches timed in the Lightning and bare loops
-    recipes: list[str]  # fine-tuning recipes (conf/recipe/) whose pipelines and servo rates are compared
-    methods: list[str]  # method files whose servo steps are timed side by side (the reference must be one)
+    trials: Annotated[int, AT_LEAST_ONE]  # eligible scenes whose steps are timed for each method
+    render_repeats: Annotated[int, AT_LEAST_ONE]  # bare renders timed for the render limit
+    # trajectories of each timed data generation; None = the run's dataset's
+    datagen_trajectories: Annotated[int | None, AT_LEAST_ONE]
+    train_batches: Annotated[int, AT_LEAST_ONE]  # training batches timed in the Lightning and bare loops
+    # fine-tuning recipes (conf/recipe/) whose pipelines and servo rates are compared
+    recipes: Annotated[list[str], NonEmpty(), Distinct()]
+    # method files whose servo steps are timed side by side (the reference must be one)
+    methods: Annotated[list[str], NonEmpty()]
     scenes: list[str]  # scene files (conf/scene/) whose render and servo rates are measured beside the run's
     executors: list[str]  # executor files (conf/executor/) whose data generation is timed between two local-pool runs
-
-    def check(self, key: str, config_dirs: tuple[Path, ...] = ()) -> None:
-        """`config_dirs`: the run's config folders besides the shipped ones, where the recipe,
-        scene and executor files it names may be too."""
-        for name in ("trials", "render_repeats", "train_batches"):
-            require(getattr(self, name) >= 1, f"{key}.{name}", getattr(self, name), "must be >= 1")
-        require(self.datagen_trajectories is None or self.datagen_trajectories >= 1, f"{key}.datagen_trajectories",
-                self.datagen_trajectories, "must be >= 1, or null for the run's dataset.n_trajectories")
-        known = available_options("recipe", config_dirs)
-        require(len(self.recipes) >= 1, f"{key}.recipes", self.recipes, f"must name at least one of {', '.join(known)}")
-        for name in self.recipes:
-            require(name in known, f"{key}.recipes", name, f"must name recipes among {', '.join(known)}")
-        require(len(set(self.recipes)) == len(self.recipes), f"{key}.recipes", self.recipes,
-                "must name each recipe once")
-        require(len(self.methods) >= 1, f"{key}.methods", self.methods, "must name at least one method")
-        scenes = available_options("scene", config_dirs)
-        for name in self.scenes:
-            require(name in scenes, f"{key}.scenes", name, f"must name scenes among {', '.join(scenes)}")
-        executors = available_options("executor", config_dirs)
-        for name in self.executors:
-            require(name in executors, f"{key}.executors", name, f"must name executors among {', '.join(executors)}")
 
 
 @dataclass
 class PathsConfig:
-    cache_dir: str
-
-    def check(self, key: str) -> None:
-        require(bool(self.cache_dir), f"{key}.cache_dir", self.cache_dir, "must not be empty")
-        require(creatable_dir(Path(self.cache_dir)), f"{key}.cache_dir", self.cache_dir,
-                 "must be a writable folder (or creatable inside one)")
+    cache_dir: Annotated[str, WritableFolder()]
 
 
 @dataclass
 class SoakConfig:
     episodes: int  # scenes run by both methods in one process
-    warmup: int  # episodes before the memory baseline
-    window: int  # episodes in each of the early and late step-time medians
+    warmup: Annotated[int, AT_LEAST_ONE]  # episodes before the memory baseline
+    window: Annotated[int, AT_LEAST_ONE]  # episodes in each of the early and late step-time medians
 
     def check(self, key: str) -> None:
-        require(self.warmup >= 1, f"{key}.warmup", self.warmup, "must be >= 1")
-        require(self.window >= 1, f"{key}.window", self.window, "must be >= 1")
         require(self.episodes >= self.warmup + self.window, f"{key}.episodes", self.episodes,
                 f"must be >= {key}.warmup + {key}.window ({self.warmup + self.window})")

@@ -21,7 +21,7 @@ from typing import Any
 
 import yaml
 
-from mts.config.checks import ConfigError, check_group, require
+from mts.core.checks import ConfigError, check_group, require
 from mts.config.learning import MAX_JITTER_PX
 
 RECIPES = ("run",)  # what trains a learned method without a checkpoint of its own

@@ -15,13 +15,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 from omegaconf.errors import OmegaConfBaseException
 
-from mts.config.checks import ConfigError, check_group, names_class, require
-from mts.config.files import config_folders
+from mts.core.checks import ConfigError, Each, Holds, NamesClass, check_fields, require
+from mts.core.conf_files import available_options, config_folders
 from mts.config.learning import (TRAINER_MIRRORS, BenchConfig, DatasetConfig, EvaluationConfig, ModelConfig,
                                  PathsConfig, SoakConfig, TrainConfig)
 from mts.config.world import CameraConfig, ControllerConfig, RendererConfig, SegmentationConfig, TrialsConfig
@@ -31,17 +31,10 @@ __all__ = ["ConfigError", "RootConfig", "validate_config", "CameraConfig", "Cont
            "EvaluationConfig", "ModelConfig", "PathsConfig", "SoakConfig", "TrainConfig"]
 
 
-def _targets(nodes: dict[str, Any], key: str) -> None:
-    """Every entry of a logger or callback group is a node that names its class."""
-    for name, node in nodes.items():
-        require(isinstance(node, dict) and "_target_" in node, f"{key}.{name}", node,
-                "must be a node with a _target_ (the class to build)")
-
-
 @dataclass
 class RootConfig:
-    runner: dict[str, Any]  # the experiment's runner (`_target_` node), built by mts.experiments.runner
-    scene: Any  # a `_target_` node, built as its scene class by mts.pipeline.components
+    runner: Annotated[dict[str, Any], NamesClass()]  # the experiment's runner, built by mts.experiments.runner
+    scene: Annotated[Any, NamesClass()]  # built as its scene class by mts.pipeline.components
     camera: CameraConfig
     renderer: RendererConfig
     segmentation: SegmentationConfig
@@ -50,35 +43,28 @@ class RootConfig:
     dataset: DatasetConfig
     model: ModelConfig
     train: TrainConfig
-    trainer: dict[str, Any]  # lightning.pytorch.Trainer arguments (`_target_` node)
-    callbacks: dict[str, Any]  # name -> Lightning callback node
-    logger: dict[str, Any]  # name -> Lightning logger node
+    trainer: Annotated[dict[str, Any], NamesClass()]  # lightning.pytorch.Trainer arguments
+    callbacks: Annotated[dict[str, Any], Each(NamesClass())]  # name -> Lightning callback node
+    # name -> Lightning logger node; the csv one feeds Fig. 3, metrics.json and resumes
+    logger: Annotated[dict[str, Any], Each(NamesClass()), Holds("csv")]
     evaluation: EvaluationConfig
     bench: BenchConfig
     soak: SoakConfig
-    executor: Any  # a `_target_` node, built as its executor class by mts.pipeline.components
+    executor: Annotated[Any, NamesClass()]  # built as its executor class by mts.pipeline.components
     method: dict[str, Any]  # name -> method node (conf/method/), checked by mts.config.methods when named
     paths: PathsConfig
     progress: bool  # progress bars on stderr
     paper_series: list[str]  # for runner=paper: the experiment files of the series to run
 
     def check(self, config_dirs: tuple[Path, ...] = ()) -> None:
-        """Every group's values; the names of config files (bench's, paper_series) among those
-        of the shipped configs and `config_dirs` (the run's --config-dir and hydra.searchpath)."""
-        require(isinstance(self.runner.get("_target_"), str), "runner", self.runner, "must name its class in _target_")
-        for node in ("scene", "executor"):  # built and checked where they are used (mts.pipeline.components)
-            names_class(self.__dict__[node], node)
-        for name in ("camera", "renderer", "segmentation", "controller", "trials", "dataset",
-                     "model", "train", "evaluation", "soak", "paths"):
-            check_group(getattr(self, name), name)
-        self.bench.check("bench", config_dirs)
-        require("_target_" in self.trainer, "trainer", sorted(self.trainer), "must name its class in _target_")
+        """Every group's values (check_fields); the config files bench names among those of the
+        shipped configs and `config_dirs` (the run's --config-dir and hydra.searchpath)."""
+        check_fields(self, "")
+        for name, group in (("recipes", "recipe"), ("scenes", "scene"), ("executors", "executor")):
+            known = available_options(group, config_dirs)
+            for option in getattr(self.bench, name):
+                require(option in known, f"bench.{name}", option, f"must name {group} files among {', '.join(known)}")
         self.check_trainer()
-        _targets(self.callbacks, "callbacks")
-        _targets(self.logger, "logger")
-        require("csv" in self.logger, "logger", sorted(self.logger),
-                "must keep the csv logger (metrics.csv feeds Fig. 3, metrics.json and resumes)")
-        self.check_across_groups()
 
     def check_trainer(self) -> None:
         """The Trainer flags the training's own checks and files rest on. Its epochs and batch
@@ -95,14 +81,6 @@ class RootConfig:
             require(value is not None and value == once, f"trainer.{flag}", value,
                     f"must be {once}: one validation at the end of every epoch (metrics.csv, best.ckpt "
                     "and the resume need it)")
-
-    def check_across_groups(self) -> None:
-        """Keys that name a count or size of another group's key, checked against it before any
-        work starts (a mismatch would fail, or quietly do less, only later). The checks of one
-        kind of run are its runner's (mts.experiments.runner)."""
-        n_trials = self.trials.n_trials
-        require(self.trials.max_candidates >= n_trials, "trials.max_candidates", self.trials.max_candidates,
-                f"must be >= trials.n_trials={n_trials} (each trial is a candidate scene)")
 
     def within_candidates(self, value: int, key: str) -> None:
         """A count of fresh eligible scenes (soak episodes, bench trials) within trials.max_candidates."""

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import Annotated, Any
 
 
-from mts.config.checks import Length, Odd, Span, Within, dotted, names_class, require
+from mts.core.checks import Dotted, Length, NamesClass, Odd, Span, Within, require
 
 
 FOV_DEG_RANGE = (1, 170)  # camera.fov_deg, degrees: a run's and a dataset's (mts.pipeline.dataset_meta)
@@ -39,14 +39,13 @@ UNIT = Within(0, 1)
 
 @dataclass
 class RendererConfig:
-    backend: str  # the backend class's dotted path (mts.sim.renderers: TinyRenderer, EglRenderer, or a user's)
+    # The backend class's dotted path (mts.sim.renderers: TinyRenderer, EglRenderer, or a user's),
+    # built and checked where worlds are built (mts.pipeline.components).
+    backend: Annotated[str, Dotted()]
     light_direction: Annotated[list[float], Length(3)]
     ambient: Annotated[float, UNIT]
     diffuse: Annotated[float, UNIT]
     specular: Annotated[float, UNIT]
-
-    def check(self, key: str) -> None:
-        dotted(self.backend, f"{key}.backend")  # the class is checked where worlds are built (mts.pipeline.components)
 
 
 @dataclass
@@ -57,10 +56,8 @@ class SegmentationConfig:
     min_value: Annotated[int, Within(0, 255, integer=True)]
     kernel: Annotated[int, Within(1, integer=True), Odd()]  # erode-then-dilate kernel, px
     min_area_px: Annotated[int, Within(1, integer=True)]  # a chosen region smaller than this means "no fruit"
-    target: Any  # which red region is the target: a TargetRule node (built by mts.pipeline.components)
-
-    def check(self, key: str) -> None:
-        names_class(self.target, f"{key}.target")
+    # which red region is the target: a TargetRule node (built by mts.pipeline.components)
+    target: Annotated[Any, NamesClass()]
 
 
 @dataclass
@@ -92,9 +89,7 @@ class TrialsConfig:
     max_candidates: int  # give up when this many seeds produced too few eligible scenes
 
     def check(self, key: str) -> None:
-        require(
-            self.min_occlusion < self.max_occlusion, f"{key}.max_occlusion", self.max_occlusion,
-            f"must exceed {key}.min_occlusion",
-        )
+        require(self.min_occlusion < self.max_occlusion, f"{key}.max_occlusion", self.max_occlusion,
+                f"must exceed {key}.min_occlusion")
         require(self.max_candidates >= self.n_trials, f"{key}.max_candidates", self.max_candidates,
-                 f"must be >= {key}.n_trials")
+                f"must be >= {key}.n_trials={self.n_trials} (each trial is a candidate scene)")

@@ -15,7 +15,7 @@ from typing import Annotated, Any
 from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 
-from mts.config.checks import ConfigError, Within
+from mts.core.checks import ConfigError, Within
 from mts.config.methods import MethodSpec
 from mts.config.schema import RootConfig, SegmentationConfig
 from mts.config.setting import data_setting

@@ -5,12 +5,12 @@ a run's scenes, target rules and executor); the config layer itself imports none
 from __future__ import annotations
 
 import importlib
-import typing
 from typing import Any
 
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
+from mts.core.checks import check_group
 from mts.core.errors import ConfigError
 
 
@@ -40,26 +40,14 @@ def structured(cls: type, node: Any, key: str) -> Any:
             from None
 
 
-def check_fields(obj: Any, key: str) -> None:
-    """Every field of a schema dataclass against the marks its annotation carries
-    (`Annotated[type, mark, ...]`, each with `check(value, key)`: mts.config.checks.Within and
-    its kin): the one place a value's own range is stated. Rules that span fields stay in the
-    class's `check`."""
-    for name, hint in typing.get_type_hints(type(obj), include_extras=True).items():
-        if typing.get_origin(hint) is typing.Annotated:
-            for mark in hint.__metadata__:
-                mark.check(getattr(obj, name), f"{key}.{name}")
-
-
 def typed_node(node: Any, key: str, base: type, what: str) -> Any:
     """A `_target_` node built as the dataclass it names (a subclass of `base`), every key
-    type-checked, each field's marks checked (check_fields), then its own `check(key)`."""
+    type-checked, then through check_group (its fields' marks, then its own `check(key)`)."""
     if not (isinstance(node, dict) and isinstance(node.get("_target_"), str)):
         raise ConfigError(f"{key}={node!r} is invalid: must name its class in _target_")
     cls = importable(node["_target_"], f"{key}._target_")
     if not (isinstance(cls, type) and issubclass(cls, base)):
         raise ConfigError(f"{key}._target_={node['_target_']!r} is invalid: must name {what}")
     built = structured(cls, node, key)
-    check_fields(built, key)
-    built.check(key)
+    check_group(built, key)
     return built

@@ -167,9 +167,9 @@ def other_scenes(scenes: dict[str, RootConfig], limit: float, run: RunMethods, r
 
 def pipeline_stages(name: str, overrides: list[str], work_dir: Path, run_dir: Path, results: Results) -> RootConfig:
     """Run table3_series2 with recipe `name` from an empty cache in `work_dir`, in `run_dir`,
-    which records its config as it ran (mts.config.record); record its stage times and
+    which records its config as it ran (mts.core.run_record); record its stage times and
     return its config (pointing at that cache, which holds its dataset and model)."""
-    from mts.config.record import write_record
+    from mts.core.run_record import write_record
     from mts.experiments.compose import compose_overrides
     from mts.pipeline.components import validated
     from mts.experiments.series import run_series

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from omegaconf import DictConfig
 
-from mts.config.files import hydra_ready, running_search_path, searchpath_override, split_override, user_folders
+from mts.core.conf_files import hydra_ready, running_search_path, searchpath_override, split_override, user_folders
 
 
 def compose_config(overrides: list[str], replacing: str, value: str) -> DictConfig:

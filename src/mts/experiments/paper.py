@@ -13,12 +13,12 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-from mts.config.checks import require
+from mts.core.checks import require
 from mts.core.components import importable
 from mts.pipeline.components import validated
 from mts.pipeline.method_files import load_methods
-from mts.config.files import available_experiments, experiment_runner, running_search_path
-from mts.config.record import write_record
+from mts.core.conf_files import available_experiments, experiment_runner, running_search_path
+from mts.core.run_record import write_record
 from mts.config.schema import RootConfig
 from mts.experiments.compose import changed_overrides, compose_overrides
 from mts.experiments.runner import Runner, recorded_overrides

@@ -1,4 +1,4 @@
-"""Rerun a run folder's record (mts.config.record: `.hydra/config.yaml` and
+"""Rerun a run folder's record (mts.core.run_record: `.hydra/config.yaml` and
 `.hydra/overrides.yaml`, written by Hydra for a run and by `write_record` for a sub-run), here or
 on another machine (where the record's paths, the cache's above all, must name the same folders:
 give them absolute on a shared filesystem):
@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 from typing import Iterator
 
-from mts.config.record import read_record, read_run_context
+from mts.core.run_record import read_record, read_run_context
 from mts.core.errors import UserError
 
 log = logging.getLogger(__name__)
@@ -67,7 +67,7 @@ def search_path_of(folders: list[Path]) -> Iterator[None]:
     from hydra.core.hydra_config import HydraConfig
     from hydra.errors import HydraException
 
-    from mts.config.files import hydra_ready, searchpath_override
+    from mts.core.conf_files import hydra_ready, searchpath_override
 
     if not folders:
         yield

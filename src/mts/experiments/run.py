@@ -8,8 +8,8 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from mts.config.files import running_search_path
-from mts.config.record import RECORD, write_record, write_resolved
+from mts.core.conf_files import running_search_path
+from mts.core.run_record import RECORD, write_record, write_resolved
 from mts.experiments.runner import built_run, checked_run
 
 log = logging.getLogger("mts")

@@ -16,11 +16,11 @@ from typing import Any
 
 from omegaconf import DictConfig
 
-from mts.config.checks import ConfigError, require
+from mts.core.checks import ConfigError, require
 from mts.core.components import importable
 from mts.pipeline.components import built, validated
 from mts.pipeline.method_files import load_methods
-from mts.config.record import read_record
+from mts.core.run_record import read_record
 from mts.config.schema import RootConfig, read_config
 from mts.config.setting import Setting, data_setting, evaluation_setting
 

@@ -21,7 +21,7 @@ import pandas as pd
 
 from mts.config.schema import RootConfig
 from mts.core.files import write_csv, write_text
-from mts.config.checks import require
+from mts.core.checks import require
 from mts.config.setting import evaluation_setting
 from mts.experiments.runner import Runner, check_evaluated_trials
 from mts.pipeline.evaluation import checkpoint_run_configs, evaluate_trials, forbidden_seeds, resolve_device

@@ -12,8 +12,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from mts.cli.app import exit_with
 from mts.cli.sweep_jobs import SWEEP_JOBS, grid_size, sweep_lines
-from mts.config.checks import creatable_dir, require
-from mts.config.files import config_folders
+from mts.core.checks import creatable_dir, require
+from mts.core.conf_files import config_folders
 from mts.config.schema import ConfigError
 from mts.experiments.runner import checked_run
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import torch
 
-from mts.config.checks import in_range, integers, one_name, require
+from mts.core.checks import in_range, integers, one_name, require
 from mts.config.learning import INPUT_SIZE_RANGE, N_OUTPUTS_RANGE, PRECISIONS
 from mts.core.errors import UserError, one_line
 from mts.core.weights_files import RESNET18_FILE

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from omegaconf import DictConfig
 
-from mts.config.checks import check_group
+from mts.core.checks import check_group
 from mts.config.schema import RootConfig, validate_config
 from mts.config.world import SegmentationConfig
 from mts.core.components import importable, structured, typed_node

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from mts.config.checks import ConfigError, in_range, integers, one_name, require
+from mts.core.checks import ConfigError, in_range, integers, one_name, require
 from mts.config.world import FOV_DEG_RANGE
 from mts.core.errors import UserError
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import cv2
 from tqdm import tqdm
 
-from mts.config.record import read_resolved
+from mts.core.run_record import read_resolved
 from mts.config.schema import RootConfig, read_config
 from mts.config.setting import Setting, evaluation_setting
 from mts.control.episode import Method

@@ -18,7 +18,7 @@ from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass
 from typing import Any, Callable, Iterator
 
-from mts.config.checks import require
+from mts.core.checks import require
 from mts.core.cpus import available_cpus, worker_count
 from mts.core.errors import UserError
 from mts.core.pools import spawn_pool

@@ -1,5 +1,5 @@
 """A run's methods checked before any work: each `method.<name>` node the run names, against its
-factory's signature (mts.config.factory_keys) and its hooks, and the rules across the list. The
+factory's signature (mts.core.factory_keys) and its hooks, and the rules across the list. The
 layer that builds the methods imports their factories; the config layer imports none."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from mts.config.checks import require
-from mts.config.factory_keys import check_factory_keys
+from mts.core.checks import require
+from mts.core.factory_keys import check_factory_keys
 from mts.config.methods import COMMON_KEYS, RECIPES, MethodSpec, named_methods, recipe_changes
 from mts.core.components import importable
 

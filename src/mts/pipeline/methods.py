@@ -10,11 +10,11 @@ from pathlib import Path
 from typing import Annotated, Any
 
 
-from mts.config.checks import ConfigError, NonEmpty, Within
+from mts.core.checks import ConfigError, NonEmpty, Within
 from mts.core.components import locate
 from mts.config.learning import TRAINER_MIRRORS
 from mts.config.methods import MethodSpec, method_specs, methods_record, read_methods_record, recipe_changes
-from mts.config.record import METHODS_FILE, PREPARED
+from mts.core.run_record import METHODS_FILE, PREPARED
 from mts.config.schema import RootConfig
 from mts.config.setting import Setting
 from mts.control.episode import Method

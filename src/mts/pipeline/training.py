@@ -18,7 +18,7 @@ from dataclasses import asdict, is_dataclass
 from pathlib import Path
 
 from mts.config.content import MODEL_GROUPS, content_of
-from mts.config.factory_keys import check_class_keys
+from mts.core.factory_keys import check_class_keys
 from mts.core.components import importable
 from mts.config.schema import RootConfig
 from mts.core.cache import MANIFEST, CacheEntry, fingerprint, folder_digest, verify_folder

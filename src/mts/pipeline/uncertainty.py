@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mts.config.checks import ConfigError
+from mts.core.checks import ConfigError
 from mts.core.errors import UserError
 from mts.core.files import write_bytes, write_text
 

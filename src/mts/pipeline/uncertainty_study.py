@@ -85,7 +85,7 @@ def main(argv: list[str]) -> int:
     if len(argv) < 2 or not all(Path(p).is_file() for p in argv[1:]):
         print(f"usage: {USAGE}", file=sys.stderr)
         return 2
-    from mts.config.files import CONF_DIR
+    from mts.core.conf_files import CONF_DIR
 
     import yaml
 

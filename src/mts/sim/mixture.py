@@ -5,13 +5,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 
-from mts.config.checks import positive, require
+from mts.core.checks import Each, NonEmpty, require
 from mts.sim.scene import SceneLayout, typed_scene
-from mts.sim.scene_keys import SceneBase
+from mts.sim.scene_keys import POSITIVE, SceneBase
 
 # The member choice gets its own stream of the seed: drawn from the seed's own stream, it would be
 # the member's first number too (a Table 1 leaf's height would depend on which member was chosen).
@@ -22,16 +22,12 @@ CHOICE_STREAM = 1
 class SceneMixtureConfig(SceneBase):
     """The keys of a mixture: its member scene nodes and their weights."""
 
-    members: dict[str, Any]  # name -> a scene node with its own _target_
-    weights: dict[str, float]  # name -> relative weight of the member (> 0)
+    members: Annotated[dict[str, Any], NonEmpty()]  # name -> a scene node with its own _target_
+    weights: Annotated[dict[str, float], Each(POSITIVE)]  # name -> relative weight of the member
 
     def check(self, key: str) -> None:
-        super().check(key)
-        require(len(self.members) > 0, f"{key}.members", dict(self.members), "must name at least one scene")
         require(set(self.weights) == set(self.members), f"{key}.weights", dict(self.weights),
                 f"must give a weight to each member and no other: {sorted(self.members)}")
-        for name in sorted(self.members):  # the members themselves: built and checked by mts.sim.mixture
-            positive(self.weights[name], f"{key}.weights.{name}")
 
 
 @dataclass

@@ -5,75 +5,54 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Annotated
 
-from mts.config.checks import interval, positive, require, vector
+from mts.core.checks import Length, Span, Within
+
+POINT = Length(3)  # a position or an RGB colour
+POSITIVE = Within(0, open_low=True)
 
 
 @dataclass
 class FruitConfig:
-    position: list[float]
-    width: float  # across the shoulders, m
-    height: float  # m
-    lobes: int
-    lobe_depth: float  # relative radial depth of the lobes
-    color: list[float]
-    stem_color: list[float]
+    position: Annotated[list[float], POINT]
+    width: Annotated[float, POSITIVE]  # across the shoulders, m
+    height: Annotated[float, POSITIVE]  # m
+    lobes: Annotated[int, Within(0, integer=True)]
+    lobe_depth: Annotated[float, Within(0, 0.5, open_high=True)]  # relative radial depth of the lobes
+    color: Annotated[list[float], POINT]
+    stem_color: Annotated[list[float], POINT]
     stalk: bool  # a vertical plant stalk behind the fruit, for a less bare image
-
-    def check(self, key: str) -> None:
-        vector(self.position, f"{key}.position")
-        positive(self.width, f"{key}.width")
-        positive(self.height, f"{key}.height")
-        require(self.lobes >= 0, f"{key}.lobes", self.lobes, "must be >= 0")
-        require(0 <= self.lobe_depth < 0.5, f"{key}.lobe_depth", self.lobe_depth, "must lie in [0, 0.5)")
-        vector(self.color, f"{key}.color")
-        vector(self.stem_color, f"{key}.stem_color")
 
 
 @dataclass
 class LeafPlacement:
     """Where a leaf hangs in front of the fruit: paper Table 1's reference and ranges."""
 
-    reference_position: list[float]
-    vertical_offset: list[float]
-    horizontal_offset: list[float]
-    angle_offset: list[float]
-
-    def check(self, key: str) -> None:
-        vector(self.reference_position, f"{key}.reference_position")
-        interval(self.vertical_offset, f"{key}.vertical_offset")
-        interval(self.horizontal_offset, f"{key}.horizontal_offset")
-        interval(self.angle_offset, f"{key}.angle_offset", -math.pi, math.pi)
+    reference_position: Annotated[list[float], POINT]
+    vertical_offset: Annotated[list[float], Span()]
+    horizontal_offset: Annotated[list[float], Span()]
+    angle_offset: Annotated[list[float], Span(-math.pi, math.pi)]
 
 
 @dataclass
 class LeafConfig(LeafPlacement):
-    length: float  # blade length, m
-    width: float  # blade width, m
-    cup: float  # how far the blade edges rise above the midrib, m
-    color: list[float]
-
-    def check(self, key: str) -> None:
-        super().check(key)
-        positive(self.length, f"{key}.length")
-        positive(self.width, f"{key}.width")
-        require(self.cup >= 0, f"{key}.cup", self.cup, "must be >= 0")
-        vector(self.color, f"{key}.color")
+    length: Annotated[float, POSITIVE]  # blade length, m
+    width: Annotated[float, POSITIVE]  # blade width, m
+    cup: Annotated[float, Within(0)]  # how far the blade edges rise above the midrib, m
+    color: Annotated[list[float], POINT]
 
 
 @dataclass
 class SceneBase:
     """What every scene file holds. `_target_` names the scene's class: a dataclass of these
-    fields and its own, with `check(key)` and `draw(seed, start_offset)` (mts.sim.scene, "the scene protocol")."""
+    fields and its own (each range a mark on its field, rules across fields in `check(key)`), with
+    `draw(seed, start_offset)` (mts.sim.scene, "the scene protocol")."""
 
     _target_: str
-    start_position: list[float]
+    start_position: Annotated[list[float], POINT]
     # Uniform offset added to each start coordinate (paper Series 2 uses [-0.05, 0.05]).
-    start_offset: list[float]
-
-    def check(self, key: str) -> None:
-        vector(self.start_position, f"{key}.start_position")
-        interval(self.start_offset, f"{key}.start_offset")
+    start_offset: Annotated[list[float], Span()]
 
 
 @dataclass
@@ -82,8 +61,3 @@ class SceneConfig(SceneBase):
 
     fruit: FruitConfig
     leaf: LeafConfig
-
-    def check(self, key: str) -> None:
-        self.fruit.check(f"{key}.fruit")
-        self.leaf.check(f"{key}.leaf")
-        super().check(key)

@@ -10,25 +10,22 @@ target travels in `near`, so an image's blob depends on the image and that point
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Annotated, ClassVar
 
 import cv2
 import numpy as np
 
-from mts.config.checks import positive
+from mts.core.checks import Within
 
 
 @dataclass
 class TargetRule:
     """Which red region is the target: `segmentation.target._target_` names the rule's class, a
-    dataclass of this and its own keys with `check(key)` and `choose(contours, shape, near,
-    min_area)`, built by mts.pipeline.components."""
+    dataclass of this and its own keys (their ranges marks on the fields) with `choose(contours,
+    shape, near, min_area)`, built by mts.pipeline.components."""
 
     _target_: str
     follows_target: ClassVar[bool] = False  # keeps to the target among other red fruit (TrackedBlob)
-
-    def check(self, key: str) -> None:
-        pass
 
 
 @dataclass
@@ -51,11 +48,8 @@ class TrackedBlob(TargetRule):
     region nearest where the target was. Regions smaller than the segmenter's minimum area are
     passed over; a target farther than `max_jump_px` from where it was is lost."""
 
-    max_jump_px: float
+    max_jump_px: Annotated[float, Within(0, open_low=True)]
     follows_target = True
-
-    def check(self, key: str) -> None:
-        positive(self.max_jump_px, f"{key}.max_jump_px")
 
     def choose(self, contours: list[np.ndarray], shape: tuple[int, int], near: tuple[float, float] | None,
                min_area: float) -> int | None:

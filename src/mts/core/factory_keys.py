@@ -10,7 +10,7 @@ import types
 import typing
 from typing import Any
 
-from mts.config.checks import ConfigError, require
+from mts.core.checks import ConfigError, check_marks, require
 
 
 def check_factory_keys(factory: Any, target: str, own: dict[str, Any], key: str) -> None:
@@ -70,10 +70,7 @@ def _check_typed(value: Any, hint: Any, key: str) -> None:
         require(arm is not None, key, value, f"must be {_describe(hint)}")
         return _check_typed(value, arm, key)
     require(_fits(value, hint), key, value, f"must be {_describe(hint)}")
-    if origin is typing.Annotated:
-        for mark in hint.__metadata__:
-            if callable(getattr(mark, "check", None)):
-                mark.check(value, key)
+    check_marks(value, hint, key)
 
 
 _PLAIN = {int: "an integer", float: "a number", str: "a string", bool: "true or false", type(None): "null"}

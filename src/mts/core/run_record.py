@@ -17,7 +17,7 @@ from pathlib import Path
 import yaml
 from omegaconf import DictConfig, OmegaConf
 
-from mts.config.files import running_search_path, user_folders
+from mts.core.conf_files import running_search_path, user_folders
 from mts.core.cpus import available_cpus, parallel_jobs
 from mts.core.errors import UserError
 from mts.core.files import write_text

@@ -1,14 +1,16 @@
-"""The range checks of the config schemas: each failure is one line naming the full key."""
+"""How a key's range is stated and checked, in every layer: the marks a schema field or a factory
+parameter carries (`Annotated[float, Within(0, 1)]`), the walker that applies them, and the
+helpers for values read from files. Each failure is one line naming the full key."""
 
 from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+import typing
+from dataclasses import dataclass, is_dataclass
 from pathlib import Path
 from typing import Any
 
-from mts.core.components import check_fields
 from mts.core.errors import ConfigError
 
 
@@ -54,10 +56,6 @@ def names_class(node: Any, key: str) -> None:
     dotted(node["_target_"], f"{key}._target_")
 
 
-def positive(value: float, key: str) -> None:
-    require(value > 0, key, value, "must be > 0")
-
-
 def vector(value: list[float], key: str, length: int = 3) -> None:
     require(len(value) == length, key, list(value), f"must have {length} numbers")
 
@@ -66,17 +64,6 @@ def interval(value: list[float], key: str, lo: float = -math.inf, hi: float = ma
     require(len(value) == 2, key, list(value), "must be [low, high]")
     require(value[0] <= value[1], key, list(value), "low must not exceed high")
     require(lo <= value[0] and value[1] <= hi, key, list(value), f"must lie within [{lo}, {hi}]")
-
-
-def unit_interval(value: float, key: str, open_low: bool = False, open_high: bool = False) -> None:
-    low_ok = value > 0 if open_low else value >= 0
-    high_ok = value < 1 if open_high else value <= 1
-    span = ("(" if open_low else "[") + "0, 1" + (")" if open_high else "]")
-    require(low_ok and high_ok, key, value, f"must lie in {span}")
-
-
-def workers_in_range(value: int, key: str) -> None:
-    require(0 <= value <= 256, key, value, "must lie in [0, 256] (0 = one per available CPU)")
 
 
 def creatable_dir(path: Path) -> bool:
@@ -91,7 +78,7 @@ def creatable_dir(path: Path) -> bool:
 class Within:
     """A number's range, as its field's or factory parameter's annotation:
     `Annotated[float, Within(0.0, 0.05)]`, `Within(0, open_low=True)` for > 0. Checked by
-    `check_fields` (a schema's fields) and mts.config.factory_keys (a method factory's keys)."""
+    `check_fields` (a schema's fields) and mts.core.factory_keys (a method factory's keys)."""
 
     low: float = -math.inf
     high: float = math.inf
@@ -153,11 +140,15 @@ class OneOf:
 
 @dataclass(frozen=True)
 class Each:
-    """Every item of a list through `mark`."""
+    """Every item of a list through `mark`; every value of a mapping, each under its own key."""
 
     mark: Any
 
     def check(self, value: Any, key: str) -> None:
+        if hasattr(value, "items"):
+            for name, item in value.items():
+                self.mark.check(item, f"{key}.{name}")
+            return
         for item in value:
             try:
                 self.mark.check(item, key)
@@ -165,11 +156,39 @@ class Each:
                 require(False, key, list(value), f"every item {self.mark.rule()}")
 
 
+def check_marks(value: Any, hint: Any, key: str) -> None:
+    """value through the marks of its annotation `hint` (`Annotated[type, mark, ...]`, each with
+    `check(value, key)`); None passes where the type allows it (an optional key left unset)."""
+    if typing.get_origin(hint) is not typing.Annotated:
+        return
+    if value is None and type(None) in typing.get_args(typing.get_args(hint)[0]):
+        return
+    for mark in hint.__metadata__:
+        if callable(getattr(mark, "check", None)):
+            mark.check(value, key)
+
+
+def check_fields(obj: Any, key: str) -> None:
+    """Every field of a schema dataclass against the marks its annotation carries (check_marks):
+    the one place a value's own range is stated. A field that holds a schema dataclass, or a list
+    of them, goes through check_group in turn. Rules that span fields stay in the class's `check`."""
+    for name, hint in typing.get_type_hints(type(obj), include_extras=True).items():
+        value, field_key = getattr(obj, name), f"{key}.{name}" if key else name
+        check_marks(value, hint, field_key)
+        if is_dataclass(value):
+            check_group(value, field_key)
+        elif isinstance(value, list):
+            for i, item in enumerate(value):
+                if is_dataclass(item):
+                    check_group(item, f"{field_key}.{i}")
+
+
 def check_group(obj: Any, key: str) -> None:
-    """A schema dataclass's values: each field's marks (mts.core.components.check_fields), then
-    its `check(key)`, the rules that span its fields."""
+    """A schema dataclass's values: each field's marks, its nested groups' (check_fields), then
+    its `check(key)` where it has one: the rules that span its fields."""
     check_fields(obj, key)
-    obj.check(key)
+    if callable(getattr(obj, "check", None)):
+        obj.check(key)
 
 
 @dataclass(frozen=True)
@@ -178,3 +197,57 @@ class NonEmpty:
 
     def check(self, value: Any, key: str) -> None:
         require(len(value) > 0, key, value, "must hold at least one item")
+
+
+@dataclass(frozen=True)
+class Dotted:
+    """A class's dotted path (module.Class), built by the layer that uses it."""
+
+    def check(self, value: Any, key: str) -> None:
+        dotted(value, key)
+
+
+@dataclass(frozen=True)
+class NamesClass:
+    """A `_target_` node: a mapping whose `_target_` is a dotted path."""
+
+    def check(self, value: Any, key: str) -> None:
+        names_class(value, key)
+
+
+@dataclass(frozen=True)
+class FileAt:
+    """A path to an existing file, or (`inside`) a folder holding that file."""
+
+    inside: str = ""
+
+    def check(self, value: Any, key: str) -> None:
+        require((Path(value) / self.inside).is_file(), key, value,
+                f"must be a folder holding {self.inside}" if self.inside else "must be an existing file")
+
+
+@dataclass(frozen=True)
+class WritableFolder:
+    """A folder that exists and is writable, or can be created inside one."""
+
+    def check(self, value: Any, key: str) -> None:
+        require(bool(value), key, value, "must not be empty")
+        require(creatable_dir(Path(value)), key, value, "must be a writable folder (or creatable inside one)")
+
+
+@dataclass(frozen=True)
+class Distinct:
+    """A list that names each item once."""
+
+    def check(self, value: Any, key: str) -> None:
+        require(len(set(value)) == len(value), key, list(value), "must name each item once")
+
+
+@dataclass(frozen=True)
+class Holds:
+    """A mapping that holds the key `name`."""
+
+    name: str
+
+    def check(self, value: Any, key: str) -> None:
+        require(self.name in value, key, sorted(value), f"must hold {self.name}")

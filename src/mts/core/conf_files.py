@@ -51,7 +51,7 @@ def experiment_runner(name: str, folders: Iterable[Path] = ()) -> str:
     from hydra import compose
     from hydra.errors import HydraException
 
-    from mts.config.checks import ConfigError
+    from mts.core.checks import ConfigError
 
     try:
         with hydra_ready():
