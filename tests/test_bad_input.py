@@ -100,6 +100,9 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["evaluation.workers=-1"], "evaluation.workers"),
     (["evaluation.series=series3"], "evaluation.series"),
     (["evaluation.device=tpu"], "evaluation.device"),
+    (["robot=panda", "robot.base_position=[-1.2,0.59,-0.125]"], "robot.base_position"),  # the start out of reach
+    (["controller.w1=0.9", "controller.w2=0.1"], "controller.w2"),  # a mobility weight on a body without one
+    (["robot=panda", "robot.ik_tolerance_mm=0"], "robot.ik_tolerance_mm"),
     (["evaluation.examples=[0,-1]"], "evaluation.examples"),
     (["bench.recipes=[fast,fast]"], "bench.recipes"),
     (["soak.warmup=0"], "soak.warmup"),

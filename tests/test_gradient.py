@@ -69,3 +69,16 @@ def test_a_layout_is_a_list_of_cameras_with_the_reference_among_them():
     assert reference_index(diagonal.camera.layouts["cross5"]) == 2
     with pytest.raises(ConfigError, match="camera.layouts.edge"):
         compose_config(["+camera.layouts.edge=[0,1,2]"])
+
+
+def test_a_camera_that_lost_the_fruit_drops_its_mobility_part_too():
+    """As the authors' code does: camera i's whole difference is 0 where it sees no fruit."""
+    offsets = camera_array_offsets(0.07, 30.0)
+    sizes, mobility = np.full(9, 0.02), 0.8 * (1 + offsets @ np.array([-1.0, 4.0, 0.5]))
+    est = ArrayGradient(offsets, w1=0.5, w2=0.5)
+    blind = sizes.copy()
+    blind[0] = 0.0
+    masked = mobility.copy()
+    masked[0] = mobility[REFERENCE_INDEX]  # camera 0's mobility difference dropped by hand
+    np.testing.assert_allclose(est(blind, mobility), est(np.where(blind == 0, 0.0, sizes), masked), atol=1e-12)
+    assert not np.allclose(est(blind, mobility), est(sizes, mobility))

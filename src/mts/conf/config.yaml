@@ -20,6 +20,7 @@ defaults:
   - soak: default
   - paths: default
   - executor: local   # or ray (conf/executor/ray.yaml): where simulations run
+  - robot: floating   # or panda (conf/robot/panda.yaml): what carries the camera in the evaluation
   # The methods evaluation.methods and bench.methods may name, each at method.<name> (conf/method/);
   # a user's joins with +method@method.<name>=<name> on the command line or in an experiment's defaults.
   - method@method.3dmts: 3dmts

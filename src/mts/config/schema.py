@@ -51,6 +51,7 @@ class RootConfig:
     bench: BenchConfig
     soak: SoakConfig
     executor: Annotated[Any, NamesClass()]  # built as its executor class by mts.pipeline.components
+    robot: Annotated[Any, NamesClass()]  # what carries the camera, built by mts.pipeline.components
     method: dict[str, Any]  # name -> method node (conf/method/), checked by mts.config.methods when named
     paths: PathsConfig
     progress: bool  # progress bars on stderr

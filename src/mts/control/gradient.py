@@ -40,8 +40,11 @@ class ArrayGradient:
         return self._solve @ np.asarray(derivatives, dtype=float)
 
     def __call__(self, sizes: np.ndarray, mobility: np.ndarray) -> np.ndarray:
-        """Gradient of f = w1 p + w2 m (1/m, reference-camera frame) from per-camera values."""
+        """Gradient of f = w1 p + w2 m (1/m, reference-camera frame) from per-camera values. As in
+        the authors' code, a camera's whole difference, mobility part included, is 0 where it or
+        the reference sees no fruit; without an arm m is constant and its part vanishes."""
+        sizes = np.asarray(sizes, dtype=float)
+        seen = (np.delete(sizes, self.reference_index) != 0) & (sizes[self.reference_index] != 0)
         delta = self.w1 * relative_differences(sizes, self.reference_index)
-        # The mobility term stays in the code path; without an arm m is constant and it vanishes.
-        delta = delta + self.w2 * relative_differences(mobility, self.reference_index)
+        delta = delta + self.w2 * np.where(seen, relative_differences(mobility, self.reference_index), 0.0)
         return self.from_directional(delta / self.distances)

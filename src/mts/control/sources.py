@@ -29,6 +29,8 @@ class Look(Protocol):
 
     def __call__(self, offsets: np.ndarray) -> list[np.ndarray]: ...  # camera offsets (K x 3) -> their images
 
+    def mobility(self, offsets: np.ndarray) -> np.ndarray | None: ...  # the body's m(x) there (None: it has none)
+
 
 def target_hint(look: Look | None) -> tuple[float, float] | None:
     return None if look is None else look.target
@@ -44,6 +46,7 @@ class Observation:
     # Per-step values the method reports (written to trajectories.csv as columns of their own):
     # `fell_back` (1 where the step was the array's) is counted into the fallback share.
     extras: dict[str, float] = field(default_factory=dict)
+    fits_mobility: bool = False  # the gradient has eq. 1's mobility term in it (the array's fit)
 
 
 class GradientSource(Protocol):
@@ -53,22 +56,16 @@ class GradientSource(Protocol):
     def observe(self, images: list[np.ndarray], look: Look) -> Observation: ...
 
 
-def no_arm_mobility(n_cameras: int) -> np.ndarray:
-    """m(x) without an arm model: constant, so its relative differences vanish."""
-    return np.ones(n_cameras)
-
-
 class ArraySource:
     """Standard 3DMTS: segment every view of the array (nine in the paper) and fit the
     gradient by least squares."""
 
     def __init__(self, offsets: np.ndarray, segmenter: FruitSegmenter, w1: float, w2: float,
-                 mobility: Callable[[int], np.ndarray] = no_arm_mobility, reference: int = REFERENCE_INDEX) -> None:
+                 reference: int = REFERENCE_INDEX) -> None:
         self.offsets = np.asarray(offsets, dtype=float)
         self.reference_index = reference
         self.segmenter = segmenter
         self.estimator = ArrayGradient(self.offsets, w1, w2, self.reference_index)
-        self.mobility = mobility
 
     def observe(self, images: list[np.ndarray], look: Look | None = None) -> Observation:
         t0 = time.perf_counter()
@@ -82,9 +79,12 @@ class ArraySource:
         grad = None
         if reference.found:
             sizes = np.array([b.size for b in blobs])
-            grad = self.estimator(sizes, self.mobility(len(blobs)))
+            # m(x) is asked for only where it weighs: on an arm it costs an IK solve per camera.
+            mobility = look.mobility(self.offsets) if self.estimator.w2 > 0 and look is not None else None
+            grad = self.estimator(sizes, np.ones(len(blobs)) if mobility is None else mobility)
         t2 = time.perf_counter()
-        return Observation(grad=grad, reference=reference, stage_seconds={"segment": t1 - t0, "gradient": t2 - t1})
+        return Observation(grad=grad, reference=reference, stage_seconds={"segment": t1 - t0, "gradient": t2 - t1},
+                           fits_mobility=True)
 
 
 class CnnSource:

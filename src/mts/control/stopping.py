@@ -4,11 +4,13 @@ from __future__ import annotations
 
 from collections import deque
 
+from mts.embodiment import JOINT_LIMIT, UNREACHABLE
+
 FRUIT_LOST = "fruit_lost"
 SIZE_REACHED = "size_reached"
 GRADIENT_CONVERGED = "gradient_converged"
 STEP_CAP = "step_cap"
-STOP_REASONS = (GRADIENT_CONVERGED, SIZE_REACHED, FRUIT_LOST, STEP_CAP)
+STOP_REASONS = (GRADIENT_CONVERGED, SIZE_REACHED, FRUIT_LOST, STEP_CAP, UNREACHABLE, JOINT_LIMIT)
 # Decided after the episode from the simulator, over whichever rule stopped it: the region the
 # servo took for the target at its final view is mostly another body (a neighbouring fruit).
 WRONG_FRUIT = "wrong_fruit"

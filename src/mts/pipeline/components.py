@@ -1,10 +1,14 @@
 """The one seam where a run's config becomes the objects it names: its scenes (the run's, the
 data's and the evaluation's), their target rules, its executor and its renderer backend, each
-built as the class its `_target_` names and checked with its own keys. `validate_config` checks
+built as the class its `_target_` names and checked with its own keys; and the body that carries
+the camera (robot). `validate_config` checks
 the plain values and imports none of these; every stage works on the config `built` returns."""
 
 from __future__ import annotations
 
+import itertools
+
+import numpy as np
 from omegaconf import DictConfig
 
 from mts.core.checks import check_group
@@ -13,7 +17,9 @@ from mts.config.world import SegmentationConfig
 from mts.core.components import importable, structured, typed_node
 from mts.core.errors import ConfigError
 from mts.pipeline.executors import ExecutorBase
+from mts.embodiment import Embodiment
 from mts.sim.scene import typed_scene
+from mts.sim.table1 import start_pose
 from mts.vision.targets import TargetRule
 
 RENDERER_PROTOCOL = ("connect", "visual_shape", "after_image")  # a backend's methods (mts.sim.renderers)
@@ -38,7 +44,23 @@ def built(cfg: RootConfig) -> RootConfig:
         if stage.segmentation is not None:
             stage.segmentation = _segmentation(stage.segmentation, f"{name}.segmentation")
     _check_backend(cfg.renderer.backend, "renderer.backend")
+    cfg.robot = _robot(cfg)
     return cfg
+
+
+def _robot(cfg: RootConfig) -> Embodiment:
+    """The body that carries the camera, refused at once where eq. 1's mobility term needs what
+    it has not, or where a start of the evaluation (the corners of its start box) is out of reach."""
+    robot = typed_node(cfg.robot, "robot", Embodiment, "a robot (an mts.embodiment.Embodiment dataclass)")
+    if cfg.controller.w2 > 0 and not robot.has_mobility:
+        raise ConfigError(f"controller.w2={cfg.controller.w2!r} is invalid: robot {cfg.robot['_target_']} has no "
+                          "mobility term m(x); use w2=0 or a robot with one (robot=panda)")
+    if callable(getattr(robot, "check_reaches", None)):
+        scene = cfg.evaluation.scene if cfg.evaluation.scene is not None else cfg.scene
+        low, high = cfg.evaluation.start_offset
+        corners = {tuple(c) for c in itertools.product((low, high), repeat=3)}
+        robot.check_reaches([start_pose(scene.start_position, np.array(c)) for c in sorted(corners)], "robot")
+    return robot
 
 
 def _target_rule(node: dict, key: str) -> TargetRule:

@@ -32,7 +32,7 @@ def run_trial(cfg: RootConfig, setting: Setting, trial: Trial, methods: list[Met
     scene = trial.scene
     record = TrialRecord()
     segmenter = FruitSegmenter(setting.segmentation)
-    results = run_methods(scene.render, methods, scene.layout.start, cfg.controller, cfg.camera)
+    results = run_methods(scene.render, methods, scene.layout.start, cfg.controller, cfg.camera, cfg.robot)
     for method, result in zip(methods, results):
         if not method.segments:
             result = segmented_after(result, scene.render, segmenter)
@@ -124,6 +124,7 @@ def trajectory_rows(trial_index: int, result: EpisodeResult) -> list[dict]:
             "drot_x": rec.rotation[0], "drot_y": rec.rotation[1],
             **({} if rec.predicted_size is None else {"fruit_size_predicted": rec.predicted_size}),
             **rec.extras,
+            **rec.body,  # the body's state: an arm's joint angles, manipulability and IK residual
         })
     return rows
 

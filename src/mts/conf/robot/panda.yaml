@@ -1,0 +1,14 @@
+# A Franka Panda carrying the camera array (mts.sim.panda): pybullet's own URDF, the array on a
+# fixed camera link 11 cm ahead of the hand, beyond the fingertips. The base is placed so that
+# the home joints put the camera at the Table 1 start looking along +x, and the whole Series 2
+# start box lies within reach (checked before any trial).
+_target_: mts.sim.panda.Panda
+urdf: franka_panda/panda.urdf
+hand_link: panda_hand
+base_position: [-0.286, 0.59, -0.125]     # m, world
+home_joints: [-0.413, -1.139, 0.228, -2.377, 0.901, 2.743, 1.713]  # rad
+camera_offset: [0.0, 0.0, 0.11]           # m, in the hand's frame (its z: the optical axis)
+ik_tolerance_mm: 1.0                       # a reached pose farther off stops the episode: unreachable
+ik_tolerance_deg: 1.0
+ik_iterations: 100
+ik_damping: 0.05
