@@ -65,7 +65,8 @@ def test_bench_produces_every_figure(tmp_path, narrowed):
         assert {"executor ray, 2 workers: views rendered per second",
                 "executor ray, 2 workers over the local pool's"} <= metrics
     sections = {line for line in (out / "bench.md").read_text().splitlines() if line.startswith("## ")}
-    assert {"## servo-cpu", *(f"## servo-cpu-{name}" for name in asked.scenes)} <= sections
+    assert {"## servo-cpu", *(f"## servo-cpu-{name}" for name in asked.scenes),
+            *(f"## servo-cpu-robot-{name}" for name in asked.robots)} <= sections  # the arm beside the floating camera
     summary = (out / "bench_summary.md").read_text()
     assert "Deep-3DMTS servo rate" in summary and "table3_series2 from an empty cache: total" in summary
     assert f"| {' | '.join(f'{r} recipe' for r in recipes)} |" in summary

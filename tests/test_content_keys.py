@@ -35,6 +35,7 @@ CHANGES = {  # one override for every group of the root config (and for each lis
     "soak": "soak.episodes=500",
     "paths": "paths.cache_dir=/tmp/mts-content-keys/cache",
     "executor": "executor=ray",
+    "robot": "robot=panda",  # the body the evaluation runs on: the data flies free
     "runner": "runner=datagen",
     "method": "method.hybrid.error_tolerance=0.1",  # a method's own keys (a recipe's enter its model's key)
 }
@@ -61,6 +62,12 @@ def test_a_changed_value_changes_the_keys_the_list_says(name):
     makes_weights = makes_data or (group in MODEL_GROUPS and name not in NOT_CONTENT)
     assert (data != base_data) == makes_data, name
     assert (model != base_model) == makes_weights, name
+
+
+def test_the_weights_of_eq1_change_no_key_the_data_is_always_servoed_at_w1_1_and_w2_0():
+    """The CNN learns the gradient of the fruit size alone, so the evaluation's mobility weight
+    reaches neither the data's servo nor its key."""
+    assert _keys("robot=panda") == _keys("robot=panda", "controller.w1=0.5", "controller.w2=0.5")
 
 
 def test_a_cpu_trainings_thread_count_is_part_of_its_models_key():

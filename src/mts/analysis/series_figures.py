@@ -173,3 +173,23 @@ def fig6_variation(run_dir: Path, names: RunMethodNames) -> list[Path]:
     fig.suptitle(f"Fig. 6: trial {trial}, where {studied} saved the most steps ({int(saved.max())}); "
                  f"{studied} solid, {reference} dashed")
     return save_figure(fig, run_dir, "fig6_variation")
+
+
+def mobility_along_paths(run_dir: Path, names: RunMethodNames) -> list[Path]:
+    """The arm's manipulability m(x) (1: as at its home joints) over the steps of every trial, a
+    panel per method: each trial thin, the mean over the trials still running thick."""
+    _, trajectories = _load(run_dir)
+    methods = [m for m in names.names if m in set(trajectories.method)]
+    fig, axes = plt.subplots(1, len(methods), figsize=(4.2 * len(methods), 3.8), sharey=True, squeeze=False)
+    for ax, method in zip(axes[0], methods):
+        rows = trajectories[trajectories.method == method]
+        for _, path in rows.groupby("trial"):
+            ax.plot(path.step, path.manipulability, color="tab:grey", linewidth=0.6, alpha=0.6)
+        mean = rows.groupby("step").manipulability.mean()
+        ax.plot(mean.index, mean.values, color="tab:blue", linewidth=2.0, label="mean of the trials still running")
+        ax.set_title(names.labels[method], fontsize=9)
+        ax.set_xlabel("step")
+    axes[0][0].set_ylabel("manipulability m(x) / m(home)")
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle("Manipulability along the paths")
+    return save_figure(fig, run_dir, "fig_manipulability")

@@ -9,7 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from mts.analysis.run_files import read_json, read_table
-from mts.analysis.series_figures import fig4_series1, fig5_series2, fig6_variation
+from mts.analysis.series_figures import fig4_series1, fig5_series2, fig6_variation, mobility_along_paths
 from mts.analysis.markdown import markdown_table
 from mts.analysis.run_methods import from_settings
 from mts.analysis.table3 import build_table3, methods_table, per_trial, table3_markdown, vs_paper_markdown
@@ -73,6 +73,11 @@ def write_series_outputs(run_dir: Path) -> dict:
                 f"to clear: until occlusion ≤ {100 * CLEAR_OCCLUSION:g} %)\n\n"
                 + markdown_table(methods, float_format="{:.2f}"))
     write_text("\n\n".join([overview, *sections]), run_dir / "table3.md")
+    trajectories = read_table(run_dir / "trajectories.csv")
+    if "manipulability" in trajectories:  # a body with m(x) carried the camera (robot=panda)
+        for method, rows in trajectories.groupby("method"):
+            summary[method]["min_manipulability_mean"] = float(rows.groupby("trial").manipulability.min().mean())
+        mobility_along_paths(run_dir, names)
     write_text(json.dumps(summary, indent=2) + "\n", run_dir / "summary.json")
     if has_examples(series):  # Fig. 4 draws the series' example trials; Fig. 5 every trial's path
         fig4_series1(run_dir, examples, names)

@@ -1,5 +1,6 @@
 """The one list of which config values make a cached entry's content: a dataset's key covers
-every value of DATASET_GROUPS and DATASET_KEYS, a model's every value of MODEL_GROUPS and its
+every value of DATASET_GROUPS and DATASET_KEYS (the controller's as the data's servo has them:
+w1 = 1 and w2 = 0 always, mts.config.setting.data_setting), a model's every value of MODEL_GROUPS and its
 dataset's key, and nothing else (less what they name in NOT_CONTENT, values that say how or
 where a thing is built or found, not what it holds). Every other group (trials, evaluation,
 bench, soak, paths, executor, ...) changes no cached bytes. tests/test_content_keys.py changes

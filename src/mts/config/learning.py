@@ -202,6 +202,7 @@ class BenchConfig:
     recipes: Annotated[list[str], NonEmpty(), Distinct()]
     # method files whose servo steps are timed side by side (the reference must be one)
     methods: Annotated[list[str], NonEmpty()]
+    robots: list[str]  # robot files (conf/robot/) whose servo rates are measured beside the floating camera's
     scenes: list[str]  # scene files (conf/scene/) whose render and servo rates are measured beside the run's
     executors: list[str]  # executor files (conf/executor/) whose data generation is timed between two local-pool runs
 

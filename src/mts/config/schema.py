@@ -61,7 +61,7 @@ class RootConfig:
         """Every group's values (check_fields); the config files bench names among those of the
         shipped configs and `config_dirs` (the run's --config-dir and hydra.searchpath)."""
         check_fields(self, "")
-        for name, group in (("recipes", "recipe"), ("scenes", "scene"), ("executors", "executor")):
+        for name, group in (("recipes", "recipe"), ("scenes", "scene"), ("robots", "robot"), ("executors", "executor")):
             known = available_options(group, config_dirs)
             for option in getattr(self.bench, name):
                 require(option in known, f"bench.{name}", option, f"must name {group} files among {', '.join(known)}")

@@ -8,10 +8,10 @@ the run's config to run somewhere else: each stage is handed its `Setting`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
-from mts.config.world import CameraConfig, RendererConfig, SegmentationConfig
+from mts.config.world import CameraConfig, ControllerConfig, RendererConfig, SegmentationConfig
 
 if TYPE_CHECKING:
     from mts.config.schema import RootConfig
@@ -24,16 +24,19 @@ class Setting:
     segmentation: SegmentationConfig
     camera: CameraConfig
     renderer: RendererConfig
+    controller: ControllerConfig  # the servo's: its update and stop rules and eq. 1's weights
 
 
 def data_setting(cfg: RootConfig) -> Setting:
     """The training data's: dataset.scene and dataset.segmentation where set (else the run's),
-    starting where that scene's start_offset says."""
+    starting where that scene's start_offset says; servoed by the paper's 3DMTS on the floating
+    camera, w1 = 1 and w2 = 0 whatever the evaluation weighs, because the CNN learns the gradient
+    of the fruit size alone (its labels)."""
     dataset = cfg.dataset
     scene = dataset.scene if dataset.scene is not None else cfg.scene
     return Setting(scene, tuple(scene.start_offset),
                    dataset.segmentation if dataset.segmentation is not None else cfg.segmentation,
-                   cfg.camera, cfg.renderer)
+                   cfg.camera, cfg.renderer, replace(cfg.controller, w1=1.0, w2=0.0))
 
 
 def evaluation_setting(cfg: RootConfig) -> Setting:
@@ -43,4 +46,4 @@ def evaluation_setting(cfg: RootConfig) -> Setting:
     return Setting(evaluation.scene if evaluation.scene is not None else cfg.scene,
                    tuple(evaluation.start_offset),
                    evaluation.segmentation if evaluation.segmentation is not None else cfg.segmentation,
-                   cfg.camera, cfg.renderer)
+                   cfg.camera, cfg.renderer, cfg.controller)

@@ -17,7 +17,7 @@ from hydra.utils import instantiate
 
 from mts.core.checks import ConfigError, Within
 from mts.config.methods import MethodSpec
-from mts.config.schema import RootConfig, SegmentationConfig
+from mts.config.schema import ControllerConfig, RootConfig, SegmentationConfig
 from mts.config.setting import data_setting
 from mts.control.episode import Method
 from mts.control.sources import ArraySource
@@ -39,11 +39,14 @@ class MethodContext:
     prepared: Any = None  # what the file's `prepare` callable returned (the hybrid: its calibration)
 
 
-def array_source(cfg: RootConfig, segmentation: SegmentationConfig) -> ArraySource:
-    camera = cfg.camera
+def array_source(cfg: RootConfig, segmentation: SegmentationConfig,
+                 controller: ControllerConfig | None = None) -> ArraySource:
+    """The run's camera array, segmenting as `segmentation` says, weighing eq. 1 as `controller`
+    (None: the run's) says."""
+    camera, controller = cfg.camera, controller if controller is not None else cfg.controller
     cameras = camera.layouts[camera.layout]
     offsets = camera_array_offsets(camera.radius, camera.angle_step_deg, cameras)
-    return ArraySource(offsets, FruitSegmenter(segmentation), cfg.controller.w1, cfg.controller.w2,
+    return ArraySource(offsets, FruitSegmenter(segmentation), controller.w1, controller.w2,
                        reference=reference_index(cameras))
 
 
@@ -57,7 +60,8 @@ def array_method(context: MethodContext, name: str, label: str, grad_window: int
 def data_servo(cfg: RootConfig) -> Method:
     """The 3DMTS servo whose trajectories are the training data (its window: controller.grad_window),
     segmenting as the data's setting says."""
-    return Method("dataset_servo", "3DMTS", array_source(cfg, data_setting(cfg).segmentation),
+    setting = data_setting(cfg)
+    return Method("dataset_servo", "3DMTS", array_source(cfg, setting.segmentation, setting.controller),
                   cfg.controller.grad_window)
 
 

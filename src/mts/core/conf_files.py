@@ -15,6 +15,19 @@ from typing import Any, Iterable, Iterator
 CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 
 
+def _register_resolvers() -> None:
+    """The config's own interpolations, registered wherever a config is composed (every
+    composition finds CONF_DIR here): `${mts.complement:x}` is 1 - x, so that a sweep over
+    controller.w2 keeps eq. 1's w1 + w2 = 1 (conf/experiment/study_mobility.yaml)."""
+    from omegaconf import OmegaConf
+
+    if not OmegaConf.has_resolver("mts.complement"):
+        OmegaConf.register_new_resolver("mts.complement", lambda x: 1.0 - float(x))
+
+
+_register_resolvers()
+
+
 def split_override(override: str) -> tuple[str, str]:
     """A command-line override's key and value: `+experiment=x` -> ("experiment", "x"),
     `~a.b` -> ("a.b", ""), `recipe=fast` -> ("recipe", "fast")."""

@@ -154,11 +154,16 @@ def render_limit(cfg: RootConfig, results: Results) -> float:
     return rate
 
 
-def other_scenes(scenes: dict[str, RootConfig], limit: float, run: RunMethods, results: Results,
+def other_scenes(scenes: dict[tuple[str, str], RootConfig], limit: float, run: RunMethods, results: Results,
                  recipe: str) -> None:
     """Each of bench.scenes beside the run's: its render rate (measured right after the run's
-    render limit) and every method's servo rate on it, with the run's models."""
-    for name, scfg in scenes.items():
+    render limit) and every method's servo rate on it, with the run's models; and each of
+    bench.robots carrying the cameras through the run's scenes, beside the floating camera's
+    servo rate (the run's own, servo-cpu)."""
+    for (group, name), scfg in scenes.items():
+        if group == "robot":
+            servo_rate(scfg, run, results, "cpu", recipe, section=f"servo-cpu-robot-{name}")
+            continue
         rate = render_rate(scfg)
         results.add("render", f"scene {name}: renders per second", rate, "renders/s")
         results.add("render", f"scene {name}: render time over the run's scene", limit / rate, "x")

@@ -9,14 +9,15 @@ from pathlib import Path
 from mts.config.schema import RootConfig
 
 
-def check_sub_runs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfig]:
-    """Each recipe's series config (its methods and bench.methods too) and each of bench.scenes,
-    composed and checked as the bench will run them, so that a bad one is one line before the
-    first pipeline instead of after it; returns the scenes' configs."""
+def check_sub_runs(cfg: RootConfig, overrides: list[str]) -> dict[tuple[str, str], RootConfig]:
+    """Each recipe's series config (its methods and bench.methods too), each of bench.scenes and
+    bench.robots, composed and checked as the bench will run them, so that a bad one is one line
+    before the first pipeline instead of after it; returns the scenes' and robots' configs, each
+    under (group, name)."""
     from hydra.errors import HydraException
 
     from mts.config.schema import ConfigError
-    from mts.experiments.compose import compose_overrides
+    from mts.experiments.compose import compose_config, compose_overrides
     from mts.pipeline.components import validated
     from mts.pipeline.method_files import load_methods
 
@@ -26,7 +27,8 @@ def check_sub_runs(cfg: RootConfig, overrides: list[str]) -> dict[str, RootConfi
             recipe = validated(compose_overrides(recipe_overrides(name, overrides, unused_cache)))
             for key in ("evaluation.methods", "bench.methods"):
                 load_methods(recipe, key)
-        return scene_configs(cfg, overrides)
+        return {**{("scene", name): c for name, c in scene_configs(cfg, overrides).items()},
+                **{("robot", name): validated(compose_config(overrides, "robot", name)) for name in cfg.bench.robots}}
     except HydraException as err:
         raise ConfigError(f"bench: {' '.join(str(err).split())[:300]}") from None
 

@@ -33,6 +33,7 @@ def content_config(cfg: RootConfig) -> dict:
     setting = data_setting(cfg)
     content["scene"] = content_of(asdict(setting.scene), "scene")
     content["segmentation"] = content_of(asdict(setting.segmentation), "segmentation")
+    content["controller"] = content_of(asdict(setting.controller), "controller")  # w1 = 1, w2 = 0 always
     for name in ("scene", "segmentation"):
         del content["dataset"][name]
     camera = content["camera"]  # the cameras 3DMTS uses, not the names of the layouts it could

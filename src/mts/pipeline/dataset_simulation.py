@@ -74,7 +74,7 @@ def record_candidate(cfg: RootConfig, seed: int, work: Path) -> dict:
         reason, occlusion = eligibility(cfg, scene, segmenter)
         summary = {"seed": seed, "reason": reason, "start_occlusion": occlusion, "steps": 0}
         if reason is None:
-            result = run_episode(scene.render, data_servo(cfg), scene.layout.start, cfg.controller, cfg.camera,
+            result = run_episode(scene.render, data_servo(cfg), scene.layout.start, setting.controller, cfg.camera,
                                  keep_images=True)
             records = result.records
             summary.update(steps=result.steps, stop_reason=result.stop_reason)
@@ -113,11 +113,12 @@ def views_beyond_best(cfg: RootConfig, scene, best: Pose) -> list[StepRecord]:
     dataset.beyond_best_view along its optical axis. 3DMTS never goes there, so without these
     views a CNN never sees the gradient point back (docs/overshoot.md). Views that lose the
     fruit are left out."""
-    source = array_source(cfg, data_setting(cfg).segmentation)
+    setting = data_setting(cfg)
+    source = array_source(cfg, setting.segmentation, setting.controller)
     records = []
     for offset in cfg.dataset.beyond_best_view:
         pose = best.moved(np.array([0.0, 0.0, offset]), np.zeros(3))
-        record = observe_at(scene.render, source, pose, len(records), cfg.controller, cfg.camera,
+        record = observe_at(scene.render, source, pose, len(records), setting.controller, cfg.camera,
                             keep_image=True).record
         if record.grad is not None:
             records.append(record)

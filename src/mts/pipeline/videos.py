@@ -24,7 +24,7 @@ from mts.config.schema import RootConfig
 from mts.config.setting import evaluation_setting
 from mts.core.errors import UserError
 from mts.core.files import atomic_path
-from mts.geometry import Pose, quaternion_xyzw_to_matrix
+from mts.geometry import Pose, look_along, quaternion_xyzw_to_matrix
 from mts.sim.scenarios import scene_for_seed
 from mts.vision.segmentation import FruitSegmenter
 
@@ -59,8 +59,32 @@ def annotate(rgb: np.ndarray, segmenter: FruitSegmenter, row, label: str, stoppe
     return np.concatenate([band, frame], axis=0)
 
 
+# Where a video's outside camera stands when an arm carries the array: beside the scene, level
+# with the base's upper arm, looking at the space between the arm and the fruit.
+OUTSIDE_EYE, OUTSIDE_AT = np.array([0.1, -0.3, 0.5]), np.array([0.08, 0.6, 0.35])
+
+
+def outside_pose() -> Pose:
+    return Pose(rotation=look_along(OUTSIDE_AT - OUTSIDE_EYE), position=OUTSIDE_EYE)
+
+
+def outside_view(scene, robot, drawn: int, row) -> np.ndarray:
+    """The arm at the row's joints, seen by the outside camera, labelled as a reference view is."""
+    robot.pose_drawn(scene.observed_world.client, drawn, np.array([row[f"q{i}"] for i in range(1, 8)]))
+    rgb = scene.observed_world.capture(outside_pose(), with_mask=False)[0]
+    scale = max(1, 256 // rgb.shape[0])
+    frame = cv2.resize(rgb, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
+    band = np.full((BAND_PX, frame.shape[1], 3), 40, np.uint8)
+    lines = ["outside view", f"m(x) {row.manipulability:.2f} of home", f"IK residual {row.ik_residual_mm:.3f} mm"]
+    for i, text in enumerate(lines):
+        cv2.putText(band, text, (6, 18 + 18 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.45, TEXT, 1, cv2.LINE_AA)
+    return np.concatenate([band, frame], axis=0)
+
+
 def trial_frames(cfg: RootConfig, trials: pd.DataFrame, trajectories: pd.DataFrame, trial: int,
                  names: RunMethodNames) -> list[np.ndarray]:
+    """A panel per method; where an arm carried the array (joint columns in the trajectories), its
+    outside view beside each method's reference view, the arm drawn into the scene's world."""
     rows = trials[trials.trial == trial]
     if rows.empty:
         raise UserError(f"evaluation.videos: trial {trial} is not in this run (trials {sorted(set(trials.trial))})")
@@ -72,13 +96,19 @@ def trial_frames(cfg: RootConfig, trials: pd.DataFrame, trajectories: pd.DataFra
     reasons = dict(zip(rows.method, rows.stop_reason))
     frames = []
     with scene_for_seed(setting, int(rows.scene_seed.iloc[0])) as scene:
+        arm = "q1" in trajectories and callable(getattr(cfg.robot, "draw_into", None))
+        drawn = cfg.robot.draw_into(scene.observed_world.client) if arm else None
         for k in range(max(len(p) for p in paths.values())):
             views = []
             for m in methods:
                 path = paths[m]
                 row = path.iloc[min(k, len(path) - 1)]
                 stopped = f"stop: {reasons[m]}" if k >= len(path) - 1 else None
+                if arm:  # the arm's pose first: the reference view sees what the arm puts in its way
+                    outside = outside_view(scene, cfg.robot, drawn, row)
                 views.append(annotate(scene.render(pose_of(row)), segmenter, row, names.labels[m], stopped))
+                if arm:
+                    views.append(outside)
             frames.append(np.concatenate(views, axis=1))
     return frames
 

@@ -92,6 +92,19 @@ class Panda(Embodiment):
         arm = self._arm
         return np.array([arm.manipulability(arm.solve(p, arm.joints)) for p in poses])
 
+    def draw_into(self, client: BulletClient) -> int:
+        """The arm as a body of another pybullet world (a video's), at the home joints."""
+        import pybullet_data
+
+        body = client.loadURDF(f"{pybullet_data.getDataPath()}/{self.urdf}", basePosition=self.base_position,
+                               useFixedBase=True)
+        self.pose_drawn(client, body, self._arm.home[:ARM_JOINTS])
+        return body
+
+    def pose_drawn(self, client: BulletClient, body: int, arm_joints: np.ndarray) -> None:
+        for j, q in zip(self._arm.movable, arm_joints):
+            client.resetJointState(body, j, float(q))
+
     def check_reaches(self, poses: list[Pose], key: str) -> None:
         """Each pose within the IK tolerance from the home joints, or a one-line ConfigError."""
         from mts.core.errors import ConfigError

@@ -68,6 +68,11 @@ class Scene:
         """RGB image (H, W, 3) uint8 seen from a camera pose."""
         return self._observed.capture(pose, with_mask=False)[0]
 
+    @property
+    def observed_world(self) -> World:
+        """The world the cameras see (a video draws the arm into it: mts.pipeline.videos)."""
+        return self._observed
+
     def _truth_world(self, with_occluders: bool) -> World:
         if with_occluders not in self._truth:
             self._truth[with_occluders] = self._make(with_occluders)
