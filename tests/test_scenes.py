@@ -10,7 +10,7 @@ from dataclasses import fields
 import numpy as np
 import pytest
 
-from conftest import EXAMPLES, compose_config
+from conftest import EXAMPLES, compose_config, compose_raw
 from mts.pipeline.dataset import dataset_fingerprint
 from mts.config.setting import data_setting, evaluation_setting
 from mts.sim.scenarios import scene_for_seed
@@ -299,3 +299,11 @@ def test_other_fruit_with_the_largest_region_rule_is_one_warning_line(caplog):
         warn_if_other_fruit(data_setting(compose_config([*GREENHOUSE, "scene.neighbours.count=[0,0]"])), "scene")
     (record,) = caplog.records
     assert "\n" not in record.getMessage() and "segmentation=hsv_red_tracked" in record.getMessage()
+
+
+def test_a_series_on_the_greenhouse_warns_once_though_data_and_trials_are_both_checked(caplog, tmp_path):
+    from mts.experiments.runner import checked_run
+
+    with caplog.at_level("WARNING", logger="mts"):
+        checked_run(compose_raw(["+experiment=smoke", *GREENHOUSE, f"paths.cache_dir={tmp_path}"]), [])
+    assert len([r for r in caplog.records if "shows other fruit" in r.getMessage()]) == 1

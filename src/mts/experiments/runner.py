@@ -41,7 +41,8 @@ class Runner:
         if self.makes_data:
             cfg.check_training_data()
             if not (cfg.train.dataset_dir or cfg.evaluation.checkpoint):
-                check_in_sight(data_setting(cfg), cfg.dataset.seed, "dataset.scene" if cfg.dataset.scene else "scene")
+                check_in_sight(data_setting(cfg), cfg.dataset.seed, "dataset.scene" if cfg.dataset.scene else "scene",
+                               warn=not shares_data_setting(cfg))  # else the evaluation's check warns
 
     def run(self, cfg: RootConfig, out_dir: Path) -> float:
         raise NotImplementedError
@@ -56,13 +57,22 @@ def warn_if_other_fruit(setting: Setting, key: str) -> None:
                     setting.scene._target_)
 
 
-def check_in_sight(setting: Setting, first_seed: int, key: str) -> None:
+def shares_data_setting(cfg: RootConfig) -> bool:
+    """Whether the evaluation draws and segments where the data does (neither names its own), so
+    that a warning about the one is a warning about the other."""
+    return all(getattr(cfg, stage).scene is None and getattr(cfg, stage).segmentation is None
+               for stage in ("dataset", "evaluation"))
+
+
+def check_in_sight(setting: Setting, first_seed: int, key: str, warn: bool = True) -> None:
     """A scene whose target is out of sight from its start even without its occluders (a body
     between them, a start that looks away) gives no eligible trial: refused at once instead of
-    after every candidate seed. It holds for a scene when any of its first SIGHT_SEEDS does."""
+    after every candidate seed. It holds for a scene when any of its first SIGHT_SEEDS does.
+    `warn`: also warn (one line) of other fruit the target rule does not tell apart."""
     from mts.sim.scenarios import scene_for_seed
 
-    warn_if_other_fruit(setting, key)
+    if warn:
+        warn_if_other_fruit(setting, key)
     for seed in range(first_seed, first_seed + SIGHT_SEEDS):
         with scene_for_seed(setting, seed) as scene:
             if scene.fruit_pixels(scene.layout.start, with_leaf=False) > 0:
