@@ -85,3 +85,27 @@ def test_the_floating_camera_reaches_every_pose_exactly_and_records_no_state():
     floating = compose_config([]).robot
     pose = Pose(rotvec_to_matrix(np.array([0.1, -0.2, 0.3])), np.array([5.0, -3.0, 2.0]))
     assert floating.reach(pose).pose is pose and floating.reach(pose).state == {} and floating.mobility([pose]) is None
+
+
+def test_on_the_floating_camera_each_pose_is_the_last_one_moved_by_the_update_rule_bit_for_bit():
+    """The floating body changes nothing of the servo before bodies: the camera goes exactly where
+    the update rule sends it, and no arm state is recorded."""
+    from collections import Counter
+
+    from mts.config.setting import evaluation_setting
+    from mts.control.episode import run_episode
+    from mts.control.methods import MethodContext, array_method
+    from mts.sim.scenarios import eligible_trials
+
+    cfg = compose_config([*TINY, "controller.max_steps=8"])
+    setting = evaluation_setting(cfg)
+    method = array_method(MethodContext(cfg, setting.segmentation), "3dmts", "3DMTS", 5)
+    trial = next(iter(eligible_trials(cfg, setting, cfg.trials.seed, Counter(), 1, set())))
+    with trial.scene as scene:
+        records = run_episode(scene.render, method, scene.layout.start, cfg.controller, cfg.camera,
+                              body=cfg.robot).records
+    for before, after in zip(records, records[1:]):
+        expected = before.pose.moved(cfg.controller.step_gain * before.grad, before.rotation)
+        assert np.array_equal(after.pose.position, expected.position)
+        assert np.array_equal(after.pose.rotation, expected.rotation)
+    assert len(records) > 2 and all(rec.body == {} for rec in records)
