@@ -63,6 +63,8 @@ class Panda(Embodiment):
     ik_tolerance_deg: Annotated[float, Within(0, open_low=True)]
     ik_iterations: Annotated[int, Within(1, 10000, integer=True)]  # damped least-squares steps per pose
     ik_damping: Annotated[float, Within(0, 1, open_low=True)]  # lambda of the damped least squares
+    # share of the way back to the home joints each solver step takes in the null space (0: none)
+    ik_home_gain: Annotated[float, Within(0, 1)]
     has_mobility: ClassVar[bool] = True
 
     @cached_property
@@ -134,7 +136,7 @@ class _Arm:
         self.lower = np.array([infos[j][8] for j in self.movable[:ARM_JOINTS]])
         self.upper = np.array([infos[j][9] for j in self.movable[:ARM_JOINTS]])
         self.offset = np.asarray(panda.camera_offset, dtype=float)
-        self.iterations, self.damping = panda.ik_iterations, panda.ik_damping
+        self.iterations, self.damping, self.home_gain = panda.ik_iterations, panda.ik_damping, panda.ik_home_gain
         self.home = np.zeros(len(self.movable))
         self.home[:ARM_JOINTS] = panda.home_joints
         self.joints = self.home.copy()
@@ -165,7 +167,9 @@ class _Arm:
 
     def solve(self, target: Pose, joints: np.ndarray) -> np.ndarray:
         """Joints that put the camera at `target`, by damped least squares from `joints`, each
-        step clipped to the joint limits (deterministic: the same start, the same solution)."""
+        step clipped to the joint limits (deterministic: the same start, the same solution). The
+        arm's seventh degree of freedom is spent in the Jacobian's null space pulling the joints
+        toward home, so that over an episode the posture does not drift into a limit."""
         q = np.array(joints, dtype=float)
         for _ in range(self.iterations):
             reached = self.camera_pose(q)
@@ -174,7 +178,9 @@ class _Arm:
             if np.linalg.norm(error[:3]) < CONVERGED_M and np.linalg.norm(error[3:]) < CONVERGED_RAD:
                 break
             j = self.jacobian(q)
-            step = j.T @ np.linalg.solve(j @ j.T + self.damping ** 2 * np.eye(6), error)
+            inverse = j.T @ np.linalg.inv(j @ j.T + self.damping ** 2 * np.eye(6))
+            toward_home = self.home_gain * (self.home[:ARM_JOINTS] - q[:ARM_JOINTS])
+            step = inverse @ error + (np.eye(ARM_JOINTS) - inverse @ j) @ toward_home
             q[:ARM_JOINTS] = np.clip(q[:ARM_JOINTS] + step, self.lower, self.upper)
         return q
 

@@ -12,3 +12,4 @@ ik_tolerance_mm: 1.0                       # a reached pose farther off stops th
 ik_tolerance_deg: 1.0
 ik_iterations: 100
 ik_damping: 0.05
+ik_home_gain: 0.1                          # null-space pull toward home per solver step: no drift into a limit
