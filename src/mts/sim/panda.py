@@ -180,7 +180,8 @@ class _Arm:
             j = self.jacobian(q)
             inverse = j.T @ np.linalg.inv(j @ j.T + self.damping ** 2 * np.eye(6))
             toward_home = self.home_gain * (self.home[:ARM_JOINTS] - q[:ARM_JOINTS])
-            step = inverse @ error + (np.eye(ARM_JOINTS) - inverse @ j) @ toward_home
+            null_space = np.eye(ARM_JOINTS) - np.linalg.pinv(j) @ j  # exact: the pull moves no camera pose
+            step = inverse @ error + null_space @ toward_home
             q[:ARM_JOINTS] = np.clip(q[:ARM_JOINTS] + step, self.lower, self.upper)
         return q
 

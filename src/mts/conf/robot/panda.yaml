@@ -5,8 +5,8 @@
 _target_: mts.sim.panda.Panda
 urdf: franka_panda/panda.urdf
 hand_link: panda_hand
-base_position: [-0.286, 0.59, -0.125]     # m, world
-home_joints: [-0.413, -1.139, 0.228, -2.377, 0.901, 2.743, 1.713]  # rad
+base_position: [-0.061, 0.59, -0.229]     # m, world
+home_joints: [0.0, -1.4, 0.0, -2.1, 0.0, 2.3, 0.785]  # rad, the wrist (q6) mid-range: room to look up and down
 camera_offset: [0.0, 0.0, 0.11]           # m, in the hand's frame (its z: the optical axis)
 ik_tolerance_mm: 1.0                       # a reached pose farther off stops the episode: unreachable
 ik_tolerance_deg: 1.0
