@@ -12,18 +12,22 @@ mobility_study.csv/.md and mobility_study.png/.pdf in the sweep folder.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import pandas as pd
+import yaml
 
 from mts.analysis.markdown import markdown_table
 from mts.analysis.plotting import save_figure
-from mts.analysis.sweep import job_folders, job_row
+from mts.analysis.sweep import job_folders
+from mts.core.conf_files import split_override
 from mts.core.errors import UserError, exit_status_of
 from mts.core.files import write_csv, write_text
 from mts.embodiment import JOINT_LIMIT, UNREACHABLE
+from mts.paper_numbers import UNOCCLUDED_FINAL
 
 KEY = "controller.w2"
 
@@ -35,25 +39,28 @@ def per_trial(job: Path) -> pd.DataFrame:
     if "manipulability" not in paths:
         raise UserError(f"{job / 'trajectories.csv'}: no manipulability column: the job ran on a body without m(x)")
     lowest = paths.groupby(["method", "trial"]).manipulability.min().rename("min_manipulability")
-    return trials.set_index(["method", "trial"])[["final_size", "stop_reason"]].join(lowest)
+    return trials.set_index(["method", "trial"])[["final_size", "final_occlusion", "stop_reason"]].join(lowest)
 
 
 def study(sweep_dir: Path) -> pd.DataFrame:
     jobs = {}
     for job in job_folders(sweep_dir):
-        overrides, row = job_row(job)
-        if row["status"] == "ok" and KEY in overrides:
+        listed = yaml.safe_load((job / ".hydra" / "overrides.yaml").read_text()) or []
+        overrides = dict(split_override(line) for line in listed)
+        finished = (job / "result.json").is_file() and json.loads((job / "result.json").read_text())["status"] == "ok"
+        if finished and KEY in overrides:
             jobs[float(overrides[KEY])] = per_trial(job)
     if 0.0 not in jobs:
         raise UserError(f"{sweep_dir}: no finished job at {KEY}=0 to pair the others with")
     base, rows = jobs[0.0], []
     for w2, trials in sorted(jobs.items()):
-        paired = trials.join(base, rsuffix="_w2_0", how="inner")
+        paired = trials.merge(base, left_index=True, right_index=True, suffixes=("", "_w2_0"))
         for method, group in paired.groupby(level="method"):
             rows.append({
                 "w2": w2, "method": method, "trials": len(group),
                 "min_manipulability_mean": group.min_manipulability.mean(),
                 "higher_min_manipulability_share": (group.min_manipulability > group.min_manipulability_w2_0).mean(),
+                "clear": int((group.final_occlusion <= UNOCCLUDED_FINAL).sum()),
                 "final_size_pct_mean": 100 * group.final_size.mean(),
                 "final_size_drop_pp": 100 * (group.final_size_w2_0.mean() - group.final_size.mean()),
                 "arm_stops": int(group.stop_reason.isin([UNREACHABLE, JOINT_LIMIT]).sum()),
