@@ -23,11 +23,11 @@ from typing import Callable
 import numpy as np
 
 from mts.embodiment import Embodiment, FloatingCamera
-from mts.control.gradient import ArrayGradient
+from mts.control.gradient import ArrayGradient, array_geometry
 from mts.control.orientation import centring_rotation
 from mts.control.sources import GradientSource
 from mts.control.stopping import StopRule
-from mts.geometry import Pose, array_poses, camera_array_offsets, reference_index
+from mts.geometry import Pose, array_poses
 from mts.config.schema import CameraConfig, ControllerConfig
 
 Render = Callable[[Pose], np.ndarray]
@@ -106,9 +106,8 @@ class Observed:
 def with_mobility(grad: np.ndarray, views: Views, controller: ControllerConfig, camera: CameraConfig) -> np.ndarray:
     """w1 times a gradient of the fruit size alone, plus w2 times the mobility gradient: the array's
     least-squares fit of the body's relative m(x) at the array's camera poses."""
-    cameras = camera.layouts[camera.layout]
-    offsets = camera_array_offsets(camera.radius, camera.angle_step_deg, cameras)
-    fit = ArrayGradient(offsets, 0.0, 1.0, reference_index(cameras))
+    offsets, reference = array_geometry(camera)
+    fit = ArrayGradient(offsets, 0.0, 1.0, reference)
     return controller.w1 * grad + controller.w2 * fit(np.ones(len(offsets)), views.mobility(offsets))
 
 

@@ -10,7 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from mts.geometry import REFERENCE_INDEX
+from mts.config.world import CameraConfig
+from mts.geometry import REFERENCE_INDEX, camera_array_offsets, reference_index
+
+
+def array_geometry(camera: CameraConfig) -> tuple[np.ndarray, int]:
+    """The centres of the cameras of `camera.layout` (reference-camera frame) and which is the reference."""
+    cameras = camera.layouts[camera.layout]
+    return camera_array_offsets(camera.radius, camera.angle_step_deg, cameras), reference_index(cameras)
 
 
 def relative_differences(values: np.ndarray, reference_index: int = REFERENCE_INDEX) -> np.ndarray:

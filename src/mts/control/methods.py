@@ -21,7 +21,7 @@ from mts.config.schema import ControllerConfig, RootConfig, SegmentationConfig
 from mts.config.setting import data_setting
 from mts.control.episode import Method
 from mts.control.sources import ArraySource
-from mts.geometry import camera_array_offsets, reference_index
+from mts.control.gradient import array_geometry
 from mts.vision.segmentation import FruitSegmenter
 
 
@@ -43,11 +43,9 @@ def array_source(cfg: RootConfig, segmentation: SegmentationConfig,
                  controller: ControllerConfig | None = None) -> ArraySource:
     """The run's camera array, segmenting as `segmentation` says, weighing eq. 1 as `controller`
     (None: the run's) says."""
-    camera, controller = cfg.camera, controller if controller is not None else cfg.controller
-    cameras = camera.layouts[camera.layout]
-    offsets = camera_array_offsets(camera.radius, camera.angle_step_deg, cameras)
-    return ArraySource(offsets, FruitSegmenter(segmentation), controller.w1, controller.w2,
-                       reference=reference_index(cameras))
+    controller = controller if controller is not None else cfg.controller
+    offsets, reference = array_geometry(cfg.camera)
+    return ArraySource(offsets, FruitSegmenter(segmentation), controller.w1, controller.w2, reference=reference)
 
 
 def array_method(context: MethodContext, name: str, label: str, grad_window: int,

@@ -140,8 +140,7 @@ class _Arm:
         self.home = np.zeros(len(self.movable))
         self.home[:ARM_JOINTS] = panda.home_joints
         self.joints = self.home.copy()
-        self.home_manipulability = 1.0
-        self.home_manipulability = self.manipulability(self.home)
+        self.home_manipulability = self._yoshikawa(self.jacobian(self.home))
 
     def _set(self, joints: np.ndarray) -> None:
         for j, q in zip(self.movable, joints):
@@ -156,14 +155,22 @@ class _Arm:
     def jacobian(self, joints: np.ndarray) -> np.ndarray:
         """The camera link's 6 x 7 Jacobian (linear rows, then angular) at `joints`."""
         self._set(joints)
+        return self._jacobian_at(joints)
+
+    def _jacobian_at(self, joints: np.ndarray) -> np.ndarray:
+        """The Jacobian at `joints`, the arm already set to them."""
         zeros = [0.0] * len(self.movable)
         linear, angular = self.client.calculateJacobian(self.body, self.link, list(self.offset),
                                                         [float(q) for q in joints], zeros, zeros)
         return np.vstack([np.array(linear)[:, :ARM_JOINTS], np.array(angular)[:, :ARM_JOINTS]])
 
+    @staticmethod
+    def _yoshikawa(j: np.ndarray) -> float:
+        return float(np.sqrt(max(np.linalg.det(j @ j.T), 0.0)))
+
     def manipulability(self, joints: np.ndarray) -> float:
-        j = self.jacobian(joints)
-        return float(np.sqrt(max(np.linalg.det(j @ j.T), 0.0))) / self.home_manipulability
+        """Yoshikawa's manipulability at `joints` over its value at the home joints."""
+        return self._yoshikawa(self.jacobian(joints)) / self.home_manipulability
 
     def solve(self, target: Pose, joints: np.ndarray) -> np.ndarray:
         """Joints that put the camera at `target`, by damped least squares from `joints`, each
@@ -177,7 +184,7 @@ class _Arm:
                                     rotation_vector(target.rotation @ reached.rotation.T)])
             if np.linalg.norm(error[:3]) < CONVERGED_M and np.linalg.norm(error[3:]) < CONVERGED_RAD:
                 break
-            j = self.jacobian(q)
+            j = self._jacobian_at(q)  # camera_pose just set the arm to q
             inverse = j.T @ np.linalg.inv(j @ j.T + self.damping ** 2 * np.eye(6))
             toward_home = self.home_gain * (self.home[:ARM_JOINTS] - q[:ARM_JOINTS])
             null_space = np.eye(ARM_JOINTS) - np.linalg.pinv(j) @ j  # exact: the pull moves no camera pose
