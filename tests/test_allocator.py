@@ -1,5 +1,5 @@
-"""CPU bf16 training runs in a child process under mimalloc (when installed); nothing else does,
-and the allocator changes no result."""
+"""CPU training runs in a child process under mimalloc (when installed); nothing else does, and
+the allocator changes no result."""
 
 from __future__ import annotations
 
@@ -9,14 +9,13 @@ import subprocess
 import sys
 
 import pytest
+import torch
 from conftest import TINY_TRAIN
 
 from mts.core.allocator import ENV_KEY, LIBRARY, allocator_environment, mimalloc_library
-from mts.pipeline.training_run import cpu_bf16, resolve_precision
-
 needs_mimalloc = pytest.mark.skipif(
-    not sys.platform.startswith("linux") or mimalloc_library() is None or not cpu_bf16(resolve_precision("auto")),
-    reason="mimalloc is used for CPU bf16 training on Linux only")
+    not sys.platform.startswith("linux") or mimalloc_library() is None or torch.cuda.is_available(),
+    reason="mimalloc is used for CPU training on Linux only")
 
 
 def _env(**extra: str) -> dict[str, str]:
@@ -37,7 +36,7 @@ def test_allocator_environment_swaps_only_mimalloc_in_the_preload_list():
 
 @needs_mimalloc
 def test_only_the_training_process_runs_under_mimalloc_and_training_is_identical(tiny_dataset, tmp_path):
-    metrics = {}
+    metrics, keys = {}, {}
     for allocator in ("mimalloc", "system"):
         env = _env(**({ENV_KEY: "system"} if allocator == "system" else {}))
         probe = ("import os, runpy, sys; sys.argv = sys.argv[1:]; "
@@ -50,5 +49,5 @@ def test_only_the_training_process_runs_under_mimalloc_and_training_is_identical
         assert LIBRARY not in done.stderr.split("PARENT", 1)[1].splitlines()[0]  # the command line: glibc
         (model,) = [p.parent for p in (tmp_path / allocator / "models").glob("*/metrics.json")]
         assert json.loads((model / "metrics.json").read_text())["allocator"] == allocator  # the trainer
-        metrics[allocator] = (model / "csv" / "metrics.csv").read_text()
-    assert metrics["mimalloc"] == metrics["system"]
+        metrics[allocator], keys[allocator] = (model / "csv" / "metrics.csv").read_text(), model.name
+    assert metrics["mimalloc"] == metrics["system"] and keys["mimalloc"] == keys["system"]  # one model, one key

@@ -54,7 +54,8 @@ def test_bench_produces_every_figure(tmp_path, narrowed):
         assert expected in metrics, expected
     for recipe in recipes:  # each recipe's training, under each allocator and against the machine's peak
         own = set(bench[bench.recipe == recipe].metric)
-        assert {"bare loop, system allocator (fresh process)", "fp32 matrix-product peak", SHARE_OF_PEAK} <= own
+        assert {"bare loop, system allocator (fresh process)", "fp32 matrix-product peak", SHARE_OF_PEAK,
+                "bare loop, system allocator: share of the peak beside it"} <= own
         if mimalloc_library() is not None:
             assert "mimalloc over system allocator" in own
     if bench[bench.metric == "precision"].value.iloc[0].startswith("bf16"):  # pre-casting is for bf16 models
@@ -70,6 +71,17 @@ def test_bench_produces_every_figure(tmp_path, narrowed):
     summary = (out / "bench_summary.md").read_text()
     assert "Deep-3DMTS servo rate" in summary and "table3_series2 from an empty cache: total" in summary
     assert f"| {' | '.join(f'{r} recipe' for r in recipes)} |" in summary
+
+
+def test_each_batch_is_set_against_the_peak_read_beside_it():
+    from mts.experiments.bench_training import share_of_peak
+
+    # 64 images of 1 GFLOP in 1 s against peaks of 100 then 60 then 140 GFLOPS: the host slowed
+    # during the second batch and recovered; each batch is judged by the two readings around it
+    timed = {"sizes": [64, 64], "seconds": [1.0, 1.0], "peaks": [100.0, 60.0, 140.0]}
+    assert share_of_peak(timed, 1.0) == pytest.approx(100 * (64 / 80 + 64 / 100) / 2)
+    steady = {"sizes": [64] * 3, "seconds": [1.0, 2.0, 1.0], "peaks": [128.0] * 4}
+    assert share_of_peak(steady, 1.0) == pytest.approx(50.0)  # the median batch, not the slow one
 
 
 def test_each_recipe_is_the_command_line_with_its_recipe(tmp_path):

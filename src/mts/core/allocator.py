@@ -1,16 +1,17 @@
-"""CPU bf16 training under mimalloc instead of glibc's malloc (Linux).
+"""CPU training under mimalloc instead of glibc's malloc (Linux).
 
 Why: a ResNet18 training step at batch 64 allocates about 1 GB of activations and gradients,
 many of them larger than glibc's mmap threshold (32 MiB at most). glibc hands such blocks back
 to the kernel when they are freed, so every step maps and zero-fills them again (about 160,000
 page faults a step on the 2-core machine). mimalloc with purging turned off keeps freed memory
-for reuse: 1.1-1.5x the training images per second there over several bench runs (see
-docs/performance.md). The allocator changes no number the software computes, only
-where memory comes from.
+for reuse: 1.1-1.5x the training images per second in bf16, and 1.10-1.21x in fp32 at the paper
+recipe (level at the fast recipe's 128 px), over several bench runs (docs/performance.md). The
+allocator changes no number the software computes, only where memory comes from.
 
-The allocator of a process is fixed when it starts, so the training stage runs CPU bf16 training,
-the one place it pays, in a child process started with LD_PRELOAD set (`mts.pipeline.training`);
-every other process keeps glibc's malloc. `MTS_ALLOCATOR=system` opts out.
+The allocator of a process is fixed when it starts, so the training stage runs a CPU training in
+a child process started with LD_PRELOAD set (`mts.pipeline.training_run`); every other process
+(the command line, evaluation, GPU training) keeps glibc's malloc. `MTS_ALLOCATOR=system` opts
+out.
 """
 
 from __future__ import annotations

@@ -53,10 +53,10 @@ class Results:
                  f"{value:.4g}" if isinstance(value, float) else value, unit)
 
 
-def machine(results: Results, precision: str) -> None:
+def machine(results: Results, cfg: RootConfig, precision: str) -> None:
     import torch
 
-    from mts.pipeline.training_run import training_allocator
+    from mts.pipeline.training_run import cpu_threads, training_allocator
 
     cpu = "unknown"
     try:
@@ -71,7 +71,7 @@ def machine(results: Results, precision: str) -> None:
     results.add("machine", "pybullet", version("pybullet"))
     results.add("machine", "precision", precision)
     results.add("machine", "allocator", active_allocator())
-    results.add("machine", "training allocator", training_allocator(precision))
+    results.add("machine", "training allocator", training_allocator(cpu_threads(cfg)))
 
 
 def servo_rate(cfg: RootConfig, run: RunMethods, results: Results, device: str, recipe: str,
@@ -258,7 +258,7 @@ def run_bench(cfg: RootConfig, out_dir: Path, overrides: list[str]) -> float:
     scenes = check_sub_runs(cfg, overrides)  # every config the bench runs, before anything is written
     results = Results()
     precision = resolve_precision(cfg.train.precision)
-    machine(results, precision)
+    machine(results, cfg, precision)
     with tempfile.TemporaryDirectory(prefix="mts-bench-") as tmp:
         # Every recipe's pipeline first, each from an empty cache; then the servo loops one
         # after the other in this process, so the rates are measured side by side.

@@ -1,6 +1,7 @@
 """The bench's training figures: our Lightning loop against a bare PyTorch loop; and for each
 recipe the bare loop under mimalloc against glibc's malloc, side by side in fresh processes, and
-the share of the machine's fp32 matrix-product peak that the training's own allocator reaches."""
+the share of the machine's fp32 matrix-product peak, read beside each batch, that the training's
+own allocator reaches."""
 
 from __future__ import annotations
 
@@ -18,9 +19,37 @@ from mts.config.schema import RootConfig
 from mts.core.allocator import allocator_environment, mimalloc_library
 
 
-def bare_training_rate(data, cfg: RootConfig, precision: str, n_batches: int, warmup_batches: int = 0) -> float:
-    """Images per second of a bare PyTorch training loop: the model, data, batch and precision
-    of the Lightning loop, nothing around them. The first `warmup_batches` are run, not timed."""
+class MatmulProbe:
+    """The fp32 matrix-product rate on this process's threads, measured on buffers made once, so
+    that a probe between training batches allocates nothing: each reading is the best of
+    `passes` products of `size`x`size` matrices."""
+
+    def __init__(self, size: int = 2048, passes: int = 2):
+        import torch
+
+        self.a, self.b = torch.randn(size, size), torch.randn(size, size)
+        self.out = torch.empty(size, size)
+        self.flop, self.passes = 2 * size ** 3, passes
+        torch.mm(self.a, self.b, out=self.out)
+
+    def gflops(self) -> float:
+        import torch
+
+        best = float("inf")
+        for _ in range(self.passes):
+            t0 = time.perf_counter()
+            torch.mm(self.a, self.b, out=self.out)
+            best = min(best, time.perf_counter() - t0)
+        return self.flop / best / 1e9
+
+
+def bare_training_rate(data, cfg: RootConfig, precision: str, n_batches: int, warmup_batches: int = 0,
+                       probe: MatmulProbe | None = None) -> dict:
+    """A bare PyTorch training loop: the model, data, batch and precision of the Lightning loop,
+    nothing around them. The first `warmup_batches` are run, not timed. Returns the images per
+    second of the timed batches ("rate") and, with a `probe`, the matrix-product rate read before
+    and after every timed batch ("peaks", GFLOPS), so that each batch can be set against the
+    peak beside it: this host's speed moves by tens of percent within minutes."""
     import lightning as L
     import torch
 
@@ -29,43 +58,39 @@ def bare_training_rate(data, cfg: RootConfig, precision: str, n_batches: int, wa
     L.seed_everything(0, verbose=False)
     net = GradientRegressor(cfg.model.n_outputs).to(memory_format=torch.channels_last)
     optimiser = torch.optim.SGD(net.parameters(), lr=cfg.train.lr, momentum=cfg.train.momentum)
-    images, t0 = 0, time.perf_counter()
+    sizes, seconds, peaks = [], [], []
     for index, (x, y) in enumerate(data.train_dataloader()):
-        if index == warmup_batches:
-            images, t0 = 0, time.perf_counter()
         if index == warmup_batches + n_batches:
             break
+        timed = index >= warmup_batches
+        if timed and probe is not None and not peaks:
+            peaks.append(probe.gflops())
+        t0 = time.perf_counter()
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=precision.startswith("bf16")):
             loss = ((net(x).float() - y) ** 2).sum()
         optimiser.zero_grad()
         loss.backward()
         optimiser.step()
-        images += len(y)
-    return images / (time.perf_counter() - t0)
+        if timed:
+            seconds.append(time.perf_counter() - t0)
+            sizes.append(len(y))
+            if probe is not None:
+                peaks.append(probe.gflops())
+    return {"rate": sum(sizes) / sum(seconds), "sizes": sizes, "seconds": seconds, "peaks": peaks}
+
+
+def share_of_peak(timed: dict, gflop_per_image: float) -> float:
+    """The median over the timed batches of each batch's GFLOPS over the mean of the two peak
+    readings around it, in percent."""
+    import statistics
+
+    shares = [size * gflop_per_image / seconds / ((before + after) / 2)
+              for size, seconds, before, after in zip(timed["sizes"], timed["seconds"], timed["peaks"],
+                                                      timed["peaks"][1:])]
+    return 100 * statistics.median(shares)
 
 
 SHARE_OF_PEAK = "training step's share of the matrix-product peak (the training's allocator)"
-
-
-def matmul_peak_gflops(threads: int, size: int = 2048, passes: int = 3) -> float:
-    """The fp32 matrix-product rate on `threads` threads, the best of `passes` passes of about
-    2e10 FLOP each: the roof a training step's convolutions and products can reach on this CPU."""
-    import torch
-
-    before = torch.get_num_threads()
-    torch.set_num_threads(threads)
-    try:
-        a, b = torch.randn(size, size), torch.randn(size, size)
-        torch.mm(a, b)
-        repeats, best = max(1, round(2e10 / (2 * size ** 3))), 0.0
-        for _ in range(passes):
-            t0 = time.perf_counter()
-            for _ in range(repeats):
-                torch.mm(a, b)
-            best = max(best, 2 * size ** 3 * repeats / (time.perf_counter() - t0) / 1e9)
-        return best
-    finally:
-        torch.set_num_threads(before)
 
 
 def training_gflop_per_image(cfg: RootConfig) -> float:
@@ -84,9 +109,12 @@ def training_gflop_per_image(cfg: RootConfig) -> float:
 
 
 def allocator_rates(cfg: RootConfig, dataset_dir: Path, precision: str, results, recipe: str) -> None:
-    """The recipe's bare loop under glibc's malloc and under mimalloc, each in a fresh process, and
-    the share of the matrix-product peak that the allocator the training uses reaches (fp32:
-    the peak is fp32's)."""
+    """The recipe's bare loop under glibc's malloc and under mimalloc, each in a fresh process, each
+    batch set against the matrix-product peak read beside it: the share of the peak that each
+    allocator reaches, their ratio (which the host's changing speed cancels out of), and the
+    share that the allocator the training uses reaches (fp32: the peak is fp32's)."""
+    import statistics
+
     from mts.models.data import read_samples
     from mts.pipeline.training_run import cpu_threads, training_allocator
 
@@ -95,18 +123,19 @@ def allocator_rates(cfg: RootConfig, dataset_dir: Path, precision: str, results,
     available = math.ceil(int((samples.split == "train").sum()) / cfg.train.batch_size)
     n_batches = min(cfg.bench.train_batches, available)
     warmup = 1 if available > n_batches else 0
-    rates = {name: _bare_rate_in_process(dataset_dir, cfg, precision, n_batches, warmup, name)
-             for name in ("system", "mimalloc") if name == "system" or mimalloc_library() is not None}
-    for name, rate in rates.items():
-        results.add("train", f"bare loop, {name} allocator (fresh process)", rate, "images/s", recipe)
-    if len(rates) == 2:
-        results.add("train", "mimalloc over system allocator", rates["mimalloc"] / rates["system"], "x", recipe)
-    used = training_allocator(precision) if training_allocator(precision) in rates else "system"
-    peak = matmul_peak_gflops(cpu_threads(cfg) or os.cpu_count() or 1)
     work = training_gflop_per_image(cfg)
-    results.add("train", "fp32 matrix-product peak", peak, "GFLOPS", recipe)
+    timed = {name: _bare_rate_in_process(dataset_dir, cfg, precision, n_batches, warmup, name)
+             for name in ("system", "mimalloc") if name == "system" or mimalloc_library() is not None}
+    shares = {name: share_of_peak(run, work) for name, run in timed.items()}
+    for name, run in timed.items():
+        results.add("train", f"bare loop, {name} allocator (fresh process)", run["rate"], "images/s", recipe)
+        results.add("train", f"bare loop, {name} allocator: share of the peak beside it", shares[name], "%", recipe)
+    if len(timed) == 2:
+        results.add("train", "mimalloc over system allocator", shares["mimalloc"] / shares["system"], "x", recipe)
+    used = training_allocator(cpu_threads(cfg)) if training_allocator(cpu_threads(cfg)) in timed else "system"
+    results.add("train", "fp32 matrix-product peak", statistics.median(timed[used]["peaks"]), "GFLOPS", recipe)
     results.add("train", "training work per image (forward and backward)", work, "GFLOP", recipe)
-    results.add("train", SHARE_OF_PEAK, 100 * rates[used] * work / peak, "%", recipe)
+    results.add("train", SHARE_OF_PEAK, shares[used], "%", recipe)
 
 
 def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results) -> None:
@@ -127,7 +156,7 @@ def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results) 
     n_batches = min(cfg.bench.train_batches, available)
     warmup = 1 if available > n_batches else 0
     skip_nan_fill_of_new_tensors()
-    bare = bare_training_rate(data, cfg, precision, n_batches, warmup)
+    bare = bare_training_rate(data, cfg, precision, n_batches, warmup)["rate"]
 
     L.seed_everything(0, verbose=False)
     net = GradientRegressor(cfg.model.n_outputs).to(memory_format=torch.channels_last)
@@ -145,9 +174,10 @@ def training_speed(cfg: RootConfig, dataset_dir: Path, precision: str, results) 
 
 
 def _bare_rate_in_process(dataset_dir: Path, cfg: RootConfig, precision: str, n_batches: int,
-                          warmup_batches: int, allocator: str) -> float:
-    """`bare_training_rate` in a new Python process started with the given allocator, after the
-    warm-up batches (the first batch touches every buffer once under any allocator)."""
+                          warmup_batches: int, allocator: str) -> dict:
+    """`bare_training_rate` with a peak probe, in a new Python process started with the given
+    allocator, after the warm-up batches (the first batch touches every buffer once under any
+    allocator)."""
     env = allocator_environment(allocator, dict(os.environ))
     job = {"dataset_dir": str(dataset_dir), "cfg": asdict(cfg), "precision": precision, "n_batches": n_batches,
            "warmup_batches": warmup_batches}
@@ -158,7 +188,7 @@ def _bare_rate_in_process(dataset_dir: Path, cfg: RootConfig, precision: str, n_
                               capture_output=True, text=True, check=False)
     if done.returncode != 0:
         raise RuntimeError(f"bench: bare training loop under {allocator} failed: {done.stderr.strip()[-500:]}")
-    return float(done.stdout.strip().splitlines()[-1])
+    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
 if __name__ == "__main__":  # one bare training-loop measurement, for _bare_rate_in_process
@@ -171,4 +201,5 @@ if __name__ == "__main__":  # one bare training-loop measurement, for _bare_rate
     job_data = GradientDataModule(Path(spec["dataset_dir"]), job_cfg.train.batch_size, job_cfg.model.input_size)
     job_data.setup()
     skip_nan_fill_of_new_tensors()
-    print(bare_training_rate(job_data, job_cfg, spec["precision"], spec["n_batches"], spec["warmup_batches"]))
+    print(json.dumps(bare_training_rate(job_data, job_cfg, spec["precision"], spec["n_batches"],
+                                        spec["warmup_batches"], MatmulProbe())))

@@ -1,6 +1,6 @@
 """One training run in a folder: the Trainer, its callbacks and loggers built from the config,
-resumable from the folder's last.ckpt, and where it runs (this process, or a child under
-mimalloc for CPU bf16 training, the one case where that allocator pays)."""
+resumable from the folder's last.ckpt, and where it runs (this process, or for a CPU training a
+child under mimalloc, where that allocator pays)."""
 
 from __future__ import annotations
 
@@ -59,23 +59,19 @@ def cpu_threads(cfg: RootConfig) -> int | None:
     return None if on_gpu else available_cpus()
 
 
-def cpu_bf16(precision: str) -> bool:
-    import torch
-
-    return precision.startswith("bf16") and not torch.cuda.is_available()
-
-
-def training_allocator(precision: str) -> str:
-    """The allocator a training at `precision` runs under here: mimalloc for CPU bf16 (where the
-    bench shows it pays, and it is installed), else the system's."""
-    return "mimalloc" if cpu_bf16(precision) and mimalloc_wanted() else "system"
+def training_allocator(threads: int | None) -> str:
+    """The allocator a training runs under here: mimalloc for a CPU training (`threads`, as
+    `cpu_threads` gives them, not None) where it is installed, else the system's. The bench
+    measured it 1.10-1.21x glibc's malloc at the paper recipe in fp32 and 1.1-1.5x in bf16, and
+    level at the fast recipe (docs/performance.md)."""
+    return "mimalloc" if threads is not None and mimalloc_wanted() else "system"
 
 
 def fit_in_best_process(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: Path | None,
                         precision: str, threads: int | None, work: Path) -> None:
-    """`train_model` here, or for CPU bf16 training in a child process under mimalloc (same
-    results bit for bit, 1.1-1.5x faster; see mts.core.allocator), on `threads` either way."""
-    if training_allocator(precision) == "system":
+    """`train_model` here, or for a CPU training in a child process under mimalloc (same results
+    bit for bit; see mts.core.allocator), on `threads` either way."""
+    if training_allocator(threads) == "system":
         train_model(cfg, dataset_dir, dataset_key, weights, precision, work, threads)
         return
     job = {"cfg": asdict(cfg), "dataset_dir": str(dataset_dir), "dataset_key": dataset_key,
