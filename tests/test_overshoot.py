@@ -4,8 +4,9 @@ import json
 
 import numpy as np
 import pandas as pd
+import pytest
 
-from mts.analysis.overshoot import (gradient_by_size, overshooting_trials, replay_stop_rule, run_summary,
+from mts.analysis.overshoot import (gradient_by_size, overshooting_trials, replay_stop_rule, run_summary, steering,
                                     write_overshoot_report)
 
 SETTINGS = {"methods": [{"name": "3dmts", "label": "3DMTS"}, {"name": "deep_3dmts", "label": "Deep-3DMTS"}],
@@ -92,3 +93,17 @@ def test_the_report_of_a_run_folder_it_cannot_read_is_one_line(tmp_path, capsys)
     assert lines == [f"mts: {run / 'trials.csv'} is not a run's trials.csv: it lacks the column(s) steps, "
                      "final_x, final_y, final_z"], lines
     assert not (tmp_path / "report").exists()
+
+
+def test_steering_measures_how_far_the_cnn_moves_sideways_where_the_array_would():
+    # the CNN points the array's sideways way at half its length, and forward at twice the array
+    array = np.array([[3.0, 4.0, 2.0], [-1.0, 0.0, 5.0], [0.0, 2.0, 1.0], [np.nan, np.nan, np.nan]])
+    cnn = np.array([[1.5, 2.0, 4.0], [-0.5, 0.0, 10.0], [0.0, 1.0, 2.0], [1.0, 1.0, 1.0]])
+    at_deep = pd.DataFrame({**{f"array_{a}": array[:, i] for i, a in enumerate("xyz")},
+                            **{f"cnn_{a}": cnn[:, i] for i, a in enumerate("xyz")}})
+    measured = steering(at_deep)
+    assert measured["poses"] == 3  # the pose where the array lost the fruit is left out
+    assert measured["lateral_gain"] == pytest.approx(0.5) and measured["lateral_cos"] == pytest.approx(1.0)
+    assert measured["forward_gain"] == pytest.approx(2.0)
+    sideways = steering(at_deep.assign(cnn_x=-at_deep.array_y, cnn_y=at_deep.array_x))  # at right angles
+    assert sideways["lateral_gain"] == pytest.approx(0.0) and sideways["lateral_cos"] == pytest.approx(0.0)

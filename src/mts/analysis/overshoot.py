@@ -54,6 +54,21 @@ def run_summary(run_dir: Path) -> dict:
     return row
 
 
+def steering(at_deep: pd.DataFrame) -> dict:
+    """How the CNN steers where it went, against the array measured at the same poses
+    (`array_at_deep_poses.csv` of `python -m mts.pipeline.array_probe`; camera frame, z forward).
+    `lateral_gain`: the median over the poses of the CNN's sideways gradient projected on the
+    array's, over the array's squared norm (1: it moves sideways as far as 3DMTS would, 0: not at
+    all); `lateral_cos`: the median cosine of the two sideways directions; `forward_gain`: the
+    median ratio of the forward components. Poses where the array lost the fruit are left out."""
+    rows = at_deep.dropna(subset=["array_x", "array_y", "array_z"])
+    cnn, array = rows[["cnn_x", "cnn_y"]].to_numpy(float), rows[["array_x", "array_y"]].to_numpy(float)
+    dot, norm = (cnn * array).sum(axis=1), np.linalg.norm(array, axis=1)
+    return {"poses": int(len(rows)), "lateral_gain": float(np.median(dot / norm ** 2)),
+            "lateral_cos": float(np.median(dot / norm / np.linalg.norm(cnn, axis=1))),
+            "forward_gain": float(np.median(rows.cnn_z / rows.array_z))}
+
+
 def gradient_by_size(trajectories: pd.DataFrame) -> pd.DataFrame:
     """Median gradient norm and step count per fruit-size band, for each method."""
     bands = pd.cut(trajectories.fruit_size, SIZE_BINS, right=False)
@@ -161,7 +176,13 @@ def past_optimum_figure(probes: dict[str, Path], out_dir: Path) -> list[Path]:
 
 
 def write_overshoot_report(runs: dict[str, Path], out_dir: Path) -> pd.DataFrame:
-    table = pd.DataFrame([{"run": label, **run_summary(run_dir)} for label, run_dir in runs.items()])
+    """The runs' overshoot table (with the CNN's steering where `array_probe` probed the run), the
+    gradient-by-size figure and, for probed runs, the past-optimum figure."""
+    def row(label: str, run_dir: Path) -> dict:
+        probed = run_dir / "array_at_deep_poses.csv"
+        return {"run": label, **run_summary(run_dir), **(steering(read_table(probed)) if probed.is_file() else {})}
+
+    table = pd.DataFrame([row(label, run_dir) for label, run_dir in runs.items()])
     out_dir.mkdir(parents=True, exist_ok=True)  # after the runs were read: a folder it cannot read leaves none
     write_csv(table, out_dir / "overshoot.csv")
     write_text("# Deep-3DMTS overshoots (trials ending by the size stop) and the Table 3 criteria\n\n"
