@@ -83,10 +83,6 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["trials.n_trials=0"], "trials.n_trials"),
     (["trials.min_occlusion=0.5", "trials.max_occlusion=0.4"], "trials.max_occlusion"),
     (["dataset.val_fraction=1.0"], "dataset.val_fraction"),
-    (["dataset.beyond_best_view=[0.2]"], "dataset.beyond_best_view"),
-    (["dataset.beyond_best_view=[[0.01,0.0]]"], "dataset.beyond_best_view"),  # a vector is [x, y, z]
-    (["dataset.beyond_best_view=[[0.0,0.0,0.0]]"], "dataset.beyond_best_view"),  # no displacement
-    (["dataset.beyond_best_view=[[0.08,0.08,0.0]]"], "dataset.beyond_best_view"),  # 11 cm: past the range
     (["dataset.n_last=9"], "dataset.samples_per_trajectory"),  # the windows no longer add up
     (["dataset.split_by=random"], "dataset.split_by"),
     (["model.input_size=8"], "model.input_size"),

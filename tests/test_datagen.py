@@ -9,7 +9,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
 
@@ -17,7 +16,6 @@ from command_line import run_command_line
 from conftest import TINY_DATA as TINY_DATASET
 from conftest import compose_config
 from mts.pipeline.dataset import dataset_fingerprint, ensure_dataset
-from mts.pipeline.videos import pose_of
 
 TINY_DATA = [*TINY_DATASET, "+experiment=datagen"]
 
@@ -191,25 +189,3 @@ def test_views_beyond_the_best_view_are_bigger_and_their_gradient_points_back(re
         assert rows.step.tolist() == [best.step + 1, best.step + 2]
     meta = json.loads((path / "dataset.json").read_text())
     assert meta["n_samples"] == 24 and meta["config"]["dataset"]["beyond_best_view"] == [0.02, 0.04]
-
-
-def test_views_beside_the_best_view_are_moved_and_turned_to_the_fruit(reference, tmp_path):
-    """A vector in dataset.beyond_best_view moves the camera by it in the camera frame from each
-    trajectory's end, then turns it to centre the fruit, as the servo's orientation step would;
-    its label is the array's gradient measured there."""
-    path, _ = ensure_dataset(_config(tmp_path, "dataset.beyond_best_view=[[0.02,0.0,0.0],[0.0,-0.02,0.0]]"))
-    samples = pd.read_csv(path / "samples.csv")
-    plain, beside = samples[~samples.beyond], samples[samples.beyond]
-    assert plain.grad_x.tolist() == pd.read_csv(reference / "samples.csv").grad_x.tolist()
-    steps = pd.read_csv(path / "trajectories.csv")
-    assert len(beside) == 6
-    for row in beside.itertuples():
-        best = steps[steps.trajectory_id == row.trajectory_id].iloc[-1]
-        best_pose = pose_of(best)
-        offset = best_pose.rotation.T @ (np.array([row.x, row.y, row.z]) - best_pose.position)
-        wanted = [0.02, 0.0, 0.0] if row.step == best.step + 1 else [0.0, -0.02, 0.0]
-        assert np.allclose(offset, wanted, atol=1e-9)  # moved by the vector in the best view's frame
-        turned = pose_of(row).rotation.T @ best_pose.rotation
-        assert not np.allclose(turned, np.eye(3))  # and turned towards the fruit
-        assert np.hypot(row.drot_x, row.drot_y) < 0.5 * np.linalg.norm(wanted) / 0.1  # the fruit near the centre again
-        assert np.isfinite([row.grad_x, row.grad_y, row.grad_z]).all()  # the array's label, measured there

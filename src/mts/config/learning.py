@@ -10,25 +10,6 @@ from mts.core.checks import (ConfigError, Distinct, Each, FileAt, NonEmpty, OneO
                              names_class, require)
 from mts.paper_numbers import TABLE3
 
-@dataclass(frozen=True)
-class OffBestView:
-    """A view off 3DMTS's best view: a number d, the camera moved d m along its optical axis, or
-    [x, y, z], moved by that vector in the camera frame; either way 0 < length <= 0.1 m."""
-
-    def rule(self) -> str:
-        return "must be a distance along the optical axis or a camera-frame vector [x, y, z], of length in (0, 0.1] m"
-
-    def check(self, value: Any, key: str) -> None:
-        def number(v: Any) -> bool:
-            return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-        vector = [value] if number(value) else (list(value) if hasattr(value, "__iter__") and not isinstance(value, str)
-                                                else [])
-        shaped = len(vector) in ((1,) if number(value) else (3,)) and all(number(v) for v in vector)
-        require(shaped and (value > 0 if number(value) else True) and 0 < math.hypot(*vector) <= 0.1,
-                key, value, self.rule())
-
-
 WORKERS = Within(0, 256, integer=True)  # worker processes, 0 = one per available CPU
 AT_LEAST_ONE = Within(1, integer=True)
 MAX_JITTER_PX = 64  # train.jitter_px's range: [0, MAX_JITTER_PX] input pixels
@@ -63,11 +44,10 @@ class DatasetConfig:
     split_by: Annotated[str, OneOf("sample", "trajectory")]
     # Simulation worker processes, 0 = one per available CPU; the dataset is the same for any number.
     workers: Annotated[int, WORKERS]
-    # Extra samples off 3DMTS's best view (docs/overshoot.md), labelled with the array's gradient
-    # measured there: camera displacements from each trajectory's final pose, a number d [m]
-    # along the optical axis (past the best view) or a camera-frame vector [x, y, z] [m] (beside
-    # it, the camera then turned to centre the fruit as the servo would). [] = none (the paper's data).
-    beyond_best_view: Annotated[list[Any], Each(OffBestView())] = field(default_factory=list)
+    # Extra samples past 3DMTS's best view (docs/overshoot.md): camera displacements [m] along
+    # the optical axis from each trajectory's final pose, labelled with the array's gradient
+    # measured there. [] = none (the paper's data).
+    beyond_best_view: Annotated[list[float], Each(Within(0, 0.1, open_low=True))] = field(default_factory=list)
     # The scene and the segmentation the training data is drawn and servoed in; null: the run's
     # (dataset=randomized: Table 1 and the greenhouse, with the tracked target rule). The evaluation keeps its own.
     scene: Any = None  # a scene node (built by mts.pipeline.components) or None

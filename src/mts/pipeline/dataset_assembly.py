@@ -5,7 +5,7 @@ Dataset folder:
   samples.csv          one row per sample: ids, step, split, image, gradient, orientation delta,
                        fruit size and the reference camera pose
   steps/TTT_SSS.png    every step's reference image of every trajectory
-  beyond/TTT_KKK.png   with dataset.beyond_best_view: the views off (past or beside) each trajectory's best view
+  beyond/TTT_KKK.png   with dataset.beyond_best_view: the views past each trajectory's best view
                        (samples.csv then has a `beyond` column; their steps continue the trajectory's)
   trajectories.csv     every step of every trajectory (resample without the simulator)
   dataset_preview.png  a grid of samples with their gradients

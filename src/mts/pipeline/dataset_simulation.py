@@ -48,7 +48,7 @@ class StoredViews:
 
 
 STEP_VIEWS = StoredViews("s", "steps.npz", "steps")  # the servo's steps
-BEYOND_VIEWS = StoredViews("b", "beyond.npz", "beyond")  # dataset.beyond_best_view: off the best view
+BEYOND_VIEWS = StoredViews("b", "beyond.npz", "beyond")  # dataset.beyond_best_view
 
 
 def min_records(cfg: RootConfig) -> int:
@@ -87,9 +87,9 @@ def record_candidate(cfg: RootConfig, seed: int, work: Path) -> dict:
             else:
                 store_records(records, folder, STEP_VIEWS)
                 if cfg.dataset.beyond_best_view:
-                    beyond, observations = views_beyond_best(cfg, scene, result.final_pose)
+                    beyond = views_beyond_best(cfg, scene, result.final_pose)
                     store_records(beyond, folder, BEYOND_VIEWS)
-                    summary["beyond_views"] = observations  # rendered, kept or not
+                    summary["beyond_views"] = len(cfg.dataset.beyond_best_view)  # rendered, kept or not
     write_text(json.dumps(summary, sort_keys=True), done)
     return summary
 
@@ -108,36 +108,21 @@ def store_records(records: list[StepRecord], folder: Path, views: StoredViews) -
              drot=np.array([r.rotation[:2] for r in records]))
 
 
-def views_beyond_best(cfg: RootConfig, scene, best: Pose) -> tuple[list[StepRecord], int]:
-    """The array's observations off 3DMTS's best view, one per entry of dataset.beyond_best_view:
-    a number moves the camera along its optical axis (past the best view: without these views a
-    CNN never sees the gradient point back, docs/overshoot.md); a vector moves it in the camera
-    frame and then turns it to centre the fruit, as the servo's orientation step would, so the
-    view is one the CNN can meet beside the best view. Views that lose the fruit are left out.
-    Returns the records and the number of observations made (for the render count)."""
+def views_beyond_best(cfg: RootConfig, scene, best: Pose) -> list[StepRecord]:
+    """The array's observations past 3DMTS's best view: the camera moved by each of
+    dataset.beyond_best_view along its optical axis. 3DMTS never goes there, so without these
+    views a CNN never sees the gradient point back (docs/overshoot.md). Views that lose the
+    fruit are left out."""
     setting = data_setting(cfg)
     source = array_source(cfg, setting.segmentation, setting.controller)
-    records, observations = [], 0
-
-    def observed(pose: Pose) -> StepRecord:
-        nonlocal observations
-        observations += 1
-        return observe_at(scene.render, source, pose, len(records), setting.controller, cfg.camera,
-                          keep_image=True).record
-
+    records = []
     for offset in cfg.dataset.beyond_best_view:
-        if isinstance(offset, (int, float)):
-            pose = best.moved(np.array([0.0, 0.0, offset]), np.zeros(3))
-        else:
-            moved = best.moved(np.array(offset, dtype=float), np.zeros(3))
-            seen = observed(moved)
-            if seen.grad is None:
-                continue
-            pose = moved.moved(np.zeros(3), seen.rotation / setting.controller.orientation_gain)
-        record = observed(pose)
+        pose = best.moved(np.array([0.0, 0.0, offset]), np.zeros(3))
+        record = observe_at(scene.render, source, pose, len(records), setting.controller, cfg.camera,
+                            keep_image=True).record
         if record.grad is not None:
             records.append(record)
-    return records, observations
+    return records
 
 
 DATA_RECORD = "config.yaml"  # in the work folder: the config this build runs, all a seed's task builds from
