@@ -132,7 +132,7 @@ def allocator_rates(cfg: RootConfig, dataset_dir: Path, precision: str, results,
         results.add("train", f"bare loop, {name} allocator: share of the peak beside it", shares[name], "%", recipe)
     if len(timed) == 2:
         results.add("train", "mimalloc over system allocator", shares["mimalloc"] / shares["system"], "x", recipe)
-    used = training_allocator(cpu_threads(cfg)) if training_allocator(cpu_threads(cfg)) in timed else "system"
+    used = training_allocator(cpu_threads(cfg))  # mimalloc only where installed, so timed above
     results.add("train", "fp32 matrix-product peak", statistics.median(timed[used]["peaks"]), "GFLOPS", recipe)
     results.add("train", "training work per image (forward and backward)", work, "GFLOP", recipe)
     results.add("train", SHARE_OF_PEAK, shares[used], "%", recipe)
