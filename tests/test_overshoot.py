@@ -33,6 +33,12 @@ def _run(tmp_path):
              for t in (0, 1, 2) for m, scale in (("3dmts", 1.0), ("deep_3dmts", 2.0))
              for i, (s, g) in enumerate(zip(sizes, scale * np.arange(1.0, 7.0)))]
     trials.to_csv(tmp_path / "trials.csv", index=False)
+    measures = [{"trial": t, "method": m, "steps_to_clear": clear, "renders_per_step": 9, "observed_steps": 6,
+                 "fallback_steps": 0}
+                for t, m, clear in ((0, "3dmts", 3), (0, "deep_3dmts", 2), (1, "3dmts", 5),
+                                    (1, "deep_3dmts", float("nan")),  # Deep's trial 1 never cleared
+                                    (2, "3dmts", 4), (2, "deep_3dmts", 6))]
+    pd.DataFrame(measures).to_csv(tmp_path / "trial_measures.csv", index=False)
     pd.DataFrame(steps).to_csv(tmp_path / "trajectories.csv", index=False)
     (tmp_path / "settings.json").write_text(json.dumps(SETTINGS))
     return tmp_path, trials, pd.DataFrame(steps)
@@ -47,6 +53,7 @@ def test_an_overshoot_is_a_deep_3dmts_trial_ended_by_the_size_stop(tmp_path):
     np.testing.assert_allclose(summary["position_delta_mm"], 40.0 / 3)  # 30 and 10 mm apart, then together
     np.testing.assert_allclose(summary["size_delta_pp"], (14.0 + 1.0 + 12.0) / 3)
     assert summary["criteria_hold"] is False  # the size criterion (<= 3 pp) fails
+    assert (summary["steps_to_clear"], summary["baseline_steps_to_clear"]) == (4.0, 4.0)  # over the cleared trials
 
 
 def test_the_gradient_table_takes_medians_per_size_band(tmp_path):

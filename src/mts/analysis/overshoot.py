@@ -39,18 +39,22 @@ def overshooting_trials(trials: pd.DataFrame, method: str) -> list[int]:
 
 
 def run_summary(run_dir: Path) -> dict:
-    """One run's overshoots, largest final size and Table 3 criteria of the studied method (the
-    first compared one: Deep-3DMTS by default)."""
+    """One run's overshoots, largest final size, Table 3 criteria and mean steps until the view
+    first cleared (over the trials where it did) of the studied method (the first compared one:
+    Deep-3DMTS by default), the last beside the reference's."""
     trials = read_table(run_dir / "trials.csv")
+    measures = read_table(run_dir / "trial_measures.csv")
     names = read_run_methods(run_dir)
     deep = trials[trials.method == names.studied]
     criteria = table3_criteria(trials, names.studied, names.reference)
     row = {"trials": int(len(deep)), "overshoots": len(overshooting_trials(trials, names.studied)),
            "baseline_overshoots": int((trials[trials.method == names.reference].stop_reason == SIZE_REACHED).sum()),
            "max_final_size_pct": 100 * float(deep.final_size.max())}
-    names = ("clear_per_12", "position_delta_mm", "size_delta_pp", "final_size_pct", "growth")
-    row.update({name: float(value) for name, value in zip(names, criteria.value)})
+    columns = ("clear_per_12", "position_delta_mm", "size_delta_pp", "final_size_pct", "growth")
+    row.update({column: float(value) for column, value in zip(columns, criteria.value)})
     row["criteria_hold"] = bool(criteria.holds.all())
+    for key, method in (("steps_to_clear", names.studied), ("baseline_steps_to_clear", names.reference)):
+        row[key] = float(measures.steps_to_clear[measures.method == method].mean())
     return row
 
 
