@@ -38,9 +38,22 @@ def pose_of(row) -> Pose:
                 position=np.array([row.x, row.y, row.z]))
 
 
-def annotate(rgb: np.ndarray, segmenter: FruitSegmenter, row, label: str, stopped: str | None) -> np.ndarray:
+def upscaled(rgb: np.ndarray) -> tuple[np.ndarray, int]:
+    """The view enlarged by whole pixels to at least 256 px (small renders stay legible), and the factor."""
     scale = max(1, 256 // rgb.shape[0])
-    frame = np.ascontiguousarray(cv2.resize(rgb, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST))
+    return np.ascontiguousarray(cv2.resize(rgb, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)), scale
+
+
+def with_band(frame: np.ndarray, lines: list[str]) -> np.ndarray:
+    """The frame under a band holding its text lines, so that the text hides none of the view."""
+    band = np.full((BAND_PX, frame.shape[1], 3), 40, np.uint8)
+    for i, text in enumerate(lines):
+        cv2.putText(band, text, (6, 18 + 18 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.45, TEXT, 1, cv2.LINE_AA)
+    return np.concatenate([band, frame], axis=0)
+
+
+def annotate(rgb: np.ndarray, segmenter: FruitSegmenter, row, label: str, stopped: str | None) -> np.ndarray:
+    frame, scale = upscaled(rgb)
     outline = segmenter.outline(rgb)
     if outline is not None:
         cv2.drawContours(frame, [outline * scale], -1, OUTLINE, thickness=2)
@@ -52,11 +65,8 @@ def annotate(rgb: np.ndarray, segmenter: FruitSegmenter, row, label: str, stoppe
         tip = (int(size / 2 + 0.4 * size * unit[0]), int(size / 2 + 0.4 * size * unit[1]))
         cv2.arrowedLine(frame, (size // 2, size // 2), tip, ARROW, 2, tipLength=0.2)
         direction = f"  z{'+' if unit[2] >= 0 else '-'}"
-    lines = [f"{label}  step {int(row.step)}", f"fruit {100 * row.fruit_size:.1f} %{direction}", stopped or ""]
-    band = np.full((BAND_PX, size, 3), 40, np.uint8)  # the text goes above the view, hiding none of it
-    for i, text in enumerate(lines):
-        cv2.putText(band, text, (6, 18 + 18 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.45, TEXT, 1, cv2.LINE_AA)
-    return np.concatenate([band, frame], axis=0)
+    return with_band(frame, [f"{label}  step {int(row.step)}", f"fruit {100 * row.fruit_size:.1f} %{direction}",
+                             stopped or ""])
 
 
 # Where a video's outside camera stands when an arm carries the array: beside the scene, level
@@ -71,14 +81,9 @@ def outside_pose() -> Pose:
 def outside_view(scene, robot, drawn: int, row) -> np.ndarray:
     """The arm at the row's joints, seen by the outside camera, labelled as a reference view is."""
     robot.pose_drawn(scene.observed_world.client, drawn, np.array([row[f"q{i}"] for i in range(1, 8)]))
-    rgb = scene.observed_world.capture(outside_pose(), with_mask=False)[0]
-    scale = max(1, 256 // rgb.shape[0])
-    frame = cv2.resize(rgb, None, fx=scale, fy=scale, interpolation=cv2.INTER_NEAREST)
-    band = np.full((BAND_PX, frame.shape[1], 3), 40, np.uint8)
-    lines = ["outside view", f"m(x) {row.manipulability:.2f} of home", f"IK residual {row.ik_residual_mm:.3f} mm"]
-    for i, text in enumerate(lines):
-        cv2.putText(band, text, (6, 18 + 18 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.45, TEXT, 1, cv2.LINE_AA)
-    return np.concatenate([band, frame], axis=0)
+    frame, _ = upscaled(scene.observed_world.capture(outside_pose(), with_mask=False)[0])
+    return with_band(frame, ["outside view", f"m(x) {row.manipulability:.2f} of home",
+                             f"IK residual {row.ik_residual_mm:.3f} mm"])
 
 
 def trial_frames(cfg: RootConfig, trials: pd.DataFrame, trajectories: pd.DataFrame, trial: int,
