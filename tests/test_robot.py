@@ -4,7 +4,7 @@ over the Series 2 start box, eq. 1's mobility term, and the floating camera."""
 import numpy as np
 import pytest
 
-from conftest import TINY, compose_config
+from conftest import TINY, compose_config, compose_raw
 from mts.geometry import Pose, rotvec_to_matrix
 from mts.sim.panda import pose_error, rotation_vector
 from mts.sim.table1 import start_pose
@@ -134,3 +134,21 @@ def test_the_mobility_study_pairs_each_trial_with_its_w2_0_run(tmp_path):
     row = study(tmp_path).set_index("w2").loc[0.1]
     assert row.higher_min_manipulability_share == 0.5 and row.arm_stops == 1
     assert row.final_size_drop_pp == pytest.approx(1.0)
+
+
+def test_the_reach_is_checked_once_where_the_config_is_validated_not_where_a_worker_builds(monkeypatch):
+    from mts.config.schema import validate_config
+    from mts.core.errors import ConfigError
+    from mts.pipeline.components import built, validated
+    from mts.sim.panda import Panda
+
+    unreachable = compose_raw(["robot=panda", "robot.base_position=[-1.2,0.59,-0.125]"])
+    with pytest.raises(ConfigError, match="robot.base_position"):
+        validated(unreachable)
+    solves = []
+    monkeypatch.setattr(Panda, "check_reaches", lambda self, poses, key: solves.append(len(poses)))
+    series2 = ["robot=panda", "evaluation.start_offset=[-0.05,0.05]"]
+    validated(compose_raw(series2))
+    assert solves == [8]  # the corners of the Series 2 start box, once
+    built(validate_config(compose_raw(series2)))  # a worker, from the checked record
+    assert solves == [8]

@@ -26,9 +26,12 @@ RENDERER_PROTOCOL = ("connect", "visual_shape", "after_image")  # a backend's me
 
 
 def validated(cfg: DictConfig) -> RootConfig:
-    """A composed config checked (validate_config) and its objects built: what a process that
-    composes a config of its own works on."""
-    return built(validate_config(cfg))
+    """A composed config checked (validate_config), its objects built and what they cannot run
+    refused: what a process that composes a config of its own works on. A worker builds from the
+    record of a config checked so (`built`), and checks nothing again."""
+    root = built(validate_config(cfg))
+    _check_robot(root)
+    return root
 
 
 def built(cfg: RootConfig) -> RootConfig:
@@ -49,18 +52,23 @@ def built(cfg: RootConfig) -> RootConfig:
 
 
 def _robot(cfg: RootConfig) -> Embodiment:
-    """The body that carries the camera, refused at once where eq. 1's mobility term needs what
-    it has not, or where a start of the evaluation (the corners of its start box) is out of reach."""
-    robot = typed_node(cfg.robot, "robot", Embodiment, "a robot (an mts.embodiment.Embodiment dataclass)")
+    """The body that carries the camera."""
+    return typed_node(cfg.robot, "robot", Embodiment, "a robot (an mts.embodiment.Embodiment dataclass)")
+
+
+def _check_robot(cfg: RootConfig) -> None:
+    """The built robot refused where eq. 1's mobility term needs what it has not, or where a start
+    of the evaluation (the corners of its start box) is out of its reach (an IK solve each)."""
+    robot = cfg.robot
     if cfg.controller.w2 > 0 and not robot.has_mobility:
-        raise ConfigError(f"controller.w2={cfg.controller.w2!r} is invalid: robot {cfg.robot['_target_']} has no "
+        target = f"{type(robot).__module__}.{type(robot).__qualname__}"
+        raise ConfigError(f"controller.w2={cfg.controller.w2!r} is invalid: robot {target} has no "
                           "mobility term m(x); use w2=0 or a robot with one (robot=panda)")
     if callable(getattr(robot, "check_reaches", None)):
         scene = cfg.evaluation.scene if cfg.evaluation.scene is not None else cfg.scene
         low, high = cfg.evaluation.start_offset
         corners = {tuple(c) for c in itertools.product((low, high), repeat=3)}
         robot.check_reaches([start_pose(scene.start_position, np.array(c)) for c in sorted(corners)], "robot")
-    return robot
 
 
 def _target_rule(node: dict, key: str) -> TargetRule:
