@@ -29,8 +29,10 @@ def validated(cfg: DictConfig) -> RootConfig:
     """A composed config checked (validate_config), its objects built and what they cannot run
     refused: what a process that composes a config of its own works on. A worker builds from the
     record of a config checked so (`built`), and checks nothing again."""
-    root = built(validate_config(cfg))
-    _check_robot(root)
+    checked = validate_config(cfg)
+    robot_target = checked.robot["_target_"]  # as the config names it: built() replaces the node
+    root = built(checked)
+    _check_robot(root, robot_target)
     return root
 
 
@@ -56,12 +58,12 @@ def _robot(cfg: RootConfig) -> Embodiment:
     return typed_node(cfg.robot, "robot", Embodiment, "a robot (an mts.embodiment.Embodiment dataclass)")
 
 
-def _check_robot(cfg: RootConfig) -> None:
-    """The built robot refused where eq. 1's mobility term needs what it has not, or where a start
-    of the evaluation (the corners of its start box) is out of its reach (an IK solve each)."""
+def _check_robot(cfg: RootConfig, target: str) -> None:
+    """The built robot (configured as `target`) refused where eq. 1's mobility term needs what it
+    has not, or where a start of the evaluation (the corners of its start box) is out of its reach
+    (an IK solve each)."""
     robot = cfg.robot
     if cfg.controller.w2 > 0 and not robot.has_mobility:
-        target = f"{type(robot).__module__}.{type(robot).__qualname__}"
         raise ConfigError(f"controller.w2={cfg.controller.w2!r} is invalid: robot {target} has no "
                           "mobility term m(x); use w2=0 or a robot with one (robot=panda)")
     if callable(getattr(robot, "check_reaches", None)):
