@@ -25,7 +25,7 @@ from mts.config.schema import RootConfig, read_config
 from mts.pipeline.components import built
 from mts.config.setting import data_setting
 from mts.control.episode import StepRecord, observe_at, run_episode
-from mts.control.methods import array_source, data_servo
+from mts.control.methods import array_source, data_servo, straying_servo
 from mts.control.stopping import FRUIT_LOST, WRONG_FRUIT
 from mts.core.errors import UserError
 from mts.core.files import write_bytes, write_text
@@ -49,6 +49,11 @@ class StoredViews:
 
 STEP_VIEWS = StoredViews("s", "steps.npz", "steps")  # the servo's steps
 BEYOND_VIEWS = StoredViews("b", "beyond.npz", "beyond")  # dataset.beyond_best_view
+
+
+def off_path_views(n: int) -> StoredViews:
+    """The steps of off-path pass n (1-based, dataset.off_path_passes)."""
+    return StoredViews(f"o{n}_", f"off_path{n}.npz", f"off_path/{n}")
 
 
 def min_records(cfg: RootConfig) -> int:
@@ -90,8 +95,37 @@ def record_candidate(cfg: RootConfig, seed: int, work: Path) -> dict:
                     beyond = views_beyond_best(cfg, scene, result.final_pose)
                     store_records(beyond, folder, BEYOND_VIEWS)
                     summary["beyond_views"] = len(cfg.dataset.beyond_best_view)  # rendered, kept or not
+                if cfg.dataset.off_path_passes:
+                    summary["off_path"] = [record_off_path(cfg, scene, segmenter, seed, n, folder)
+                                           for n in range(1, cfg.dataset.off_path_passes + 1)]
     write_text(json.dumps(summary, sort_keys=True), done)
     return summary
+
+
+def off_path_stray(cfg: RootConfig, seed: int, n: int) -> tuple[float, float]:
+    """Pass n's sideways gain and turn [deg], drawn from the data seed, the scene seed and n alone."""
+    rng = np.random.default_rng(np.random.SeedSequence([cfg.dataset.seed, seed, 3, n]))
+    return float(rng.uniform(*cfg.dataset.off_path_gain)), float(rng.normal(0.0, cfg.dataset.off_path_turn_deg))
+
+
+def record_off_path(cfg: RootConfig, scene, segmenter: FruitSegmenter, seed: int, n: int, folder: Path) -> dict:
+    """Servo pass n off 3DMTS's path from the trajectory's start; store its views (labelled with the
+    array's gradient) unless a trajectory would be left out for how it ended. Returns its summary."""
+    setting = data_setting(cfg)
+    gain, turn_deg = off_path_stray(cfg, seed, n)
+    result = run_episode(scene.render, straying_servo(cfg, gain, np.deg2rad(turn_deg)), scene.layout.start,
+                         setting.controller, cfg.camera, keep_images=True)
+    reason = None
+    if result.stop_reason == FRUIT_LOST:
+        reason = LOST_FRUIT
+    elif ended_on_another_fruit(scene, result, segmenter):
+        reason = WRONG_FRUIT
+    elif len(result.records) < min_records(cfg):
+        reason = TOO_SHORT
+    else:
+        store_records(result.records, folder, off_path_views(n))
+    return {"gain": gain, "turn_deg": turn_deg, "steps": result.steps, "stop_reason": result.stop_reason,
+            "reason": reason}
 
 
 def store_records(records: list[StepRecord], folder: Path, views: StoredViews) -> None:
