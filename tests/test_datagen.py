@@ -3,6 +3,7 @@
 import filecmp
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -225,3 +226,36 @@ def test_off_path_passes_stray_sideways_and_keep_the_arrays_labels(reference, tm
         first = trajectories[trajectories.trajectory_id == trajectory_id].iloc[0]
         assert np.allclose(labels[0], first[["grad_x", "grad_y", "grad_z"]].to_numpy(dtype=float))  # same start
         assert (path / steps.image.iloc[-1]).stat().st_size > 0
+
+
+def test_a_learners_pass_steps_as_its_cnn_says_and_keeps_the_arrays_labels(reference, tiny_model, tmp_path):
+    """dataset.off_path_checkpoint steers the pass by that network's gradient from each reference
+    view (DAgger), while every view keeps the array's gradient as its label; the network enters
+    the dataset's key by its bytes, not its path."""
+    import cv2
+
+    from mts.geometry import quaternion_xyzw_to_matrix
+    from mts.models.predictor import CnnPredictor
+
+    checkpoint = tiny_model / "checkpoints" / "best.ckpt"
+    elsewhere = tmp_path / "copy.ckpt"
+    shutil.copyfile(checkpoint, elsewhere)
+    cfg = _config(tmp_path, "dataset.off_path_passes=1", f"dataset.off_path_checkpoint={checkpoint}")
+    moved = _config(tmp_path, "dataset.off_path_passes=1", f"dataset.off_path_checkpoint={elsewhere}")
+    assert dataset_fingerprint(cfg) == dataset_fingerprint(moved) != reference.name
+    path, _ = ensure_dataset(cfg)
+    passes = pd.read_csv(path / "off_path.csv")
+    kept = json.loads((path / "dataset.json").read_text())["off_path_passes"].get("kept")
+    assert kept == passes.trajectory_id.nunique() >= 1
+    predictor = CnnPredictor(checkpoint)
+    trajectories = pd.read_csv(path / "trajectories.csv")
+    for trajectory_id, steps in passes.groupby("trajectory_id"):
+        positions = steps[["x", "y", "z"]].to_numpy()
+        rotations = np.array([quaternion_xyzw_to_matrix(q) for q in steps[["qx", "qy", "qz", "qw"]].to_numpy()])
+        moves = np.einsum("nji,nj->ni", rotations[:-1], np.diff(positions, axis=0)) / cfg.controller.step_gain
+        views = [cv2.cvtColor(cv2.imread(str(path / image)), cv2.COLOR_BGR2RGB) for image in steps.image[:-1]]
+        np.testing.assert_allclose(moves, [predictor(view)[0] for view in views], atol=1e-6)
+        first = trajectories[trajectories.trajectory_id == trajectory_id].iloc[0]
+        labels = steps[["grad_x", "grad_y", "grad_z"]].to_numpy()
+        assert np.allclose(labels[0], first[["grad_x", "grad_y", "grad_z"]].to_numpy(dtype=float))
+        assert not np.allclose(labels[:-1], moves, atol=1e-3)  # the labels are not the steps taken

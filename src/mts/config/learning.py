@@ -56,6 +56,9 @@ class DatasetConfig:
     off_path_passes: Annotated[int, Within(0, 10, integer=True)] = 0
     off_path_gain: Annotated[list[float], Span(0, 2)] = field(default_factory=lambda: [0.1, 1.0])
     off_path_turn_deg: Annotated[float, Within(0, 90)] = 30.0
+    # A Deep-3DMTS checkpoint whose CNN steers the passes instead, from the reference image (DAgger:
+    # the views where that learner goes, labelled by the array); null = the drawn gain and turn.
+    off_path_checkpoint: Annotated[str | None, FileAt()] = None
     # The scene and the segmentation the training data is drawn and servoed in; null: the run's
     # (dataset=randomized: Table 1 and the greenhouse, with the tracked target rule). The evaluation keeps its own.
     scene: Any = None  # a scene node (built by mts.pipeline.components) or None
@@ -95,6 +98,8 @@ class DatasetConfig:
         require(0 < n_val < fewest, f"{key}.val_fraction", self.val_fraction,
                 f"leaves a split empty: {n_val} of {fewest} {unit} to validation "
                 f"(split_by={self.split_by}, n_trajectories={self.n_trajectories})")
+        require(self.off_path_checkpoint is None or self.off_path_passes == 1, f"{key}.off_path_passes",
+                self.off_path_passes, f"must be 1 with {key}.off_path_checkpoint (its CNN steers one pass)")
         check_stage_nodes(self.scene, self.segmentation, key)
 
     def adds_samples(self) -> bool:

@@ -106,6 +106,20 @@ class StrayingSource:
         return obs
 
 
+class SteeredSource:
+    """The array's gradient as the view's label, and the step another source (a learner's CNN)
+    would take from the same reference image."""
+
+    def __init__(self, driver: GradientSource, array: ArraySource) -> None:
+        self.driver, self.array = driver, array
+        self.offsets, self.reference_index = array.offsets, array.reference_index
+
+    def observe(self, images: list[np.ndarray], look: Look | None = None) -> Observation:
+        obs = self.array.observe(images, look)
+        obs.steer = self.driver.observe([images[self.reference_index]], look).grad
+        return obs
+
+
 class CnnSource:
     """Deep-3DMTS: one reference image, the CNN's gradient; segmentation only for the
     orientation step, the stop rules and the metrics."""

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import shutil
 from collections import Counter
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from functools import partial
 from pathlib import Path
 
@@ -24,8 +24,9 @@ from tqdm import tqdm
 from mts.config.schema import RootConfig, read_config
 from mts.pipeline.components import built
 from mts.config.setting import data_setting
-from mts.control.episode import StepRecord, observe_at, run_episode
+from mts.control.episode import Method, StepRecord, observe_at, run_episode
 from mts.control.methods import array_source, data_servo, straying_servo
+from mts.control.sources import CnnSource, SteeredSource
 from mts.control.stopping import FRUIT_LOST, WRONG_FRUIT
 from mts.core.errors import UserError
 from mts.core.files import write_bytes, write_text
@@ -112,9 +113,12 @@ def record_off_path(cfg: RootConfig, scene, segmenter: FruitSegmenter, seed: int
     """Servo pass n off 3DMTS's path from the trajectory's start; store its views (labelled with the
     array's gradient) unless a trajectory would be left out for how it ended. Returns its summary."""
     setting = data_setting(cfg)
-    gain, turn_deg = off_path_stray(cfg, seed, n)
-    result = run_episode(scene.render, straying_servo(cfg, gain, np.deg2rad(turn_deg)), scene.layout.start,
-                         setting.controller, cfg.camera, keep_images=True)
+    if cfg.dataset.off_path_checkpoint is not None:
+        gain, turn_deg, servo = None, None, learner_servo(cfg)
+    else:
+        gain, turn_deg = off_path_stray(cfg, seed, n)
+        servo = straying_servo(cfg, gain, np.deg2rad(turn_deg))
+    result = run_episode(scene.render, servo, scene.layout.start, setting.controller, cfg.camera, keep_images=True)
     reason = None
     if result.stop_reason == FRUIT_LOST:
         reason = LOST_FRUIT
@@ -126,6 +130,16 @@ def record_off_path(cfg: RootConfig, scene, segmenter: FruitSegmenter, seed: int
         store_records(result.records, folder, off_path_views(n))
     return {"gain": gain, "turn_deg": turn_deg, "steps": result.steps, "stop_reason": result.stop_reason,
             "reason": reason}
+
+
+def learner_servo(cfg: RootConfig) -> Method:
+    """The data servo steered by the CNN of dataset.off_path_checkpoint, each view labelled with
+    the array's gradient (the array's stop rules end the pass)."""
+    from mts.models.predictor import CnnPredictor
+
+    servo = data_servo(cfg)
+    cnn = CnnSource(CnnPredictor(Path(cfg.dataset.off_path_checkpoint)), FruitSegmenter(data_setting(cfg).segmentation))
+    return replace(servo, name="dataset_learner", source=SteeredSource(cnn, servo.source))
 
 
 def store_records(records: list[StepRecord], folder: Path, views: StoredViews) -> None:
@@ -238,6 +252,8 @@ def simulate(cfg: RootConfig, work: Path) -> SeedSelector:
                disable=not cfg.progress, dynamic_ncols=True)
     selector = SeedSelector(cfg, bar)
     try:
+        if cfg.dataset.off_path_checkpoint is not None:  # a file that is no such network: refused before any scene
+            learner_servo(cfg)
         write_data_record(cfg, work)
         with cfg.executor.pool(cfg.dataset.workers, cfg.trials.max_candidates, _start_data_worker, (work,)) as pool:
             pending = set()
