@@ -85,10 +85,6 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     (["dataset.val_fraction=1.0"], "dataset.val_fraction"),
     (["dataset.n_last=9"], "dataset.samples_per_trajectory"),  # the windows no longer add up
     (["dataset.split_by=random"], "dataset.split_by"),
-    (["dataset.off_path_gain=[0.5,0.2]"], "dataset.off_path_gain"),
-    (["dataset.off_path_checkpoint=/nonexistent/model.ckpt"], "dataset.off_path_checkpoint"),
-    ([f"dataset.off_path_checkpoint={__file__}", "dataset.off_path_passes=2"],  # one CNN steers one pass
-     "dataset.off_path_passes"),
     (["model.input_size=8"], "model.input_size"),
     (["model.pretrained=maybe"], "model.pretrained"),
     (["train.batch_size=0"], "train.batch_size"),

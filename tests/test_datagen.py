@@ -3,14 +3,12 @@
 import filecmp
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pytest
 
@@ -191,71 +189,3 @@ def test_views_beyond_the_best_view_are_bigger_and_their_gradient_points_back(re
         assert rows.step.tolist() == [best.step + 1, best.step + 2]
     meta = json.loads((path / "dataset.json").read_text())
     assert meta["n_samples"] == 24 and meta["config"]["dataset"]["beyond_best_view"] == [0.02, 0.04]
-
-
-def test_off_path_passes_stray_sideways_and_keep_the_arrays_labels(reference, tmp_path):
-    """dataset.off_path_passes adds a servo pass per trajectory that steps with the array's
-    sideways gradient scaled and turned (its gain and turn drawn once a pass), while each of its
-    views keeps the array's own gradient as its label. The trajectories' own samples are unchanged."""
-    from mts.geometry import quaternion_xyzw_to_matrix
-    from mts.pipeline.dataset_simulation import off_path_stray
-
-    assert dataset_fingerprint(_config(tmp_path, "dataset.off_path_passes=0")) == reference.name
-    cfg = _config(tmp_path, "dataset.off_path_passes=1", "dataset.off_path_gain=[0.2,0.5]")
-    path, _ = ensure_dataset(cfg)
-    samples = pd.read_csv(path / "samples.csv")
-    paper = pd.read_csv(reference / "samples.csv")
-    own = samples[samples.off_path == 0]
-    for column in ("grad_x", "grad_y", "grad_z", "fruit_size", "x", "step"):
-        assert own[column].tolist() == paper[column].tolist()
-    meta = json.loads((path / "dataset.json").read_text())
-    kept = meta["off_path_passes"].get("kept", 0)
-    assert sum(meta["off_path_passes"].values()) == 3 and kept >= 1
-    assert meta["n_samples"] == len(paper) + 6 * kept == len(samples)
-    passes = pd.read_csv(path / "off_path.csv")
-    trajectories = pd.read_csv(path / "trajectories.csv")
-    for trajectory_id, steps in passes.groupby("trajectory_id"):
-        gain, turn_deg = off_path_stray(cfg, int(steps.scene_seed.iloc[0]), 1)
-        c, s = np.cos(np.deg2rad(turn_deg)), np.sin(np.deg2rad(turn_deg))
-        labels = steps[["grad_x", "grad_y", "grad_z"]].to_numpy()
-        positions = steps[["x", "y", "z"]].to_numpy()
-        rotations = np.array([quaternion_xyzw_to_matrix(q) for q in steps[["qx", "qy", "qz", "qw"]].to_numpy()])
-        moves = np.einsum("nji,nj->ni", rotations[:-1], np.diff(positions, axis=0)) / cfg.controller.step_gain
-        sideways = gain * labels[:-1, :2] @ np.array([[c, -s], [s, c]]).T
-        np.testing.assert_allclose(moves, np.column_stack([sideways, labels[:-1, 2]]), atol=1e-6)
-        first = trajectories[trajectories.trajectory_id == trajectory_id].iloc[0]
-        assert np.allclose(labels[0], first[["grad_x", "grad_y", "grad_z"]].to_numpy(dtype=float))  # same start
-        assert (path / steps.image.iloc[-1]).stat().st_size > 0
-
-
-def test_a_learners_pass_steps_as_its_cnn_says_and_keeps_the_arrays_labels(reference, tiny_model, tmp_path):
-    """dataset.off_path_checkpoint steers the pass by that network's gradient from each reference
-    view (DAgger), while every view keeps the array's gradient as its label; the network enters
-    the dataset's key by its bytes, not its path."""
-    import cv2
-
-    from mts.geometry import quaternion_xyzw_to_matrix
-    from mts.models.predictor import CnnPredictor
-
-    checkpoint = tiny_model / "checkpoints" / "best.ckpt"
-    elsewhere = tmp_path / "copy.ckpt"
-    shutil.copyfile(checkpoint, elsewhere)
-    cfg = _config(tmp_path, "dataset.off_path_passes=1", f"dataset.off_path_checkpoint={checkpoint}")
-    moved = _config(tmp_path, "dataset.off_path_passes=1", f"dataset.off_path_checkpoint={elsewhere}")
-    assert dataset_fingerprint(cfg) == dataset_fingerprint(moved) != reference.name
-    path, _ = ensure_dataset(cfg)
-    passes = pd.read_csv(path / "off_path.csv")
-    kept = json.loads((path / "dataset.json").read_text())["off_path_passes"].get("kept")
-    assert kept == passes.trajectory_id.nunique() >= 1
-    predictor = CnnPredictor(checkpoint)
-    trajectories = pd.read_csv(path / "trajectories.csv")
-    for trajectory_id, steps in passes.groupby("trajectory_id"):
-        positions = steps[["x", "y", "z"]].to_numpy()
-        rotations = np.array([quaternion_xyzw_to_matrix(q) for q in steps[["qx", "qy", "qz", "qw"]].to_numpy()])
-        moves = np.einsum("nji,nj->ni", rotations[:-1], np.diff(positions, axis=0)) / cfg.controller.step_gain
-        views = [cv2.cvtColor(cv2.imread(str(path / image)), cv2.COLOR_BGR2RGB) for image in steps.image[:-1]]
-        np.testing.assert_allclose(moves, [predictor(view)[0] for view in views], atol=1e-6)
-        first = trajectories[trajectories.trajectory_id == trajectory_id].iloc[0]
-        labels = steps[["grad_x", "grad_y", "grad_z"]].to_numpy()
-        assert np.allclose(labels[0], first[["grad_x", "grad_y", "grad_z"]].to_numpy(dtype=float))
-        assert not np.allclose(labels[:-1], moves, atol=1e-3)  # the labels are not the steps taken

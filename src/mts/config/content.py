@@ -15,7 +15,6 @@ NOT_CONTENT = (
     "dataset.workers",  # any number of workers gives the same bytes
     "train.dataset_dir",  # a given folder enters by its identity (its key and digest), not its path
     "model.weights_path",  # the ImageNet weights enter by their identity (their digest), not their path
-    "dataset.off_path_checkpoint",  # the learner that steers the passes enters by its digest, not its path
 )
 
 

@@ -48,17 +48,6 @@ class DatasetConfig:
     # the optical axis from each trajectory's final pose, labelled with the array's gradient
     # measured there. [] = none (the paper's data).
     beyond_best_view: Annotated[list[float], Each(Within(0, 0.1, open_low=True))] = field(default_factory=list)
-    # Extra servo passes per trajectory that stray from 3DMTS's path as a learner does
-    # (docs/overshoot.md, "Training off the expert's path"): each scales the array's sideways step
-    # by a gain drawn from off_path_gain and turns it by an angle drawn with std off_path_turn_deg,
-    # both fixed for the pass, and labels every view with the array's own gradient there. A pass
-    # is sampled as a trajectory is, and left out where a trajectory would be. 0 = none (the paper's data).
-    off_path_passes: Annotated[int, Within(0, 10, integer=True)] = 0
-    off_path_gain: Annotated[list[float], Span(0, 2)] = field(default_factory=lambda: [0.1, 1.0])
-    off_path_turn_deg: Annotated[float, Within(0, 90)] = 30.0
-    # A Deep-3DMTS checkpoint whose CNN steers the passes instead, from the reference image (DAgger:
-    # the views where that learner goes, labelled by the array); null = the drawn gain and turn.
-    off_path_checkpoint: Annotated[str | None, FileAt()] = None
     # The scene and the segmentation the training data is drawn and servoed in; null: the run's
     # (dataset=randomized: Table 1 and the greenhouse, with the tracked target rule). The evaluation keeps its own.
     scene: Any = None  # a scene node (built by mts.pipeline.components) or None
@@ -76,7 +65,7 @@ class DatasetConfig:
 
     def fewest_split_sizes(self) -> tuple[int, int]:
         """(training, validation) samples of the smallest dataset this config makes (the views
-        beyond the best view and the off-path passes only add to both)."""
+        beyond the best view only add to both)."""
         per = self.samples_per_trajectory
         total = self.n_trajectories * per
         val = self.val_count(total) if self.split_by == "sample" else self.val_count(self.n_trajectories) * per
@@ -91,20 +80,14 @@ class DatasetConfig:
                  self.samples_per_trajectory,
                  f"must equal 1 + n_early + n_middle + n_last = {total}")
         # Training needs both splits. Checked at the fewest items the data can have: more (the views
-        # beyond the best view, the off-path passes) only move both counts further from empty.
+        # beyond the best view) only move both counts further from empty.
         unit = "samples" if self.split_by == "sample" else "trajectories"
         fewest = self.n_trajectories * (self.samples_per_trajectory if self.split_by == "sample" else 1)
         n_val = self.val_count(fewest)
         require(0 < n_val < fewest, f"{key}.val_fraction", self.val_fraction,
                 f"leaves a split empty: {n_val} of {fewest} {unit} to validation "
                 f"(split_by={self.split_by}, n_trajectories={self.n_trajectories})")
-        require(self.off_path_checkpoint is None or self.off_path_passes == 1, f"{key}.off_path_passes",
-                self.off_path_passes, f"must be 1 with {key}.off_path_checkpoint (its CNN steers one pass)")
         check_stage_nodes(self.scene, self.segmentation, key)
-
-    def adds_samples(self) -> bool:
-        """Whether samples come beyond the trajectories' own (their number then depends on the scenes)."""
-        return bool(self.beyond_best_view) or self.off_path_passes > 0
 
 
 @dataclass

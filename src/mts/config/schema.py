@@ -99,7 +99,7 @@ class RootConfig:
                 f"must allow the {need} recorded steps that dataset's sampling rule draws from (>= {need - 1})")
         self.within_candidates(self.dataset.n_trajectories, "dataset.n_trajectories")
         self.train.check_batches(*self.dataset.fewest_split_sizes(), self.model.input_size,
-                                 exact=not self.dataset.adds_samples())
+                                 exact=not self.dataset.beyond_best_view)  # those views add samples
 
 
 def validate_config(cfg: DictConfig | dict) -> RootConfig:

@@ -47,7 +47,6 @@ class StepRecord:
     predicted_size: float | None = None
     extras: dict[str, float] = field(default_factory=dict)  # what the method reported (Observation.extras)
     body: dict[str, float] = field(default_factory=dict)  # the body's state at this pose (Reach.state)
-    steer: np.ndarray | None = None  # the step taken where it is not along grad (Observation.steer)
 
     @property
     def grad_norm(self) -> float | None:
@@ -133,7 +132,7 @@ def observe_at(render: Render, source: GradientSource, pose: Pose, step: int, co
     record = StepRecord(step=step, pose=pose, fruit_size=obs.reference.size, centroid=obs.reference.centroid,
                         grad=grad, rotation=rotation,
                         image=images[source.reference_index] if keep_image else None, extras=dict(obs.extras),
-                        body=dict(state or {}), steer=obs.steer)
+                        body=dict(state or {}))
     seconds = {"render": views.seconds, **obs.stage_seconds, "update": time.perf_counter() - t2}
     return Observed(record, obs.stop, seconds, views.count)
 
@@ -190,8 +189,7 @@ def run_episode(render: Render, method: Method, start: Pose, controller: Control
         if step == 0 and reached.stop is not None:  # the start itself is beyond the body's reach
             reason = reached.stop
         if reason is None:
-            step_along = record.grad if record.steer is None else record.steer
-            reached = body.reach(pose.moved(controller.step_gain * step_along, record.rotation))
+            reached = body.reach(pose.moved(controller.step_gain * record.grad, record.rotation))
             reason = reached.stop
         t3 = time.perf_counter()
         records.append(record)

@@ -8,7 +8,7 @@ network), and a user's factory may live anywhere on PYTHONPATH.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -20,7 +20,7 @@ from mts.config.methods import MethodSpec
 from mts.config.schema import ControllerConfig, RootConfig, SegmentationConfig
 from mts.config.setting import data_setting
 from mts.control.episode import Method
-from mts.control.sources import ArraySource, StrayingSource
+from mts.control.sources import ArraySource
 from mts.control.gradient import array_geometry
 from mts.vision.segmentation import FruitSegmenter
 
@@ -61,14 +61,6 @@ def data_servo(cfg: RootConfig) -> Method:
     setting = data_setting(cfg)
     return Method("dataset_servo", "3DMTS", array_source(cfg, setting.segmentation, setting.controller),
                   cfg.controller.grad_window)
-
-
-def straying_servo(cfg: RootConfig, gain: float, turn: float) -> Method:
-    """The data servo straying from its path as a learner does (dataset.off_path_passes): its
-    sideways steps scaled by `gain` and turned by `turn` [rad], each view labelled with the
-    array's own gradient."""
-    servo = data_servo(cfg)
-    return replace(servo, name="dataset_off_path", source=StrayingSource(servo.source, gain, turn))
 
 
 def build_method(spec: MethodSpec, context: MethodContext) -> Method:

@@ -47,9 +47,6 @@ class Observation:
     # `fell_back` (1 where the step was the array's) is counted into the fallback share.
     extras: dict[str, float] = field(default_factory=dict)
     fits_mobility: bool = False  # the gradient has eq. 1's mobility term in it (the array's fit)
-    # The step the method takes where it is not along `grad`: a data servo that strays from the
-    # array's path steps here, and `grad` stays the label of the view. None: along `grad`.
-    steer: np.ndarray | None = None
 
 
 class GradientSource(Protocol):
@@ -88,36 +85,6 @@ class ArraySource:
         t2 = time.perf_counter()
         return Observation(grad=grad, reference=reference, stage_seconds={"segment": t1 - t0, "gradient": t2 - t1},
                            fits_mobility=True)
-
-
-class StrayingSource:
-    """The array's gradient as the view's label, and a step that strays from it as a learner's
-    does: its sideways part scaled by `gain` and turned by `turn` [rad] about the optical axis."""
-
-    def __init__(self, array: ArraySource, gain: float, turn: float) -> None:
-        self.array, self.offsets, self.reference_index = array, array.offsets, array.reference_index
-        c, s = np.cos(turn), np.sin(turn)
-        self.sideways = gain * np.array([[c, -s], [s, c]])
-
-    def observe(self, images: list[np.ndarray], look: Look | None = None) -> Observation:
-        obs = self.array.observe(images, look)
-        if obs.grad is not None:
-            obs.steer = np.array([*(self.sideways @ obs.grad[:2]), obs.grad[2]])
-        return obs
-
-
-class SteeredSource:
-    """The array's gradient as the view's label, and the step another source (a learner's CNN)
-    would take from the same reference image."""
-
-    def __init__(self, driver: GradientSource, array: ArraySource) -> None:
-        self.driver, self.array = driver, array
-        self.offsets, self.reference_index = array.offsets, array.reference_index
-
-    def observe(self, images: list[np.ndarray], look: Look | None = None) -> Observation:
-        obs = self.array.observe(images, look)
-        obs.steer = self.driver.observe([images[self.reference_index]], look).grad
-        return obs
 
 
 class CnnSource:

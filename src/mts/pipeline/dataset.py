@@ -13,7 +13,7 @@ from pathlib import Path
 from mts.config.content import DATASET_GROUPS, DATASET_KEYS, content_of
 from mts.config.schema import RootConfig
 from mts.config.setting import data_setting
-from mts.core.cache import CacheEntry, file_digest, fingerprint
+from mts.core.cache import CacheEntry, fingerprint
 from mts.pipeline.dataset_assembly import assemble, rendered_views
 from mts.pipeline.dataset_simulation import simulate
 
@@ -36,8 +36,6 @@ def content_config(cfg: RootConfig) -> dict:
     content["controller"] = content_of(asdict(setting.controller), "controller")  # w1 = 1, w2 = 0 always
     for name in ("scene", "segmentation"):
         del content["dataset"][name]
-    if cfg.dataset.off_path_checkpoint is not None:
-        content["dataset"]["off_path_network"] = file_digest(Path(cfg.dataset.off_path_checkpoint))
     camera = content["camera"]  # the cameras 3DMTS uses, not the names of the layouts it could
     camera["cameras"] = camera.pop("layouts")[camera.pop("layout")]
     content["eligibility"] = {key.split(".", 1)[1]: getattr(cfg.trials, key.split(".", 1)[1]) for key in DATASET_KEYS}

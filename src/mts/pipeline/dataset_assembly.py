@@ -7,9 +7,6 @@ Dataset folder:
   steps/TTT_SSS.png    every step's reference image of every trajectory
   beyond/TTT_KKK.png   with dataset.beyond_best_view: the views past each trajectory's best view
                        (samples.csv then has a `beyond` column; their steps continue the trajectory's)
-  off_path/N/TTT_SSS.png  with dataset.off_path_passes: every step of each trajectory's pass N off
-                       3DMTS's path (samples.csv then has an `off_path` column: N, 0 for the
-                       trajectory's own samples; off_path.csv lists every step, N in `off_path`)
   trajectories.csv     every step of every trajectory (resample without the simulator)
   dataset_preview.png  a grid of samples with their gradients
   dataset.json         config, fingerprint, counts, skips, version, renderer (written last)
@@ -28,7 +25,7 @@ import pandas as pd
 import mts
 from mts.config.schema import RootConfig
 from mts.core.files import write_csv, write_text
-from mts.pipeline.dataset_simulation import BEYOND_VIEWS, STEP_VIEWS, StoredViews, off_path_views, seed_folder
+from mts.pipeline.dataset_simulation import BEYOND_VIEWS, STEP_VIEWS, StoredViews, seed_folder
 from mts.sim.scenarios import NOT_OCCLUDED
 
 
@@ -47,13 +44,12 @@ def pick_sample_steps(n_records: int, cfg: RootConfig, rng: np.random.Generator)
 def rendered_views(scanned: list[dict], n_cameras: int = 9) -> int:
     """Full-size camera views rendered for these candidates: the start's occlusion (two
     ground-truth renders), its segmentation (one more unless clearly not occluded) and 9 per
-    episode step (off-path passes included)."""
+    episode step."""
     views = 0
     for summary in scanned:
         views += 2 if summary["reason"] == NOT_OCCLUDED else 3
         if "stop_reason" in summary:  # an episode ran (eligible, too short or lost the fruit)
             views += n_cameras * (summary["steps"] + 1 + summary.get("beyond_views", 0))
-            views += n_cameras * sum(off_path["steps"] + 1 for off_path in summary.get("off_path", []))
     return views
 
 
@@ -96,13 +92,11 @@ def assemble(cfg: RootConfig, work: Path, target: Path, chosen: list[dict], skip
              meta: dict) -> int:
     """Write images, CSVs, the preview and (last) dataset.json into `target` from the seeds in
     `work`; `meta` goes into dataset.json. Returns the sample count."""
-    beyond, passes = cfg.dataset.beyond_best_view, range(1, cfg.dataset.off_path_passes + 1)
-    pass_views = [off_path_views(n) for n in passes]
-    for sub in ("images", STEP_VIEWS.folder, *([BEYOND_VIEWS.folder] if beyond else []),
-                *(views.folder for views in pass_views)):
+    beyond = cfg.dataset.beyond_best_view
+    for sub in ("images", STEP_VIEWS.folder, *([BEYOND_VIEWS.folder] if beyond else [])):
         shutil.rmtree(target / sub, ignore_errors=True)
-        (target / sub).mkdir(parents=True)
-    steps_rows, off_path_rows, sample_rows = [], [], []
+        (target / sub).mkdir()
+    steps_rows, sample_rows = [], []
     for trajectory_id, summary in enumerate(chosen):
         seed = summary["seed"]
         rows = _stored_rows(trajectory_id, seed, seed_folder(work, seed), target)
@@ -113,15 +107,6 @@ def assemble(cfg: RootConfig, work: Path, target: Path, chosen: list[dict], skip
             picked = [{**row, "beyond": False} for row in picked] + [
                 {**row, "step": len(rows) + row["step"], "beyond": True}
                 for row in _stored_rows(trajectory_id, seed, seed_folder(work, seed), target, BEYOND_VIEWS)]
-        if passes:  # each kept pass sampled as a trajectory is, after the trajectory's samples
-            picked = [{**row, "off_path": 0} for row in picked]
-            for n, views in zip(passes, pass_views):
-                pass_rows = [{**row, "off_path": n}
-                             for row in _stored_rows(trajectory_id, seed, seed_folder(work, seed), target, views)]
-                off_path_rows += pass_rows
-                if pass_rows:
-                    rng = np.random.default_rng(np.random.SeedSequence([cfg.dataset.seed, seed, 4, n]))
-                    picked += [pass_rows[i] for i in pick_sample_steps(len(pass_rows), cfg, rng)]
         for row in picked:
             sample_id = len(sample_rows)
             image = f"images/{sample_id:05d}.png"
@@ -130,8 +115,6 @@ def assemble(cfg: RootConfig, work: Path, target: Path, chosen: list[dict], skip
     samples = pd.DataFrame(sample_rows)
     samples.insert(4, "split", assign_splits(samples, cfg))
     write_csv(pd.DataFrame(steps_rows), target / "trajectories.csv")
-    if passes:
-        write_csv(pd.DataFrame(off_path_rows), target / "off_path.csv")
     write_csv(samples, target / "samples.csv")
     from mts.analysis.dataset_preview import draw_dataset_preview
 
@@ -143,8 +126,5 @@ def assemble(cfg: RootConfig, work: Path, target: Path, chosen: list[dict], skip
         "n_train": int(counts.get("train", 0)), "n_val": int(counts.get("val", 0)),
         "scene_seeds": [c["seed"] for c in chosen], "skipped": dict(sorted(skipped.items())),
     }
-    if passes:  # how the passes off 3DMTS's path ended: kept, or left out as a trajectory would be
-        outcomes = Counter(p["reason"] or "kept" for summary in chosen for p in summary["off_path"])
-        meta["off_path_passes"] = dict(sorted(outcomes.items()))
     write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n", target / "dataset.json")
     return len(samples)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import shutil
 from collections import Counter
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from functools import partial
 from pathlib import Path
 
@@ -24,9 +24,8 @@ from tqdm import tqdm
 from mts.config.schema import RootConfig, read_config
 from mts.pipeline.components import built
 from mts.config.setting import data_setting
-from mts.control.episode import Method, StepRecord, observe_at, run_episode
-from mts.control.methods import array_source, data_servo, straying_servo
-from mts.control.sources import CnnSource, SteeredSource
+from mts.control.episode import StepRecord, observe_at, run_episode
+from mts.control.methods import array_source, data_servo
 from mts.control.stopping import FRUIT_LOST, WRONG_FRUIT
 from mts.core.errors import UserError
 from mts.core.files import write_bytes, write_text
@@ -50,11 +49,6 @@ class StoredViews:
 
 STEP_VIEWS = StoredViews("s", "steps.npz", "steps")  # the servo's steps
 BEYOND_VIEWS = StoredViews("b", "beyond.npz", "beyond")  # dataset.beyond_best_view
-
-
-def off_path_views(n: int) -> StoredViews:
-    """The steps of off-path pass n (1-based, dataset.off_path_passes)."""
-    return StoredViews(f"o{n}_", f"off_path{n}.npz", f"off_path/{n}")
 
 
 def min_records(cfg: RootConfig) -> int:
@@ -96,50 +90,8 @@ def record_candidate(cfg: RootConfig, seed: int, work: Path) -> dict:
                     beyond = views_beyond_best(cfg, scene, result.final_pose)
                     store_records(beyond, folder, BEYOND_VIEWS)
                     summary["beyond_views"] = len(cfg.dataset.beyond_best_view)  # rendered, kept or not
-                if cfg.dataset.off_path_passes:
-                    summary["off_path"] = [record_off_path(cfg, scene, segmenter, seed, n, folder)
-                                           for n in range(1, cfg.dataset.off_path_passes + 1)]
     write_text(json.dumps(summary, sort_keys=True), done)
     return summary
-
-
-def off_path_stray(cfg: RootConfig, seed: int, n: int) -> tuple[float, float]:
-    """Pass n's sideways gain and turn [deg], drawn from the data seed, the scene seed and n alone."""
-    rng = np.random.default_rng(np.random.SeedSequence([cfg.dataset.seed, seed, 3, n]))
-    return float(rng.uniform(*cfg.dataset.off_path_gain)), float(rng.normal(0.0, cfg.dataset.off_path_turn_deg))
-
-
-def record_off_path(cfg: RootConfig, scene, segmenter: FruitSegmenter, seed: int, n: int, folder: Path) -> dict:
-    """Servo pass n off 3DMTS's path from the trajectory's start; store its views (labelled with the
-    array's gradient) unless a trajectory would be left out for how it ended. Returns its summary."""
-    setting = data_setting(cfg)
-    if cfg.dataset.off_path_checkpoint is not None:
-        gain, turn_deg, servo = None, None, learner_servo(cfg)
-    else:
-        gain, turn_deg = off_path_stray(cfg, seed, n)
-        servo = straying_servo(cfg, gain, np.deg2rad(turn_deg))
-    result = run_episode(scene.render, servo, scene.layout.start, setting.controller, cfg.camera, keep_images=True)
-    reason = None
-    if result.stop_reason == FRUIT_LOST:
-        reason = LOST_FRUIT
-    elif ended_on_another_fruit(scene, result, segmenter):
-        reason = WRONG_FRUIT
-    elif len(result.records) < min_records(cfg):
-        reason = TOO_SHORT
-    else:
-        store_records(result.records, folder, off_path_views(n))
-    return {"gain": gain, "turn_deg": turn_deg, "steps": result.steps, "stop_reason": result.stop_reason,
-            "reason": reason}
-
-
-def learner_servo(cfg: RootConfig) -> Method:
-    """The data servo steered by the CNN of dataset.off_path_checkpoint, each view labelled with
-    the array's gradient (the array's stop rules end the pass)."""
-    from mts.models.predictor import CnnPredictor
-
-    servo = data_servo(cfg)
-    cnn = CnnSource(CnnPredictor(Path(cfg.dataset.off_path_checkpoint)), FruitSegmenter(data_setting(cfg).segmentation))
-    return replace(servo, name="dataset_learner", source=SteeredSource(cnn, servo.source))
 
 
 def store_records(records: list[StepRecord], folder: Path, views: StoredViews) -> None:
@@ -252,8 +204,6 @@ def simulate(cfg: RootConfig, work: Path) -> SeedSelector:
                disable=not cfg.progress, dynamic_ncols=True)
     selector = SeedSelector(cfg, bar)
     try:
-        if cfg.dataset.off_path_checkpoint is not None:  # a file that is no such network: refused before any scene
-            learner_servo(cfg)
         write_data_record(cfg, work)
         with cfg.executor.pool(cfg.dataset.workers, cfg.trials.max_candidates, _start_data_worker, (work,)) as pool:
             pending = set()

@@ -11,9 +11,5 @@ val_fraction: 0.3
 split_by: sample          # sample (paper) or trajectory (whole trajectories on one side)
 workers: 0                # simulation processes, 0 = one per CPU core; any number gives the same bytes
 beyond_best_view: []      # m past each trajectory's end along the optical axis: extra samples (docs/overshoot.md)
-off_path_passes: 0        # extra servo passes per trajectory that stray from its path as a learner does (docs/overshoot.md)
-off_path_gain: [0.1, 1.0] # their sideways step's gain, drawn once a pass
-off_path_turn_deg: 30.0   # the std of their sideways step's turn [deg], drawn once a pass
-off_path_checkpoint: null # a Deep-3DMTS checkpoint whose CNN steers the passes instead (DAgger)
 scene: null               # the scene the data is drawn in (a scene node, as dataset=randomized sets it); null = the run's
 segmentation: null        # the data servo's segmentation; null = the run's
