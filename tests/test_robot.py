@@ -112,16 +112,18 @@ def test_on_the_floating_camera_each_pose_is_the_last_one_moved_by_the_update_ru
 
 
 def test_the_mobility_study_pairs_each_trial_with_its_w2_0_run(tmp_path):
+    """Each job's w2 is read from its config record, however it was set."""
     import json
 
     import pandas as pd
 
     from mts.analysis.mobility_study import study
 
-    def job(number, w2, lowest, final_size, stop):
-        folder = tmp_path / f"{number}_controller.w2={w2}"
+    def job(number, w2, lowest, final_size, stop, overrides):
+        folder = tmp_path / f"{number}_job"
         (folder / ".hydra").mkdir(parents=True)
-        (folder / ".hydra" / "overrides.yaml").write_text(f"- controller.w2={w2}\n")
+        (folder / ".hydra" / "overrides.yaml").write_text(overrides)
+        (folder / ".hydra" / "config.yaml").write_text(f"controller:\n  w2: {w2}\n")
         (folder / "result.json").write_text(json.dumps({"status": "ok"}))
         pd.DataFrame({"trial": [0, 1], "method": "3dmts", "final_size": final_size, "final_occlusion": 0.0,
                       "stop_reason": stop}).to_csv(folder / "trials.csv", index=False)
@@ -129,8 +131,9 @@ def test_the_mobility_study_pairs_each_trial_with_its_w2_0_run(tmp_path):
                       "manipulability": [1.0, lowest[0], 1.0, lowest[1]]}).to_csv(folder / "trajectories.csv",
                                                                                  index=False)
 
-    job(0, 0.0, [0.5, 0.6], [0.30, 0.28], ["gradient_converged"] * 2)
-    job(1, 0.1, [0.7, 0.5], [0.29, 0.27], ["gradient_converged", "joint_limit"])
+    # The w2 = 0 job took its w2 from the experiment file, so its overrides do not name it.
+    job(0, 0.0, [0.5, 0.6], [0.30, 0.28], ["gradient_converged"] * 2, "[]\n")
+    job(1, 0.1, [0.7, 0.5], [0.29, 0.27], ["gradient_converged", "joint_limit"], "- controller.w2=1e-1\n")
     row = study(tmp_path).set_index("w2").loc[0.1]
     assert row.higher_min_manipulability_share == 0.5 and row.arm_stops == 1
     assert row.final_size_drop_pp == pytest.approx(1.0)

@@ -18,12 +18,11 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import pandas as pd
-import yaml
+from omegaconf import OmegaConf
 
 from mts.analysis.markdown import markdown_table
 from mts.analysis.plotting import save_figure
 from mts.analysis.sweep import job_folders
-from mts.core.conf_files import split_override
 from mts.core.errors import UserError, exit_status_of
 from mts.core.files import write_csv, write_text
 from mts.embodiment import JOINT_LIMIT, UNREACHABLE
@@ -42,14 +41,21 @@ def per_trial(job: Path) -> pd.DataFrame:
     return trials.set_index(["method", "trial"])[["final_size", "final_occlusion", "stop_reason"]].join(lowest)
 
 
+def recorded_w2(job: Path) -> float:
+    """The job's controller.w2 as it ran: from its config record, however the value was set."""
+    path = job / ".hydra" / "config.yaml"
+    try:
+        return float(OmegaConf.select(OmegaConf.load(path), KEY, throw_on_missing=True))
+    except (OSError, ValueError, TypeError) as err:
+        raise UserError(f"{path}: no {KEY} to read ({type(err).__name__}: {str(err).splitlines()[0]})") from None
+
+
 def study(sweep_dir: Path) -> pd.DataFrame:
     jobs = {}
     for job in job_folders(sweep_dir):
-        listed = yaml.safe_load((job / ".hydra" / "overrides.yaml").read_text()) or []
-        overrides = dict(split_override(line) for line in listed)
         finished = (job / "result.json").is_file() and json.loads((job / "result.json").read_text())["status"] == "ok"
-        if finished and KEY in overrides:
-            jobs[float(overrides[KEY])] = per_trial(job)
+        if finished:
+            jobs[recorded_w2(job)] = per_trial(job)
     if 0.0 not in jobs:
         raise UserError(f"{sweep_dir}: no finished job at {KEY}=0 to pair the others with")
     base, rows = jobs[0.0], []
