@@ -118,6 +118,7 @@ def test_the_mobility_study_pairs_each_trial_with_its_w2_0_run(tmp_path):
     import pandas as pd
 
     from mts.analysis.mobility_study import study
+    from mts.core.errors import UserError
 
     def job(number, w2, lowest, final_size, stop, overrides):
         folder = tmp_path / f"{number}_job"
@@ -137,6 +138,10 @@ def test_the_mobility_study_pairs_each_trial_with_its_w2_0_run(tmp_path):
     row = study(tmp_path).set_index("w2").loc[0.1]
     assert row.higher_min_manipulability_share == 0.5 and row.arm_stops == 1
     assert row.final_size_drop_pp == pytest.approx(1.0)
+    (tmp_path / "1_job" / ".hydra" / "config.yaml").write_text("controller: [w2,\n")  # not a config record
+    with pytest.raises(UserError) as refused:
+        study(tmp_path)
+    assert "controller.w2" in str(refused.value) and len(str(refused.value).splitlines()) == 1
 
 
 def test_the_reach_is_checked_once_where_the_config_is_validated_not_where_a_worker_builds(monkeypatch):

@@ -18,12 +18,13 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import pandas as pd
+import yaml
 from omegaconf import OmegaConf
 
 from mts.analysis.markdown import markdown_table
 from mts.analysis.plotting import save_figure
 from mts.analysis.sweep import job_folders
-from mts.core.errors import UserError, exit_status_of
+from mts.core.errors import UserError, exit_status_of, one_line
 from mts.core.files import write_csv, write_text
 from mts.embodiment import JOINT_LIMIT, UNREACHABLE
 from mts.paper_numbers import UNOCCLUDED_FINAL
@@ -45,9 +46,9 @@ def recorded_w2(job: Path) -> float:
     """The job's controller.w2 as it ran: from its config record, however the value was set."""
     path = job / ".hydra" / "config.yaml"
     try:
-        return float(OmegaConf.select(OmegaConf.load(path), KEY, throw_on_missing=True))
-    except (OSError, ValueError, TypeError) as err:
-        raise UserError(f"{path}: no {KEY} to read ({type(err).__name__}: {str(err).splitlines()[0]})") from None
+        return float(OmegaConf.select(OmegaConf.load(path), KEY))
+    except (OSError, ValueError, TypeError, yaml.YAMLError) as err:  # absent, not a number, not YAML
+        raise UserError(f"{path}: no {KEY} to read ({type(err).__name__}: {one_line(err)})") from None
 
 
 def study(sweep_dir: Path) -> pd.DataFrame:
