@@ -7,6 +7,7 @@ import pandas as pd
 import pytest
 
 from mts.analysis.overshoot import (gradient_by_size, overshooting_trials, replay_stop_rule, run_summary, steering,
+                                    way_round,
                                     write_overshoot_report)
 
 SETTINGS = {"methods": [{"name": "3dmts", "label": "3DMTS"}, {"name": "deep_3dmts", "label": "Deep-3DMTS"}],
@@ -100,6 +101,21 @@ def test_the_report_of_a_run_folder_it_cannot_read_is_one_line(tmp_path, capsys)
     assert lines == [f"mts: {run / 'trials.csv'} is not a run's trials.csv: it lacks the column(s) steps, "
                      "final_x, final_y, final_z"], lines
     assert not (tmp_path / "report").exists()
+
+
+def test_way_round_counts_the_trials_whose_cnn_takes_the_arrays_sideways_sign():
+    # trial 0 goes the array's way on both axes; trial 1 the other way along x, and its y is too
+    # small to set a way; the start (step 0) and late steps would flip every mean if they counted
+    rows = []
+    for trial, array, cnn in ((0, (3.0, -2.0), (1.0, -1.0)), (1, (-2.0, 0.5), (1.0, 0.3))):
+        rows += [{"trial": trial, "step": step, "array_x": array[0], "array_y": array[1], "array_z": 1.0,
+                  "cnn_x": cnn[0], "cnn_y": cnn[1]} for step in (1, 10, 19)]
+        rows += [{"trial": trial, "step": step, "array_x": -9 * array[0], "array_y": -9 * array[1], "array_z": 1.0,
+                  "cnn_x": 9 * cnn[0], "cnn_y": 9 * cnn[1]} for step in (0, 25)]
+    rows.append({"trial": 1, "step": 5, "array_x": np.nan, "array_y": np.nan, "array_z": np.nan,
+                 "cnn_x": -50.0, "cnn_y": 0.0})  # the array lost the fruit there: left out
+    measured = way_round(pd.DataFrame(rows))
+    assert measured["way_round_pairs"] == 3 and measured["way_round_same"] == pytest.approx(2 / 3)
 
 
 def test_steering_measures_how_far_the_cnn_moves_sideways_where_the_array_would():

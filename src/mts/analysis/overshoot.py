@@ -73,6 +73,27 @@ def steering(at_deep: pd.DataFrame) -> dict:
             "forward_gain": float(np.median(rows.cnn_z / rows.array_z))}
 
 
+APPROACH_STEPS = (1, 19)  # the steps that take the camera round the leaves (docs/overshoot.md)
+MIN_WAY_ROUND = 1.0  # 1/m: a trial's mean sideways component below this sets no way round
+
+
+def way_round(at_deep: pd.DataFrame) -> dict:
+    """Whether the CNN goes round the leaves the way the array would, trial by trial: for each
+    trial and sideways axis whose mean array component over steps 1-19 exceeds 1 /m, whether the
+    CNN's mean component there has its sign. `way_round_pairs`: the (trial, axis) pairs judged;
+    `way_round_same`: the share of them the CNN got right (NaN where none was judged)."""
+    rows = at_deep.dropna(subset=["array_x", "array_y", "array_z"])
+    rows = rows[rows.step.between(*APPROACH_STEPS)]
+    means = rows.groupby("trial")[["array_x", "array_y", "cnn_x", "cnn_y"]].mean()
+    judged = same = 0
+    for axis in "xy":
+        array, cnn = means[f"array_{axis}"], means[f"cnn_{axis}"]
+        sets_way = array.abs() > MIN_WAY_ROUND
+        judged += int(sets_way.sum())
+        same += int((np.sign(array[sets_way]) == np.sign(cnn[sets_way])).sum())
+    return {"way_round_pairs": judged, "way_round_same": same / judged if judged else float("nan")}
+
+
 def gradient_by_size(trajectories: pd.DataFrame) -> pd.DataFrame:
     """Median gradient norm and step count per fruit-size band, for each method."""
     bands = pd.cut(trajectories.fruit_size, SIZE_BINS, right=False)
@@ -180,11 +201,14 @@ def past_optimum_figure(probes: dict[str, Path], out_dir: Path) -> list[Path]:
 
 
 def write_overshoot_report(runs: dict[str, Path], out_dir: Path) -> pd.DataFrame:
-    """The runs' overshoot table (with the CNN's steering where `array_probe` probed the run), the
+    """The runs' overshoot table (with the CNN's steering and way round where `array_probe` probed the run), the
     gradient-by-size figure and, for probed runs, the past-optimum figure."""
     def row(label: str, run_dir: Path) -> dict:
         probed = run_dir / "array_at_deep_poses.csv"
-        return {"run": label, **run_summary(run_dir), **(steering(read_table(probed)) if probed.is_file() else {})}
+        if not probed.is_file():
+            return {"run": label, **run_summary(run_dir)}
+        at_deep = read_table(probed)
+        return {"run": label, **run_summary(run_dir), **steering(at_deep), **way_round(at_deep)}
 
     table = pd.DataFrame([row(label, run_dir) for label, run_dir in runs.items()])
     out_dir.mkdir(parents=True, exist_ok=True)  # after the runs were read: a folder it cannot read leaves none
