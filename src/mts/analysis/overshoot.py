@@ -201,8 +201,8 @@ def past_optimum_figure(probes: dict[str, Path], out_dir: Path) -> list[Path]:
 
 
 def write_overshoot_report(runs: dict[str, Path], out_dir: Path) -> pd.DataFrame:
-    """The runs' overshoot table (with the CNN's steering and way round where `array_probe` probed the run), the
-    gradient-by-size figure and, for probed runs, the past-optimum figure."""
+    """The runs' overshoot table (with the CNN's steering and way round where `array_probe` probed
+    the run), the gradient-by-size figure and, for probed runs, the past-optimum figure."""
     def row(label: str, run_dir: Path) -> dict:
         probed = run_dir / "array_at_deep_poses.csv"
         if not probed.is_file():
