@@ -18,14 +18,14 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import pandas as pd
-import yaml
 from omegaconf import OmegaConf
 
 from mts.analysis.markdown import markdown_table
 from mts.analysis.plotting import save_figure
 from mts.analysis.sweep import job_folders
-from mts.core.errors import UserError, exit_status_of, one_line
+from mts.core.errors import UserError, exit_status_of
 from mts.core.files import write_csv, write_text
+from mts.core.run_record import RECORD, read_record
 from mts.embodiment import JOINT_LIMIT, UNREACHABLE
 from mts.paper_numbers import UNOCCLUDED_FINAL
 
@@ -44,11 +44,15 @@ def per_trial(job: Path) -> pd.DataFrame:
 
 def recorded_w2(job: Path) -> float:
     """The job's controller.w2 as it ran: from its config record, however the value was set."""
-    path = job / ".hydra" / "config.yaml"
     try:
-        return float(OmegaConf.select(OmegaConf.load(path), KEY))
-    except (OSError, ValueError, TypeError, yaml.YAMLError) as err:  # absent, not a number, not YAML
-        raise UserError(f"{path}: no {KEY} to read ({type(err).__name__}: {one_line(err)})") from None
+        cfg, _ = read_record(job)
+    except UserError as err:
+        raise UserError(f"{KEY} of job {job.name}: {err}") from None
+    value = OmegaConf.select(cfg, KEY)
+    try:
+        return float(value)
+    except (TypeError, ValueError):  # absent (None) or not a number
+        raise UserError(f"{job / RECORD / 'config.yaml'}: {KEY}={value!r} is invalid: must be a number") from None
 
 
 def study(sweep_dir: Path) -> pd.DataFrame:
