@@ -11,11 +11,11 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import pandas as pd
-from omegaconf import OmegaConf
 
 from mts.analysis.plotting import save_figure
 from mts.analysis.markdown import markdown_table
 from mts.core.files import write_csv, write_text
+from mts.core.run_record import read_record
 from mts.paper_numbers import TABLE2_SELECTED as PAPER_SELECTED
 
 HYPERPARAMETERS = ("epochs", "batch_size", "lr", "jitter_px")
@@ -26,7 +26,7 @@ def collect_trials(sweep_dir: Path) -> pd.DataFrame:
     for result_file in sorted(sweep_dir.glob("*/result.json")):
         job = result_file.parent
         result = json.loads(result_file.read_text())
-        train = OmegaConf.load(job / ".hydra" / "config.yaml").train
+        train = read_record(job)[0].train
         row = {"job": job.name.split("_", 1)[0], "status": result["status"], **{h: train[h] for h in HYPERPARAMETERS}}
         metrics_file = job / "metrics.json"
         if result["status"] == "ok" and metrics_file.exists():
