@@ -222,3 +222,16 @@ def test_a_failing_sweep_callback_is_one_mts_line(capsys):
     report_failure(SweepWriter(), lambda: {}["camera.layout"])
     err = capsys.readouterr().err
     assert err == "mts: SweepWriter could not gather the sweep: KeyError: 'camera.layout'\n"
+
+
+@pytest.mark.parametrize("text", ["{not json", '{"objective": 1.0}', "[1, 2]"])
+def test_a_result_file_that_is_not_a_jobs_outcome_is_one_line_naming_it(tmp_path, text):
+    from mts.analysis.sweep import write_sweep
+    from mts.core.errors import UserError
+
+    _job(tmp_path, 0, ["camera.radius=0.07"], {"3dmts": {"final_size_pct": 20.0}})
+    _job(tmp_path, 1, ["camera.radius=0.1"], {"3dmts": {"final_size_pct": 21.0}})
+    (tmp_path / "1" / "result.json").write_text(text)
+    with pytest.raises(UserError) as err:
+        write_sweep(tmp_path, ["3dmts.final_size_pct"], x="camera.radius", title="bad result")
+    assert str(tmp_path / "1" / "result.json") in str(err.value) and "\n" not in str(err.value)

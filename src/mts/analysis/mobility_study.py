@@ -12,7 +12,6 @@ mobility_study.csv/.md and mobility_study.png/.pdf in the sweep folder.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -25,7 +24,7 @@ from mts.analysis.plotting import save_figure
 from mts.analysis.sweep import job_folders
 from mts.core.errors import UserError, exit_status_of
 from mts.core.files import write_csv, write_text
-from mts.core.run_record import RECORD, read_record
+from mts.core.run_record import RECORD, read_record, read_result
 from mts.embodiment import JOINT_LIMIT, UNREACHABLE
 from mts.paper_numbers import UNOCCLUDED_FINAL
 
@@ -58,8 +57,8 @@ def recorded_w2(job: Path) -> float:
 def study(sweep_dir: Path) -> pd.DataFrame:
     jobs = {}
     for job in job_folders(sweep_dir):
-        finished = (job / "result.json").is_file() and json.loads((job / "result.json").read_text())["status"] == "ok"
-        if finished:
+        result = read_result(job)
+        if result is not None and result["status"] == "ok":
             jobs[recorded_w2(job)] = per_trial(job)
     if 0.0 not in jobs:
         raise UserError(f"{sweep_dir}: no finished job at {KEY}=0 to pair the others with")

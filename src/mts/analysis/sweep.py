@@ -26,6 +26,7 @@ from mts.analysis.plotting import save_figure
 from mts.analysis.trial_figures import trial_figures
 from mts.core.conf_files import split_override
 from mts.core.files import write_csv, write_text
+from mts.core.run_record import read_result
 
 OUTCOME = ("job", "status", "wall_s", "error")
 log = logging.getLogger(__name__)
@@ -65,9 +66,8 @@ def job_row(job: Path) -> tuple[dict, dict]:
         key, value = split_override(line)
         overrides[key] = _value(value)
     row: dict[str, object] = {"job": job.name.split("_", 1)[0]}
-    result_file = job / "result.json"
-    if result_file.exists():
-        result = json.loads(result_file.read_text())
+    result = read_result(job)
+    if result is not None:
         row.update(status=result["status"], wall_s=result.get("wall_s"), error=result.get("error"),
                    objective=result.get("objective"))
     else:

@@ -15,7 +15,7 @@ import pandas as pd
 from mts.analysis.plotting import save_figure
 from mts.analysis.markdown import markdown_table
 from mts.core.files import write_csv, write_text
-from mts.core.run_record import read_record
+from mts.core.run_record import RESULT, read_record, read_result
 from mts.paper_numbers import TABLE2_SELECTED as PAPER_SELECTED
 
 HYPERPARAMETERS = ("epochs", "batch_size", "lr", "jitter_px")
@@ -23,9 +23,8 @@ HYPERPARAMETERS = ("epochs", "batch_size", "lr", "jitter_px")
 
 def collect_trials(sweep_dir: Path) -> pd.DataFrame:
     rows = []
-    for result_file in sorted(sweep_dir.glob("*/result.json")):
-        job = result_file.parent
-        result = json.loads(result_file.read_text())
+    for job in sorted(f.parent for f in sweep_dir.glob(f"*/{RESULT}")):
+        result = read_result(job)
         train = read_record(job)[0].train
         row = {"job": job.name.split("_", 1)[0], "status": result["status"], **{h: train[h] for h in HYPERPARAMETERS}}
         metrics_file = job / "metrics.json"

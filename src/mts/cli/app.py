@@ -25,7 +25,7 @@ from omegaconf import DictConfig
 
 from mts.cli.sweep_jobs import parallel_jobs
 from mts.core.conf_files import CONF_DIR
-from mts.core.run_record import RECORD_ONLY
+from mts.core.run_record import RECORD_ONLY, RESULT
 from mts.core.cpus import share_with_parallel_jobs
 from mts.core.errors import UserError, user_error_of
 from mts.core.files import write_text
@@ -204,7 +204,7 @@ def record(out_dir: Path, overrides: list[str], status: str, wall_s: float, obje
     out_dir.mkdir(parents=True, exist_ok=True)
     result = {"status": status, "objective": None if math.isnan(objective) else objective,
               "overrides": overrides, "error": error, "wall_s": round(wall_s, 3)}
-    write_text(json.dumps(result, indent=2) + "\n", out_dir / "result.json")
+    write_text(json.dumps(result, indent=2) + "\n", out_dir / RESULT)
     return objective
 
 

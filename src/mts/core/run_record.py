@@ -11,6 +11,7 @@ thread count (and so its weights) follows, and its config folders besides the sh
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,6 +29,7 @@ RUN_CONTEXT = "run_context.yaml"  # in RECORD: what the run had besides its conf
 METHODS_FILE = "methods.yaml"  # in the run folder: the methods as they ran (mts.pipeline.methods.RunMethods.write)
 PREPARED = "prepared"  # in the run folder: each method's `prepare` result, as its `write` wrote it
 LOG_FILE = "mts.log"  # Hydra's job log (hydra.job.name: mts, conf/config.yaml)
+RESULT = "result.json"  # in the run folder: the job's outcome (mts.cli.app.record), read by read_result
 # A run folder that holds no more than these has recorded what would run and produced nothing.
 RECORD_ONLY = frozenset({RECORD, LOG_FILE, METHODS_FILE, PREPARED})
 
@@ -110,3 +112,19 @@ def read_record(folder: Path) -> tuple[DictConfig, list[str]]:
     if not isinstance(cfg, DictConfig) or not isinstance(listed, list):
         raise UserError(f"{config}: not a run record (a mapping of config keys and a list of overrides)")
     return cfg, [str(o) for o in listed]
+
+
+def read_result(folder: Path) -> dict | None:
+    """A job's outcome (status, objective, overrides, error, wall_s) from its `result.json`; None
+    where there is none (the job was killed or is still running); a one-line error where the file
+    is not a job's outcome."""
+    path = folder / RESULT
+    if not path.is_file():
+        return None
+    try:
+        result = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as err:
+        raise UserError(f"{path}: not a job's outcome ({str(err).splitlines()[0]})") from None
+    if not isinstance(result, dict) or result.get("status") not in ("ok", "failed"):
+        raise UserError(f"{path}: not a job's outcome (a mapping whose status is 'ok' or 'failed')")
+    return result
