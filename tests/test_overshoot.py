@@ -74,6 +74,21 @@ def test_the_report_writes_its_table_and_figure(tmp_path):
         assert (out / name).stat().st_size > 0
 
 
+def test_a_probed_run_gets_its_steering_and_way_round_in_the_report(tmp_path):
+    (tmp_path / "probed").mkdir(), (tmp_path / "unprobed").mkdir()
+    probed, _, _ = _run(tmp_path / "probed")
+    unprobed, _, _ = _run(tmp_path / "unprobed")
+    # the CNN goes the array's way at half its length sideways, in both trials
+    pd.DataFrame([{"trial": t, "step": i, "fruit_size": 0.05 + 0.01 * i, "stop_reason": "gradient_converged",
+                   "cnn_x": 1.0, "cnn_y": -1.5, "cnn_z": 4.0, "cnn_norm": 4.4,
+                   "array_x": 2.0, "array_y": -3.0, "array_z": 4.0, "array_norm": 5.4}
+                  for t in (0, 1) for i in range(6)]).to_csv(probed / "array_at_deep_poses.csv", index=False)
+    table = write_overshoot_report({"probed": probed, "unprobed": unprobed}, tmp_path / "report").set_index("run")
+    assert table.loc["probed", "lateral_gain"] == pytest.approx(0.5)
+    assert (table.loc["probed", "way_round_pairs"], table.loc["probed", "way_round_same"]) == (4, 1.0)
+    assert table.loc["unprobed", ["lateral_gain", "way_round_same"]].isna().all()
+
+
 def test_replaying_a_stop_rule_cuts_each_trajectory_where_the_rule_fires():
     trials = pd.DataFrame([_trial(0, "3dmts", "gradient_converged", 0.02, 0.28, (0.0, 0.0, 0.0)),
                            _trial(0, "deep_3dmts", "size_reached", 0.02, 0.41, (0.0, 0.0, 0.005))])

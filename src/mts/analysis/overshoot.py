@@ -58,6 +58,11 @@ def run_summary(run_dir: Path) -> dict:
     return row
 
 
+def measured_poses(at_deep: pd.DataFrame) -> pd.DataFrame:
+    """The probed poses where the array measured a gradient (not those where it lost the fruit)."""
+    return at_deep.dropna(subset=["array_x", "array_y", "array_z"])
+
+
 def steering(at_deep: pd.DataFrame) -> dict:
     """How the CNN steers where it went, against the array measured at the same poses
     (`array_at_deep_poses.csv` of `python -m mts.pipeline.array_probe`; camera frame, z forward).
@@ -65,7 +70,7 @@ def steering(at_deep: pd.DataFrame) -> dict:
     array's, over the array's squared norm (1: it moves sideways as far as 3DMTS would, 0: not at
     all); `lateral_cos`: the median cosine of the two sideways directions; `forward_gain`: the
     median ratio of the forward components. Poses where the array lost the fruit are left out."""
-    rows = at_deep.dropna(subset=["array_x", "array_y", "array_z"])
+    rows = measured_poses(at_deep)
     cnn, array = rows[["cnn_x", "cnn_y"]].to_numpy(float), rows[["array_x", "array_y"]].to_numpy(float)
     dot, norm = (cnn * array).sum(axis=1), np.linalg.norm(array, axis=1)
     return {"poses": int(len(rows)), "lateral_gain": float(np.median(dot / norm ** 2)),
@@ -82,7 +87,7 @@ def way_round(at_deep: pd.DataFrame) -> dict:
     trial and sideways axis whose mean array component over steps 1-19 exceeds 1 /m, whether the
     CNN's mean component there has its sign. `way_round_pairs`: the (trial, axis) pairs judged;
     `way_round_same`: the share of them the CNN got right (NaN where none was judged)."""
-    rows = at_deep.dropna(subset=["array_x", "array_y", "array_z"])
+    rows = measured_poses(at_deep)
     rows = rows[rows.step.between(*APPROACH_STEPS)]
     means = rows.groupby("trial")[["array_x", "array_y", "cnn_x", "cnn_y"]].mean()
     judged = same = 0
@@ -204,11 +209,12 @@ def write_overshoot_report(runs: dict[str, Path], out_dir: Path) -> pd.DataFrame
     """The runs' overshoot table (with the CNN's steering and way round where `array_probe` probed
     the run), the gradient-by-size figure and, for probed runs, the past-optimum figure."""
     def row(label: str, run_dir: Path) -> dict:
+        measured = {"run": label, **run_summary(run_dir)}
         probed = run_dir / "array_at_deep_poses.csv"
-        if not probed.is_file():
-            return {"run": label, **run_summary(run_dir)}
-        at_deep = read_table(probed)
-        return {"run": label, **run_summary(run_dir), **steering(at_deep), **way_round(at_deep)}
+        if probed.is_file():
+            at_deep = read_table(probed)
+            measured.update(steering(at_deep) | way_round(at_deep))
+        return measured
 
     table = pd.DataFrame([row(label, run_dir) for label, run_dir in runs.items()])
     out_dir.mkdir(parents=True, exist_ok=True)  # after the runs were read: a folder it cannot read leaves none
