@@ -162,10 +162,16 @@ def test_unwritable_cache_folder_fails_before_simulating(tmp_path):
 
 
 def test_every_pipeline_experiment_shares_the_training_data():
-    """Series 2 moves the evaluation starts only; the dataset (and so the model) is the same."""
+    """Series 2 moves the evaluation starts only; the dataset (and so the model) is the same, and
+    datagen and finetune prepare it with `dataset=beyond_best_view`; alone they keep the paper's."""
     keys = {dataset_fingerprint(compose_config([f"+experiment={name}"]))
-            for name in ("datagen", "finetune", "table3_series1", "table3_series2", "paper")}
+            for name in ("table3_series1", "table3_series2", "paper")}
+    keys |= {dataset_fingerprint(compose_config([f"+experiment={name}", "dataset=beyond_best_view"]))
+             for name in ("datagen", "finetune")}
     assert len(keys) == 1
+    paper = {dataset_fingerprint(compose_config(overrides)) for overrides in
+             (["+experiment=datagen"], ["+experiment=finetune"], ["+experiment=table3_series2", "dataset=paper"])}
+    assert len(paper) == 1 and not paper & keys
 
 
 def test_views_beyond_the_best_view_are_bigger_and_their_gradient_points_back(reference, tmp_path):

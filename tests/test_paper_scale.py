@@ -4,8 +4,8 @@
 half), and the whole table3_series2 and table3_series1 pipeline from an empty cache with the
 paper's recipe (about 20 minutes on a 2-core CPU with AMX, 2 h 20 min without bf16 units) and
 with the fast recipe (about 8 and 15 minutes), and the overshoot bound on one pre-chosen block
-of each series with `dataset=beyond_best_view` (the paper recipe's is as long as its pipeline;
-the fast recipe's about 15 minutes without bf16 units).
+of each series with the shipped data (the paper recipe's is as long as its pipeline; the fast
+recipe's about 15 minutes without bf16 units).
 """
 
 import json
@@ -47,7 +47,10 @@ def test_the_paper_pipeline_meets_the_table3_criteria(tmp_path):
     assert metrics["val/median_cos"] >= 0.9 and min(metrics["val/r2_x"], metrics["val/r2_y"]) >= 0.7
     (dataset,) = (cache / "datasets").iterdir()
     meta = json.loads((dataset / "dataset.json").read_text())
-    assert (meta["n_trajectories"], meta["n_train"], meta["n_val"]) == (55, 1155, 495)
+    data = meta["config"]["dataset"]  # the shipped data: each trajectory's samples and the views past its end
+    assert data["beyond_best_view"] and meta["n_trajectories"] == 55
+    assert meta["n_samples"] == 55 * (data["samples_per_trajectory"] + len(data["beyond_best_view"]))
+    assert meta["n_val"] == round(0.3 * meta["n_samples"]) and meta["n_train"] + meta["n_val"] == meta["n_samples"]
     _check_table3(s2)
     _check_table3(s1)
 
@@ -84,4 +87,4 @@ def _overshoot_blocks(tmp_path, *overrides):
 
 @pytest.mark.parametrize("recipe", ["paper", "fast"])
 def test_deep_3dmts_stops_at_the_best_view_on_fresh_blocks(tmp_path, recipe):
-    _overshoot_blocks(tmp_path, "dataset=beyond_best_view", f"recipe={recipe}")
+    _overshoot_blocks(tmp_path, f"recipe={recipe}")

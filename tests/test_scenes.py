@@ -175,8 +175,8 @@ def test_randomized_data_is_drawn_in_table1_and_the_greenhouse_and_keyed_by_them
     assert type(trials.segmentation.target).__name__ == "LargestBlob"
     key = dataset_fingerprint(cfg)
     assert key == dataset_fingerprint(compose_config(
-        ["+experiment=table3_series2", "scene=table1_and_greenhouse", "segmentation=hsv_red_tracked",
-         f"dataset.n_trajectories={cfg.dataset.n_trajectories}"]))
+        ["+experiment=table3_series2", "dataset=paper", "scene=table1_and_greenhouse",
+         "segmentation=hsv_red_tracked", f"dataset.n_trajectories={cfg.dataset.n_trajectories}"]))
     assert dataset_fingerprint(compose_config(["+experiment=table3_series2", "dataset=randomized",
                                                "scene.fruit.width=0.081"])) == key
     for changed in ("dataset.scene.members.greenhouse.leaf_count=[6,10]", "dataset.scene.weights.table1=2"):

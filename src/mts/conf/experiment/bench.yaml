@@ -5,6 +5,7 @@
 # needed builds) the pipeline's cached model. Writes bench.csv and bench.md.
 defaults:
   - override /runner: bench
+  - override /dataset: beyond_best_view   # table3_series2's data, whose pipeline it times
 trials:
   seed: 2000
 evaluation:             # the servo timings and the pipeline run use Series 2's settings

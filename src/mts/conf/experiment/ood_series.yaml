@@ -1,10 +1,10 @@
 # @package _global_
 # The out-of-distribution series: every method of evaluation.methods on 24 eligible scenes of
 # each variant (conf/ood/), Series 2's protocol otherwise. The models are trained on the run's
-# scene (Table 1, the paper's data); each variant changes only the evaluation's scene,
-# segmentation or starts. sweep.csv/.md and sweep.png/.pdf: per variant and method, success
-# (final occlusion <= 5 %, not ended on another fruit) with its 95 % bootstrap interval, the paired final-position Δ, the
-# final size, overshoots and wrong-fruit endings.
+# scene (Table 1, table3_series2's data: `beyond_best_view`); each variant changes only the
+# evaluation's scene, segmentation or starts. sweep.csv/.md and sweep.png/.pdf: per variant and
+# method, success (final occlusion <= 5 %, not ended on another fruit) with its 95 % bootstrap
+# interval, the paired final-position Δ, the final size, overshoots and wrong-fruit endings.
 defaults:
   - table3_series2
   - /ood: table1_offset10   # after the series, so a variant's values win over its

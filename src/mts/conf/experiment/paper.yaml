@@ -4,4 +4,5 @@
 # own experiment file says, in a sub-folder; command-line overrides apply to both.
 defaults:
   - override /runner: paper
+  - override /dataset: beyond_best_view   # as its series have it (README, deviations)
 paper_series: [table3_series1, table3_series2]

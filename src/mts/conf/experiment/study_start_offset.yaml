@@ -3,7 +3,7 @@
 # offset uniformly by up to ±h on each coordinate, h = 0 ... 15 cm (the training data keeps the
 # Table 1 start; Series 2 is h = 5 cm). Success, final size, steps and the paired final-position
 # Δ between the methods, with 95 % bootstrap intervals, in sweep.csv/.md and sweep.png/.pdf.
-# Every job evaluates the same cached paper model (trained once by the first job).
+# Every job evaluates the same cached Table 3 model (trained once by the first job).
 defaults:
   - table3_series2
   - override /hydra/sweeper: basic

@@ -3,6 +3,7 @@
 # baseline and Deep-3DMTS on the same scene. Generates or reuses the dataset and the model.
 defaults:
   - override /runner: series
+  - override /dataset: beyond_best_view   # a deviation from the paper: README, docs/overshoot.md
 trials:
   n_trials: 12
   seed: 1000             # evaluation scenes; the training data starts at dataset.seed=100000

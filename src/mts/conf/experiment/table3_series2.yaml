@@ -3,6 +3,7 @@
 # each start coordinate, baseline and Deep-3DMTS on the same scene and start.
 defaults:
   - override /runner: series
+  - override /dataset: beyond_best_view   # a deviation from the paper: README, docs/overshoot.md
 trials:
   n_trials: 12
   seed: 2000
