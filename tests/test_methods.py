@@ -346,12 +346,10 @@ def test_a_run_of_the_reference_alone_is_reported_against_itself(tmp_path):
 
 def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_dataset, tiny_model):
     """laplace_for fits on the network's training split; ensemble_for trains the recipe at its
-    ensemble seeds (cached models) first; both set their threshold on the calibration views (a
-    dataset of fresh scenes, made once); each records its threshold and rank correlation, and
+    ensemble seeds (cached models) first; each records its threshold and rank correlation, and
     each built hybrid reports per step whether it fell back."""
     from mts.control.episode import run_episode
     from mts.pipeline.methods import RunMethods, prepared_record, run_methods
-    from mts.pipeline.uncertainty import calibration_views
     from mts.sim.scenarios import scene_for_seed
 
     cache = _tiny_cache(tmp_path, tiny_dataset, tiny_model)
@@ -359,13 +357,10 @@ def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_da
                           "evaluation.methods=[3dmts,hybrid_laplace,hybrid]"])
     run = run_methods(cfg, {})
     assert len(list((cache / "models").glob("[!.]*"))) == 3  # the network, and the recipe at seeds 1 and 2
-    assert len(list((cache / "datasets").glob("[!.]*"))) == 2  # the training data, and one set of calibration views
     for name in ("hybrid_laplace", "hybrid"):
         record = prepared_record(run.prepared[name])
-        spec = next(s for s in run.specs if s.name == name)
-        views = len(pd.read_csv(calibration_views(cfg, spec) / "samples.csv"))  # its fresh scenes' dataset, cached
         # at most the views above the 0.75-quantile: a quarter, give or take one view
-        assert -1 <= record["spearman"] <= 1 and 0 <= record["calibration_fallback"] <= 0.25 + 1 / views
+        assert -1 <= record["spearman"] <= 1 and 0 <= record["validation_fallback"] <= 0.26
         assert record["quantile"] in (None, 0.75, 0.8, 0.85, 0.9, 0.95)
     # A trial worker builds them from the run folder alone: what the run wrote there, read back.
     (tmp_path / "run").mkdir()

@@ -141,25 +141,3 @@ def test_the_uncertainty_study_refuses_a_checkpoint_outside_a_cache_in_one_line(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"mts: {tmp_path / 'best.ckpt'}: not a checkpoint in a cache"), err
     assert not (tmp_path / "out").exists()
-
-
-def test_the_calibration_views_are_fresh_scenes_drawn_as_the_trials_are():
-    """The threshold's views: the training data's sampling on scenes from calibration_seed, drawn
-    from the evaluation's start offset in its scene, under a dataset key of their own; the run's
-    config is left as it was recorded."""
-    from mts.config.methods import method_specs
-    from mts.config.setting import data_setting, evaluation_setting
-    from mts.pipeline.dataset import dataset_fingerprint
-    from mts.pipeline.uncertainty import calibration_config
-
-    cfg = compose_config(["+experiment=table3_series2", "evaluation.methods=[3dmts,hybrid]",
-                          "method.hybrid.calibration_trajectories=7"])
-    spec = next(s for s in method_specs(cfg) if s.name == "hybrid")
-    views = calibration_config(cfg, spec)
-    assert (views.dataset.seed, views.dataset.n_trajectories) == (spec.node["calibration_seed"], 7)
-    assert views.dataset.beyond_best_view == cfg.dataset.beyond_best_view  # the training data's sampling
-    drawn, trials = data_setting(views), evaluation_setting(cfg)
-    assert drawn.start_offset == trials.start_offset == (-0.05, 0.05)
-    assert type(drawn.scene) is type(trials.scene) and drawn.segmentation == trials.segmentation
-    assert cfg.scene.start_offset == [0.0, 0.0] and data_setting(cfg).start_offset == (0.0, 0.0)  # untouched
-    assert dataset_fingerprint(views) != dataset_fingerprint(cfg)

@@ -153,13 +153,10 @@ def run_methods(cfg: RootConfig, stages: dict, key: str = "evaluation.methods") 
 
 def hybrid_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
                   recipe: str | None, error_tolerance: Annotated[float, Within(0.0, 2.0)],
-                  calibration_seed: Annotated[int, Within(0, integer=True)],
-                  calibration_trajectories: Annotated[int, Within(1, 1000, integer=True)],
                   ensemble_seeds: Annotated[list[int], NonEmpty()] | None = None) -> Method:
     """Deep-3DMTS that knows when it does not know: where the network's uncertainty (the estimator
-    its `prepare` hook fitted, context.prepared) passes the threshold set on calibration views of
-    fresh scenes (`calibration_seed`, `calibration_trajectories`; mts.pipeline.uncertainty), the
-    step is the 3DMTS array's instead."""
+    its `prepare` hook fitted, context.prepared) passes the threshold calibrated on validation
+    data, the step is the 3DMTS array's instead."""
     from mts.models.predictor import CnnPredictor
 
     calibration = context.prepared

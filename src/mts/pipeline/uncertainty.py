@@ -1,32 +1,25 @@
 """The hybrid controller's uncertainty: fitted on its network's training split, its fallback
-threshold set on calibration views, before any trial (the study that measures one estimator
-against the other on a validation split: mts.pipeline.uncertainty_study).
+threshold set on the validation split, before any trial (the study that measures one estimator
+against the other: mts.pipeline.uncertainty_study).
 
 Estimators, each a method file's `prepare` hook: a last-layer Laplace approximation
 (mts.models.laplace) on the network's 512 head features (`laplace_for`: no retraining, one matrix
 product a step), or a deep ensemble of the network and the same recipe trained with other seeds
 (`ensemble_for`: 1 - |mean of the members' unit gradients|, a forward per member a step). The
 error they are judged by is the cosine error of the predicted gradient, e = 1 - cos(predicted,
-array's), on the calibration views.
+array's), on the validation views.
 
-Calibration views (`calibration_views`): the training data's sampling, on `calibration_trajectories`
-fresh scenes from scene seed `calibration_seed`, drawn as the trials draw them (the evaluation's
-scene, start offset and segmentation). The training data's validation split is no substitute: it
-is split by sample, so its views sit between training views of the same trajectories, and the
-members agree there more than on a new scene (docs/methods.md, 2026-12-24).
-
-Threshold rule: sort the calibration views by uncertainty; for q = 0.75, 0.80, ..., 0.95 take the
+Threshold rule: sort the validation views by uncertainty; for q = 0.75, 0.80, ..., 0.95 take the
 views above the q-quantile; the threshold is the quantile of the first q whose views have a mean
 cosine error of at least `error_tolerance`. So the hybrid falls back on the views where the
 network is, on average, wrong by more than the tolerance, and on at most a quarter of the
-calibration views; if no q qualifies it never falls back.
+validation views; if no q qualifies it never falls back.
 """
 
 from __future__ import annotations
 
 import io
 import json
-import logging
 import time
 import zipfile
 from dataclasses import dataclass
@@ -35,11 +28,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mts.core.checks import ConfigError, require
+from mts.core.checks import ConfigError
 from mts.core.errors import UserError
 from mts.core.files import write_bytes, write_text
-
-log = logging.getLogger(__name__)
 
 QUANTILES = (0.75, 0.80, 0.85, 0.90, 0.95)
 
@@ -56,14 +47,14 @@ class Calibration:
     step function: rgb -> (outputs, uncertainty, seconds per stage)."""
 
     threshold: float  # fall back where the uncertainty exceeds this (inf: never)
-    quantile: float | None  # the calibration views' quantile it sits at
-    spearman: float  # rank correlation of uncertainty and cosine error on the calibration views
-    calibration_fallback: float  # share of the calibration views above the threshold
+    quantile: float | None  # the validation quantile it sits at
+    spearman: float  # rank correlation of uncertainty and cosine error on validation
+    validation_fallback: float  # share of the validation views above the threshold
 
     def record(self) -> dict:
         """What settings.json keeps of it."""
         return {"estimator": type(self).__name__, "threshold": self.threshold, "quantile": self.quantile,
-                "spearman": self.spearman, "calibration_fallback": self.calibration_fallback}
+                "spearman": self.spearman, "validation_fallback": self.validation_fallback}
 
     def write(self, path: Path) -> None:
         """`path`.json (and the estimator's arrays in `path`.npz): what trial workers read back
@@ -127,7 +118,7 @@ def read_calibration(path: Path) -> Calibration:
 
     try:
         fields = json.loads(beside(path, ".json").read_text())
-        common = {k: fields[k] for k in ("threshold", "quantile", "spearman", "calibration_fallback")}
+        common = {k: fields[k] for k in ("threshold", "quantile", "spearman", "validation_fallback")}
         for key, value in common.items():  # a wrong type would fail only inside a trial
             if not (isinstance(value, (int, float)) and not isinstance(value, bool)
                     or value is None and key in ("quantile", "spearman")):
@@ -147,9 +138,8 @@ def read_calibration(path: Path) -> Calibration:
     raise bad(f"estimator {fields['estimator']!r}")
 
 
-def split_outputs(checkpoint: Path, dataset_dir: Path, split: str | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The network's gradients and head features on one split (None: every view), and their true
-    gradients."""
+def split_outputs(checkpoint: Path, dataset_dir: Path, split: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The network's gradients and head features on one split, and the split's true gradients."""
     import torch
 
     from mts.models.checkpoint import load_regressor
@@ -160,7 +150,7 @@ def split_outputs(checkpoint: Path, dataset_dir: Path, split: str | None) -> tup
 
     net, run_config = load_regressor(checkpoint)
     samples = read_samples(dataset_dir / "samples.csv", ("split", "image", *TARGETS[:3]))
-    rows = samples if split is None else samples[samples.split == split]
+    rows = samples[samples.split == split]
     images = load_images(dataset_dir, rows.image.tolist(), run_config["model"]["input_size"])
     grads, features = [], []
     # One thread, as the servo's forward: the threshold must not depend on the cores.
@@ -210,54 +200,16 @@ def ensemble_calibration(spread: np.ndarray, error: np.ndarray, tolerance: float
                                tuple(str(m) for m in members))
 
 
-def calibrate(checkpoint: Path, dataset_dir: Path, views_dir: Path, tolerance: float, prior: float = 1.0) -> Calibration:
-    """The Laplace fit on `dataset_dir`'s training split, its threshold on every view of `views_dir`."""
+def calibrate(checkpoint: Path, dataset_dir: Path, tolerance: float, prior: float = 1.0) -> Calibration:
     _, train_features, _ = split_outputs(checkpoint, dataset_dir, "train")
-    grads, features, true = split_outputs(checkpoint, views_dir, None)
+    grads, features, true = split_outputs(checkpoint, dataset_dir, "val")
     return laplace_calibration(train_features, features, cosine_error(grads, true), tolerance, prior)
 
 
-def calibrate_ensemble(checkpoint: Path, members: list[Path], views_dir: Path, tolerance: float) -> Calibration:
-    """The ensemble's threshold on every view of `views_dir`."""
-    grads, _, true = split_outputs(checkpoint, views_dir, None)
-    spread = ensemble_spread([grads, *(split_outputs(m, views_dir, None)[0] for m in members)])
+def calibrate_ensemble(checkpoint: Path, members: list[Path], dataset_dir: Path, tolerance: float) -> Calibration:
+    grads, _, true = split_outputs(checkpoint, dataset_dir, "val")
+    spread = ensemble_spread([grads, *(split_outputs(m, dataset_dir, "val")[0] for m in members)])
     return ensemble_calibration(spread, cosine_error(grads, true), tolerance, members)
-
-
-def check_calibration(cfg, spec) -> None:
-    """The calibration scenes' seeds off the training data's and the trials' (each a span of
-    trials.max_candidates candidate seeds), before anything is built: a member that trained on a
-    calibration scene, or a trial on one, would make the threshold too trusting."""
-    first, span = int(spec.node["calibration_seed"]), cfg.trials.max_candidates
-    for other, key in ((cfg.dataset.seed, "dataset.seed"), (cfg.trials.seed, "trials.seed")):
-        require(first + span <= other or other + span <= first, f"method.{spec.name}.calibration_seed", first,
-                f"its candidate seeds [{first}, {first + span}) reach {key}'s [{other}, {other + span}) "
-                "(trials.max_candidates wide): the calibration scenes must be fresh")
-
-
-def calibration_config(cfg, spec):
-    """The run's config with the calibration views as its dataset: the training data's sampling on
-    `calibration_trajectories` scenes from seed `calibration_seed`, drawn in the evaluation's scene
-    from its start offset and servoed with its segmentation, as the trials will be."""
-    from dataclasses import replace
-
-    from mts.config.setting import evaluation_setting
-
-    setting = evaluation_setting(cfg)
-    views = replace(cfg.dataset, seed=int(spec.node["calibration_seed"]),
-                    n_trajectories=int(spec.node["calibration_trajectories"]),
-                    scene=replace(setting.scene, start_offset=list(setting.start_offset)),
-                    segmentation=setting.segmentation)
-    return replace(cfg, dataset=views)
-
-
-def calibration_views(cfg, spec) -> Path:
-    """The calibration views' dataset folder (cached like any dataset)."""
-    from mts.pipeline.dataset import ensure_dataset
-
-    folder, hit = ensure_dataset(calibration_config(cfg, spec))
-    log.info("method %s: calibration views %s (%s)", spec.name, folder, "cache hit" if hit else "built")
-    return folder
 
 
 def _trained_on(cfg, spec, checkpoint: Path) -> Path:
@@ -272,13 +224,9 @@ def _trained_on(cfg, spec, checkpoint: Path) -> Path:
 
 
 def laplace_for(cfg, spec, checkpoint: Path) -> Calibration:
-    """A method file's `prepare` hook: a last-layer Laplace fit of the hybrid's network on the
-    dataset it was trained on (from the cache), its threshold on the calibration views."""
-    return calibrate(checkpoint, _trained_on(cfg, spec, checkpoint), calibration_views(cfg, spec),
-                     float(spec.node["error_tolerance"]))
-
-
-laplace_for.check = check_calibration  # read with the method file, before anything is built
+    """A method file's `prepare` hook: a last-layer Laplace fit of the hybrid's network and its
+    threshold, on the dataset it was trained on (from the cache)."""
+    return calibrate(checkpoint, _trained_on(cfg, spec, checkpoint), float(spec.node["error_tolerance"]))
 
 
 def check_ensemble(cfg, spec) -> None:
@@ -292,13 +240,11 @@ def check_ensemble(cfg, spec) -> None:
     if seeds is None or len(set(seeds)) < len(seeds) or first in seeds:
         raise ConfigError(f"method.{spec.name}.ensemble_seeds={seeds!r} is invalid: the ensemble needs train.seed "
                           f"values of their own, each once and none the first member's ({first})")
-    check_calibration(cfg, spec)
 
 
 def ensemble_for(cfg, spec, checkpoint: Path) -> Calibration:
     """A method file's `prepare` hook: a deep ensemble of the hybrid's network and the same recipe
-    trained with the training seeds `ensemble_seeds` (cached like any model), and its threshold on
-    the calibration views."""
+    trained with the training seeds `ensemble_seeds` (cached like any model), and its threshold."""
     from dataclasses import replace
 
     from mts.pipeline.methods import recipe_config
@@ -307,7 +253,8 @@ def ensemble_for(cfg, spec, checkpoint: Path) -> Calibration:
     base = recipe_config(cfg, spec)
     members = [ensure_model(replace(base, train=replace(base.train, seed=seed)))[0] / "checkpoints" / "best.ckpt"
                for seed in spec.node["ensemble_seeds"]]
-    return calibrate_ensemble(checkpoint, members, calibration_views(cfg, spec), float(spec.node["error_tolerance"]))
+    return calibrate_ensemble(checkpoint, members, _trained_on(cfg, spec, checkpoint),
+                              float(spec.node["error_tolerance"]))
 
 
 ensemble_for.check = check_ensemble  # read with the method file, before the networks train
