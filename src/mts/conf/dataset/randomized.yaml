@@ -4,7 +4,8 @@
 # evaluation keep theirs, so `+experiment=ood_series recipe=fast dataset=randomized` compares this
 # model with the Table 3 one on the same trials (`randomized_beyond_best_view`: like for like).
 # Table 1 is in the mix because a model trained on the greenhouse alone never sees the white world
-# and failed the Table 1 variants (docs/scenes.md, "Training on randomised scenes"). n_trajectories: the training-set study at the fast recipe there.
+# and failed the Table 1 variants (docs/scenes.md, "Training on randomised scenes").
+# n_trajectories: the training-set study at the fast recipe there.
 defaults:
   - paper
   - /scene@scene: table1_and_greenhouse

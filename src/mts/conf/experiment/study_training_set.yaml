@@ -1,11 +1,11 @@
 # @package _global_
 # Study: how much data Deep-3DMTS needs. At the fast recipe, the model trained on 10, 20, 40, 55
 # (the paper) and 110 3DMTS trajectories of 30 samples and 5 views past the best view each (the
-# Table 3 data; split 70:30 as always), then Series 2
-# on 24 scenes: validation MSE and median cosine, Deep-3DMTS success and the paired
-# final-position Δ to the baseline, with 95 % bootstrap intervals, in sweep.csv/.md and
-# sweep.png/.pdf. The datasets are the first eligible seeds in seed order, so each smaller one
-# holds the first trajectories of the larger ones (its validation set differs with it).
+# Table 3 data; split 70:30 as always), then Series 2 on 24 scenes: validation MSE and median
+# cosine, Deep-3DMTS success and the paired final-position Δ to the baseline, with 95 % bootstrap
+# intervals, in sweep.csv/.md and sweep.png/.pdf. The datasets are the first eligible seeds in
+# seed order, so each smaller one holds the first trajectories of the larger ones (its validation
+# set differs with it).
 defaults:
   - table3_series2
   - override /recipe: fast
