@@ -179,6 +179,11 @@ def test_paper_experiment_reports_both_series(tmp_path, smoke_cache):
     run(compose_raw(overrides), out, overrides)
     report = (out / "report.md").read_text()
     assert "series1" in report and "series2" in report and "fig3_loss.png" in report
+    # Fig. 3's MSEs beside the paper's name the samples they are on: this run's data, not the paper's
+    fingerprint = json.loads((out / "metrics.json").read_text())["dataset_fingerprint"]
+    data = json.loads((smoke_cache / "datasets" / fingerprint / "dataset.json").read_text())
+    assert f"| training / validation samples | {data['n_train']} / {data['n_val']} | 1155 / 495 |" in report
+    assert f"dataset `{fingerprint}`" in report and "views past each trajectory's best view" in report
     for name in ("table3_series1/fig4_series1.png", "table3_series2/fig5_series2.png", "fig3_loss.png"):
         assert (out / name).stat().st_size > 0, name
     assert len(pd.read_csv(out / "table3_series1" / "trials.csv")) == 4  # the override reached both series

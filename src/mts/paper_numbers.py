@@ -6,6 +6,9 @@ from __future__ import annotations
 FINAL_TRAIN_MSE = 0.552
 FINAL_VAL_MSE = 1.896
 
+# Section 3.1: the training data, 55 trajectories of 30 samples split 70:30 (training, validation).
+PAPER_SPLIT = (1155, 495)
+
 # Table 2: the selected hyperparameters and the losses they reached.
 TABLE2_SELECTED = {"epochs": 50, "batch_size": 64, "lr": 1e-5, "jitter_px": 0,
                    "train_mse": FINAL_TRAIN_MSE, "val_mse": FINAL_VAL_MSE}

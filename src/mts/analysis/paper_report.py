@@ -8,7 +8,7 @@ from pathlib import Path
 
 from mts.analysis.run_methods import from_settings
 from mts.core.files import copy_file, write_text
-from mts.paper_numbers import FINAL_TRAIN_MSE, FINAL_VAL_MSE, SERIES2_GROWTH, UNOCCLUDED_FINAL
+from mts.paper_numbers import FINAL_TRAIN_MSE, FINAL_VAL_MSE, PAPER_SPLIT, SERIES2_GROWTH, UNOCCLUDED_FINAL
 
 
 def write_report(out_dir: Path, series_dirs: list[str]) -> Path:
@@ -60,10 +60,29 @@ def _network_sections(out_dir: Path, settings: dict) -> tuple[list[str], list[st
                else "random initialisation (no ImageNet weights on this machine)")
     network = [f"- CNN: ResNet18, {weights}, "
                f"precision {metrics['precision']}, checkpoint `{checkpoint}`"]
-    return network, ["## Fig. 3: fine-tuning", "", "![Fig. 3](fig3_loss.png)", "",
+    data, split = _training_data(model_dir, metrics.get("dataset_fingerprint"))
+    return [*network, data], ["## Fig. 3: fine-tuning", "", "![Fig. 3](fig3_loss.png)", "",
                      "| | ours | paper |", "|---|---|---|",
+                     f"| training / validation samples | {split} | {PAPER_SPLIT[0]} / {PAPER_SPLIT[1]} |",
                      f"| final train MSE | {final['train/mse']:.3f} | {FINAL_TRAIN_MSE} |",
                      f"| final validation MSE | {final['val/mse']:.3f} | {FINAL_VAL_MSE} |",
                      f"| validation R² x / y / z | {final['val/r2_x']:.2f} / {final['val/r2_y']:.2f} / "
                      f"{final['val/r2_z']:.2f} | |",
                      f"| validation median cosine | {final['val/median_cos']:.3f} | |", ""]
+
+
+def _training_data(model_dir: Path, fingerprint: str | None) -> tuple[str, str]:
+    """The settings line on the network's training data, and its training / validation sample
+    counts, from the dataset beside the model in its cache: its MSEs are on these samples, which
+    with views past the best view are not the paper's."""
+    if fingerprint is None:
+        return "- training data: not recorded in the model's metrics.json", "–"
+    dataset_file = model_dir.parent.parent / "datasets" / fingerprint / "dataset.json"
+    if not dataset_file.is_file():
+        return f"- training data: dataset `{fingerprint}`, not in the cache beside the model", "–"
+    dataset = json.loads(dataset_file.read_text())
+    past = dataset["config"]["dataset"].get("beyond_best_view") or []
+    extra = (f", with {len(past)} views past each trajectory's best view (`beyond_best_view`)" if past
+             else ", the paper's sampling")
+    return (f"- training data: dataset `{fingerprint}`, {dataset['n_trajectories']} trajectories, "
+            f"{dataset['n_samples']} samples{extra}"), f"{dataset['n_train']} / {dataset['n_val']}"
