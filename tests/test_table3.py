@@ -184,6 +184,10 @@ def test_paper_experiment_reports_both_series(tmp_path, smoke_cache):
     data = json.loads((smoke_cache / "datasets" / fingerprint / "dataset.json").read_text())
     assert f"| training / validation samples | {data['n_train']} / {data['n_val']} | 1155 / 495 |" in report
     assert f"dataset `{fingerprint}`" in report and "views past each trajectory's best view" in report
+    # ... as the series recorded them from the checkpoint, so the report needs no cache to say so
+    recorded = json.loads((out / "table3_series1" / "settings.json").read_text())["models"]["deep_3dmts"]
+    assert recorded["dataset"] == fingerprint
+    assert (recorded["training_data"]["train"], recorded["training_data"]["val"]) == (data["n_train"], data["n_val"])
     for name in ("table3_series1/fig4_series1.png", "table3_series2/fig5_series2.png", "fig3_loss.png"):
         assert (out / name).stat().st_size > 0, name
     assert len(pd.read_csv(out / "table3_series1" / "trials.csv")) == 4  # the override reached both series

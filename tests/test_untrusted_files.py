@@ -137,6 +137,7 @@ def _checkpoint(path: Path, **run_config_changes) -> Path:
     """A checkpoint as training writes it (an untrained network), with its stored run config changed."""
     run_config = {"model": {"n_outputs": 3, "pretrained": "auto", "weights_path": None, "input_size": 64},
                   "train": {}, "dataset_fingerprint": "0123abcd", "dataset_scene_seeds": [7, 8],
+                  "training_data": {"trajectories": 2, "train": 10, "val": 4, "beyond_best_view": [0.01]},
                   "precision": "32-true", "pretrained": False, "weights_file": None}
     for key, value in run_config_changes.items():
         group, _, field = key.partition("__")
@@ -166,6 +167,10 @@ def _checkpoint(path: Path, **run_config_changes) -> Path:
     ({"dataset_scene_seeds": []}, "dataset_scene_seeds=[] is invalid"),
     ({"dataset_scene_seeds": [1, 2.5]}, "dataset_scene_seeds=2.5 is invalid"),
     ({"dataset_fingerprint": None}, "it has no 'dataset_fingerprint'"),
+    ({"training_data": [10, 4]}, "training_data=[10, 4] is invalid: must be a JSON object"),
+    ({"training_data__train": -1}, "training_data.train=-1 is invalid"),
+    ({"training_data__val": "4"}, "training_data.val='4' is invalid"),
+    ({"training_data__beyond_best_view": "far"}, "training_data.beyond_best_view='far' is invalid"),
 ])
 def test_a_checkpoint_whose_stored_config_is_off_is_refused_naming_the_field(tmp_path, changes, reason):
     with pytest.raises(UserError, match=re.escape(f"this version can load ({reason}")):

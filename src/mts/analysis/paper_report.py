@@ -60,7 +60,7 @@ def _network_sections(out_dir: Path, settings: dict) -> tuple[list[str], list[st
                else "random initialisation (no ImageNet weights on this machine)")
     network = [f"- CNN: ResNet18, {weights}, "
                f"precision {metrics['precision']}, checkpoint `{checkpoint}`"]
-    data, split = _training_data(model_dir, metrics.get("dataset_fingerprint"))
+    data, split = _training_data(model)
     return [*network, data], ["## Fig. 3: fine-tuning", "", "![Fig. 3](fig3_loss.png)", "",
                      "| | ours | paper |", "|---|---|---|",
                      f"| training / validation samples | {split} | {PAPER_SPLIT[0]} / {PAPER_SPLIT[1]} |",
@@ -71,18 +71,15 @@ def _network_sections(out_dir: Path, settings: dict) -> tuple[list[str], list[st
                      f"| validation median cosine | {final['val/median_cos']:.3f} | |", ""]
 
 
-def _training_data(model_dir: Path, fingerprint: str | None) -> tuple[str, str]:
+def _training_data(model: dict) -> tuple[str, str]:
     """The settings line on the network's training data, and its training / validation sample
-    counts, from the dataset beside the model in its cache: its MSEs are on these samples, which
+    counts, as the series recorded them from the checkpoint: its MSEs are on these samples, which
     with views past the best view are not the paper's."""
-    if fingerprint is None:
-        return "- training data: not recorded in the model's metrics.json", "–"
-    dataset_file = model_dir.parent.parent / "datasets" / fingerprint / "dataset.json"
-    if not dataset_file.is_file():
-        return f"- training data: dataset `{fingerprint}`, not in the cache beside the model", "–"
-    dataset = json.loads(dataset_file.read_text())
-    past = dataset["config"]["dataset"].get("beyond_best_view") or []
+    data = model.get("training_data")
+    if data is None:
+        return f"- training data: dataset `{model.get('dataset')}`, not recorded in its checkpoint", "–"
+    past = data["beyond_best_view"]
     extra = (f", with {len(past)} views past each trajectory's best view (`beyond_best_view`)" if past
              else ", the paper's sampling")
-    return (f"- training data: dataset `{fingerprint}`, {dataset['n_trajectories']} trajectories, "
-            f"{dataset['n_samples']} samples{extra}"), f"{dataset['n_train']} / {dataset['n_val']}"
+    return (f"- training data: dataset `{model['dataset']}`, {data['trajectories']} trajectories, "
+            f"{data['train'] + data['val']} samples{extra}"), f"{data['train']} / {data['val']}"

@@ -72,7 +72,8 @@ def run_series(cfg: RootConfig, out_dir: Path) -> float:
     for name, checkpoint in methods.checkpoints.items():
         run_config = run_configs[name]
         models[name] = {"checkpoint": str(checkpoint.resolve()), "pretrained": run_config["pretrained"],
-                        "precision": run_config["precision"]}
+                        "precision": run_config["precision"], "dataset": run_config["dataset_fingerprint"],
+                        "training_data": run_config.get("training_data")}
     settings = {"series": cfg.evaluation.series, "methods": [{"name": s.name, "label": s.label} for s in methods.specs],
                 "reference": methods.reference, "models": models,
                 "prepared": {name: prepared_record(value) for name, value in methods.prepared.items()},

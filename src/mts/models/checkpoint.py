@@ -42,6 +42,16 @@ def _check_run_config(run_config: dict) -> None:
     one_name(run_config["dataset_fingerprint"], "dataset_fingerprint")
     if "dataset_scene_seeds" in run_config:  # absent in older checkpoints: their dataset's are read
         integers(run_config["dataset_scene_seeds"], "dataset_scene_seeds")
+    if "training_data" in run_config:  # absent in older checkpoints: the reports say it is not recorded
+        data = run_config["training_data"]
+        require(isinstance(data, dict), "training_data", data, "must be a JSON object")
+        for key in ("train", "val"):
+            in_range(data[key], (0, float("inf")), f"training_data.{key}", integer=True)
+        if data["trajectories"] is not None:
+            in_range(data["trajectories"], (0, float("inf")), "training_data.trajectories", integer=True)
+        require(isinstance(data["beyond_best_view"], list)
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in data["beyond_best_view"]),
+                "training_data.beyond_best_view", data["beyond_best_view"], "must be a list of offsets in metres")
 
 
 def load_imagenet_weights(net: GradientRegressor, path: Path) -> None:

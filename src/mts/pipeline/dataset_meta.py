@@ -50,3 +50,12 @@ def _check_fields(meta: Any) -> None:
         in_range(camera["fov_deg"], FOV_DEG_RANGE, "config.camera.fov_deg")
     if "orientation_gain" in controller:
         in_range(controller["orientation_gain"], (0, 1), "config.controller.orientation_gain")
+
+
+def training_data(meta: dict, n_train: int, n_val: int) -> dict:
+    """What a model records of the data it was trained on (its checkpoint's run config, its
+    metrics.json and each series' settings.json): the reports name it beside the losses, which
+    are on these samples."""
+    made_with = meta.get("config", {}).get("dataset", {})
+    return {"trajectories": meta.get("n_trajectories"), "train": n_train, "val": n_val,
+            "beyond_best_view": list(made_with.get("beyond_best_view") or [])}

@@ -149,7 +149,7 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
     from mts.models.module import GradientRegressionModule
     from mts.models.network import GradientRegressor
     from mts.models.targets import shift_response
-    from mts.pipeline.dataset_meta import read_dataset_meta, targets_made_with
+    from mts.pipeline.dataset_meta import read_dataset_meta, targets_made_with, training_data
 
     torch.set_num_threads(threads or available_cpus())
     L.seed_everything(cfg.train.seed, workers=True, verbose=False)
@@ -158,12 +158,6 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
         load_imagenet_weights(net, weights)
     net = net.to(memory_format=torch.channels_last)
     meta = read_dataset_meta(dataset_dir)
-    scene_seeds = meta["scene_seeds"]
-    run_config = {"model": asdict(cfg.model), "train": asdict(cfg.train), "dataset_fingerprint": dataset_key,
-                  "dataset_scene_seeds": scene_seeds, "precision": precision, "pretrained": weights is not None,
-                  "weights_file": weights.name if weights else None}
-    module = GradientRegressionModule(net, cfg.train.lr, cfg.train.momentum, cfg.train.lr_decay_epoch,
-                                      cfg.train.lr_decay_factor, run_config=run_config)
     # The orientation targets were made with the dataset's camera and centring gain (a dataset
     # given by train.dataset_dir may have others than this run's; its key covers them).
     fov_deg, gain = targets_made_with(meta, cfg.camera.fov_deg, cfg.controller.orientation_gain)
@@ -172,6 +166,13 @@ def train_model(cfg: RootConfig, dataset_dir: Path, dataset_key: str, weights: P
                               cfg.train.seed, cfg.model.n_outputs, response)
     data.setup("fit")  # a given dataset's splits are known only now
     cfg.train.check_batches(len(data.train_set), len(data.val_set), cfg.model.input_size)
+    run_config = {"model": asdict(cfg.model), "train": asdict(cfg.train), "dataset_fingerprint": dataset_key,
+                  "dataset_scene_seeds": meta["scene_seeds"],
+                  "training_data": training_data(meta, len(data.train_set), len(data.val_set)),
+                  "precision": precision, "pretrained": weights is not None,
+                  "weights_file": weights.name if weights else None}
+    module = GradientRegressionModule(net, cfg.train.lr, cfg.train.momentum, cfg.train.lr_decay_epoch,
+                                      cfg.train.lr_decay_factor, run_config=run_config)
     last = work / "checkpoints" / "last.ckpt"
     earlier = _set_aside_metrics(work) if last.exists() else None
     timer = TrainTimer(record=work / "epoch_times.json")
@@ -251,4 +252,5 @@ def summarise(work: Path, run_config: dict, wall: float, timer) -> dict:
         "wall_s": wall, "allocator": active_allocator(),
         "precision": run_config["precision"], "pretrained": run_config["pretrained"],
         "weights_file": run_config["weights_file"], "dataset_fingerprint": run_config["dataset_fingerprint"],
+        "training_data": run_config["training_data"],
     }
