@@ -52,8 +52,8 @@ def test_the_default_methods_are_the_papers_pair_from_their_files():
 
 @pytest.mark.parametrize("overrides, fragment", [
     (["evaluation.methods=[3dmts,nope]"], "evaluation.methods='nope' is invalid: no such method"),
-    (["evaluation.methods=[3dmts,nope]"], "available: 3dmts, 3dmts_noise_floor, "
-                                          "deep_3dmts, deep_3dmts_full, hybrid, hybrid_laplace, untrained"),
+    (["evaluation.methods=[3dmts,nope]"], "available: 3dmts, 3dmts_noise_floor, deep_3dmts, "
+                                          "deep_3dmts_full, hybrid, hybrid_laplace, hybrid_steps, untrained"),
     (["evaluation.methods=[deep_3dmts,deep_3dmts]"], "deep_3dmts twice"),
     (["evaluation.methods=[deep_3dmts]"], "evaluation.reference='3dmts' is invalid"),
     (["evaluation.methods=[3dmts,untrained]"], "needs a checkpoint or a recipe"),
@@ -72,8 +72,15 @@ def test_a_method_file_whose_name_is_not_its_own_is_refused(tmp_path):
 
 
 @pytest.mark.parametrize("shipped, change, fragment", [
-    ("hybrid", {"error_tolerance": DROP}, "method.mine.error_tolerance is missing: mts.pipeline.methods.hybrid_method "
-                                          "needs it"),
+    ("hybrid", {"error_tolerance": DROP},
+     "method.mine.error_tolerance is missing: mts.pipeline.uncertainty.ensemble_for needs it"),
+    ("hybrid_laplace", {"error_tolerance": DROP},
+     "method.mine.error_tolerance is missing: mts.pipeline.uncertainty.laplace_for needs it"),
+    ("hybrid_steps", {"step_tolerance_mm": DROP},
+     "method.mine.step_tolerance_mm is missing: mts.pipeline.uncertainty.ensemble_steps_for needs it"),
+    ("hybrid_steps", {"step_tolerance_mm": 500},
+     "method.mine.step_tolerance_mm=500 is invalid: must lie in [0.0, 100.0]"),
+    ("hybrid_steps", {"ensemble_seeds": [0, 1]}, "method.mine.ensemble_seeds=[0, 1] is invalid"),
     ("hybrid", {"error_tolerance": 3}, "method.mine.error_tolerance=3 is invalid: must lie in [0.0, 2.0]"),
     ("hybrid", {"error_tolerance": "0.05"}, "method.mine.error_tolerance='0.05' is invalid: must be a number"),
     ("hybrid", {"ensemble_seeds": []}, "method.mine.ensemble_seeds=[] is invalid: must hold at least one item"),

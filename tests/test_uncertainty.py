@@ -7,7 +7,8 @@ import pytest
 from conftest import compose_config
 from mts.core.errors import UserError
 from mts.models.laplace import fit_last_layer_laplace
-from mts.pipeline.uncertainty import (QUANTILES, EnsembleCalibration, cosine_error, ensemble_spread,
+from mts.pipeline.uncertainty import (QUANTILES, EnsembleCalibration, EnsembleStepCalibration, cosine_error,
+                                      ensemble_step_spread, ensemble_spread, step_error,
                                       laplace_calibration, read_calibration, threshold_by_rule)
 from mts.pipeline.uncertainty_study import risk_coverage
 
@@ -32,11 +33,18 @@ def test_a_calibration_reads_back_as_it_was_written_and_nothing_else_does(tmp_pa
     rng = np.random.default_rng(1)
     laplace = laplace_calibration(rng.normal(size=(50, 4)), rng.normal(size=(20, 4)), rng.uniform(size=20), 0.05)
     ensemble = EnsembleCalibration(float("inf"), None, 0.25, 0.0, ("/cache/models/a/best.ckpt",))
-    for name, fit in (("laplace", laplace), ("ensemble", ensemble)):
+    steps = EnsembleStepCalibration(0.9, 0.9, 0.2, 0.1, ("/cache/models/a/best.ckpt",), 0.001)
+    for name, fit in (("laplace", laplace), ("ensemble", ensemble), ("steps", steps)):
         fit.write(tmp_path / name)
         back = read_calibration(tmp_path / name)
         assert back.record() == fit.record() and type(back) is type(fit)
-    assert read_calibration(tmp_path / "ensemble") == ensemble
+    assert read_calibration(tmp_path / "ensemble") == ensemble and read_calibration(tmp_path / "steps") == steps
+    good_steps = (tmp_path / "steps.json").read_text()
+    for gain in ("0", "-0.001", '"fast"', "true"):  # the step it measures by must be a length
+        (tmp_path / "steps.json").write_text(good_steps.replace('"step_gain": 0.001', f'"step_gain": {gain}'))
+        with pytest.raises(UserError, match=r"not a calibration written by the run \(step_gain is") as err:
+            read_calibration(tmp_path / "steps")
+        assert "\n" not in str(err.value)
     assert np.array_equal(read_calibration(tmp_path / "laplace").laplace.covariance, laplace.laplace.covariance)
     loose = EnsembleCalibration(0.5, 0.8, 0.25, 0.2, ("/cache/models/b/best.ckpt",))
     ensemble.write(tmp_path / "hybrid_tol0.05")  # method names may hold a dot: each keeps its own file
@@ -79,6 +87,13 @@ def test_risk_coverage_and_the_error_measures():
     same = np.array([[1.0, 0, 0]])
     assert ensemble_spread([same, 3 * same]) == 0.0
     assert ensemble_spread([same, -same]) == 1.0
+    # In millimetres of the step (step_gain 1 mm per 1/m): members pointing opposite ways by short
+    # steps, as near the best view, disagree less than members that agree in direction on long ones.
+    np.testing.assert_allclose(ensemble_step_spread([0.5 * same, -0.5 * same], 0.001), [0.5])
+    np.testing.assert_allclose(ensemble_step_spread([10 * same, 12 * same], 0.001), [1.0])
+    assert ensemble_step_spread([same, same, same], 0.001) == 0.0
+    np.testing.assert_allclose(ensemble_step_spread([10 * same, 12 * same], 0.002), [2.0])  # twice the step
+    np.testing.assert_allclose(step_error(np.array([[3.0, 4.0, 0.0]]), np.zeros((1, 3)), 0.001), [5.0])
 
 
 def test_the_hybrid_takes_the_arrays_step_exactly_where_it_is_unsure():

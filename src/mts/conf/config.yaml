@@ -29,6 +29,7 @@ defaults:
   - method@method.deep_3dmts_full: deep_3dmts_full
   - method@method.hybrid: hybrid
   - method@method.hybrid_laplace: hybrid_laplace
+  - method@method.hybrid_steps: hybrid_steps
   - _self_
 
 progress: true  # progress bars on stderr

@@ -7,7 +7,10 @@ Estimators, each a method file's `prepare` hook: a last-layer Laplace approximat
 product a step), or a deep ensemble of the network and the same recipe trained with other seeds
 (`ensemble_for`: 1 - |mean of the members' unit gradients|, a forward per member a step). The
 error they are judged by is the cosine error of the predicted gradient, e = 1 - cos(predicted,
-array's), on the validation views.
+array's), on the validation views. `ensemble_steps_for` measures the same ensemble in millimetres
+of the step instead: the members' disagreement about where the step lands, and the network's
+step error against the array's, so that short steps near the best view, whose direction is
+uncertain and harmless, are trusted.
 
 Threshold rule: sort the validation views by uncertainty; for q = 0.75, 0.80, ..., 0.95 take the
 views above the q-quantile; the threshold is the quantile of the first q whose views have a mean
@@ -95,6 +98,9 @@ class EnsembleCalibration(Calibration):
         """The networks it steers by besides the method's own (their training seeds are the run's to avoid)."""
         return self.members
 
+    def spread(self, gradients: list[np.ndarray]) -> np.ndarray:
+        return ensemble_spread(gradients)
+
     def estimator(self, predictor, device: str):
         from mts.models.predictor import CnnPredictor
 
@@ -103,9 +109,22 @@ class EnsembleCalibration(Calibration):
         def predict(rgb):
             out, stages = predictor(rgb)
             t0 = time.perf_counter()
-            spread = ensemble_spread([out[None, :3], *(member(rgb)[0][None, :3] for member in others)])
+            spread = self.spread([out[None, :3], *(member(rgb)[0][None, :3] for member in others)])
             return out, float(spread[0]), {**stages, "uncertainty": time.perf_counter() - t0}
         return predict
+
+
+@dataclass(frozen=True)
+class EnsembleStepCalibration(EnsembleCalibration):
+    """The ensemble's disagreement about the step, not the direction (ensemble_step_spread)."""
+
+    step_gain: float = 0.0  # controller.step_gain, m per 1/m: the step is step_gain * gradient
+
+    def _own(self) -> dict:
+        return {**super()._own(), "step_gain": self.step_gain}
+
+    def spread(self, gradients: list[np.ndarray]) -> np.ndarray:
+        return ensemble_step_spread(gradients, self.step_gain)
 
 
 def read_calibration(path: Path) -> Calibration:
@@ -123,10 +142,8 @@ def read_calibration(path: Path) -> Calibration:
             if not (isinstance(value, (int, float)) and not isinstance(value, bool)
                     or value is None and key in ("quantile", "spearman")):
                 raise bad(f"{key} is {value!r}, not a number")
-        if fields["estimator"] == "EnsembleCalibration":
-            if not all(isinstance(m, str) for m in fields["members"]):
-                raise bad("members must be checkpoint paths")
-            return EnsembleCalibration(**common, members=tuple(fields["members"]))
+        if fields["estimator"] in ("EnsembleCalibration", "EnsembleStepCalibration"):
+            return _read_ensemble(fields, common, bad)
         if fields["estimator"] == "LaplaceCalibration":
             with np.load(beside(path, ".npz"), allow_pickle=False) as arrays:
                 covariance = arrays["covariance"]
@@ -136,6 +153,17 @@ def read_calibration(path: Path) -> Calibration:
     except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile) as err:
         raise bad(f"{type(err).__name__}: {err}") from None
     raise bad(f"estimator {fields['estimator']!r}")
+
+
+def _read_ensemble(fields: dict, common: dict, bad) -> EnsembleCalibration:
+    if not all(isinstance(m, str) for m in fields["members"]):
+        raise bad("members must be checkpoint paths")
+    if fields["estimator"] == "EnsembleCalibration":
+        return EnsembleCalibration(**common, members=tuple(fields["members"]))
+    gain = fields["step_gain"]
+    if not (isinstance(gain, (int, float)) and not isinstance(gain, bool) and gain > 0):
+        raise bad(f"step_gain is {gain!r}, not a positive number")
+    return EnsembleStepCalibration(**common, members=tuple(fields["members"]), step_gain=float(gain))
 
 
 def split_outputs(checkpoint: Path, dataset_dir: Path, split: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -177,6 +205,11 @@ def threshold_by_rule(uncertainty: np.ndarray, error: np.ndarray, tolerance: flo
     return float("inf"), None
 
 
+def step_error(pred: np.ndarray, true: np.ndarray, step_gain: float) -> np.ndarray:
+    """How far the predicted gradient's step lands from the array's, mm: step_gain * |pred - true|."""
+    return 1000.0 * step_gain * np.linalg.norm(pred - true, axis=1)
+
+
 def spearman(a: np.ndarray, b: np.ndarray) -> float:
     return float(pd.Series(a).corr(pd.Series(b), method="spearman"))
 
@@ -212,6 +245,16 @@ def calibrate_ensemble(checkpoint: Path, members: list[Path], dataset_dir: Path,
     return ensemble_calibration(spread, cosine_error(grads, true), tolerance, members)
 
 
+def calibrate_ensemble_steps(checkpoint: Path, members: list[Path], dataset_dir: Path, tolerance_mm: float,
+                             step_gain: float) -> EnsembleStepCalibration:
+    grads, _, true = split_outputs(checkpoint, dataset_dir, "val")
+    spread = ensemble_step_spread([grads, *(split_outputs(m, dataset_dir, "val")[0] for m in members)], step_gain)
+    error = step_error(grads, true, step_gain)
+    threshold, quantile = threshold_by_rule(spread, error, tolerance_mm)
+    return EnsembleStepCalibration(threshold, quantile, spearman(spread, error), float((spread > threshold).mean()),
+                                   tuple(str(m) for m in members), step_gain)
+
+
 def _trained_on(cfg, spec, checkpoint: Path) -> Path:
     from mts.models.checkpoint import load_regressor
 
@@ -226,7 +269,10 @@ def _trained_on(cfg, spec, checkpoint: Path) -> Path:
 def laplace_for(cfg, spec, checkpoint: Path) -> Calibration:
     """A method file's `prepare` hook: a last-layer Laplace fit of the hybrid's network and its
     threshold, on the dataset it was trained on (from the cache)."""
-    return calibrate(checkpoint, _trained_on(cfg, spec, checkpoint), float(spec.node["error_tolerance"]))
+    return calibrate(checkpoint, _trained_on(cfg, spec, checkpoint), float(require_key(spec, "error_tolerance")))
+
+
+laplace_for.check = lambda cfg, spec: require_key(spec, "error_tolerance")
 
 
 def check_ensemble(cfg, spec) -> None:
@@ -242,22 +288,62 @@ def check_ensemble(cfg, spec) -> None:
                           f"values of their own, each once and none the first member's ({first})")
 
 
-def ensemble_for(cfg, spec, checkpoint: Path) -> Calibration:
-    """A method file's `prepare` hook: a deep ensemble of the hybrid's network and the same recipe
-    trained with the training seeds `ensemble_seeds` (cached like any model), and its threshold."""
+def ensemble_members(cfg, spec) -> list[Path]:
+    """The other members' checkpoints: the same recipe trained with the training seeds
+    `ensemble_seeds` (cached like any model; trained here if not yet)."""
     from dataclasses import replace
 
     from mts.pipeline.methods import recipe_config
     from mts.pipeline.training import ensure_model
 
     base = recipe_config(cfg, spec)
-    members = [ensure_model(replace(base, train=replace(base.train, seed=seed)))[0] / "checkpoints" / "best.ckpt"
-               for seed in spec.node["ensemble_seeds"]]
-    return calibrate_ensemble(checkpoint, members, _trained_on(cfg, spec, checkpoint),
-                              float(spec.node["error_tolerance"]))
+    return [ensure_model(replace(base, train=replace(base.train, seed=seed)))[0] / "checkpoints" / "best.ckpt"
+            for seed in spec.node["ensemble_seeds"]]
 
 
-ensemble_for.check = check_ensemble  # read with the method file, before the networks train
+def ensemble_for(cfg, spec, checkpoint: Path) -> Calibration:
+    """A method file's `prepare` hook: a deep ensemble of the hybrid's network and the members
+    (ensemble_members), and its threshold on the spread of their directions."""
+    return calibrate_ensemble(checkpoint, ensemble_members(cfg, spec), _trained_on(cfg, spec, checkpoint),
+                              float(require_key(spec, "error_tolerance")))
+
+
+def ensemble_steps_for(cfg, spec, checkpoint: Path) -> Calibration:
+    """A method file's `prepare` hook: the same ensemble, its disagreement and the network's error
+    both in millimetres of the step (controller.step_gain), its threshold where the steps above
+    it miss the array's by `step_tolerance_mm` on average."""
+    return calibrate_ensemble_steps(checkpoint, ensemble_members(cfg, spec), _trained_on(cfg, spec, checkpoint),
+                                    float(require_key(spec, "step_tolerance_mm")), cfg.controller.step_gain)
+
+
+def require_key(spec, key: str):
+    """A tolerance the hook reads; the factory lets each estimator's file carry only its own."""
+    value = spec.node.get(key)
+    if value is None:
+        raise ConfigError(f"method.{spec.name}.{key} is missing: {spec.prepare} needs it")
+    return value
+
+
+def check_ensemble_steps(cfg, spec) -> None:
+    check_ensemble(cfg, spec)
+    require_key(spec, "step_tolerance_mm")
+
+
+def check_ensemble_direction(cfg, spec) -> None:
+    check_ensemble(cfg, spec)
+    require_key(spec, "error_tolerance")
+
+
+ensemble_for.check = check_ensemble_direction  # read with the method file, before the networks train
+ensemble_steps_for.check = check_ensemble_steps
+
+
+def ensemble_step_spread(gradients: list[np.ndarray], step_gain: float) -> np.ndarray:
+    """The members' disagreement about the step, mm: step_gain times the RMS distance of their
+    gradients from their mean. Unlike the spread of directions it is small wherever every
+    member's step is short, as near the best view, however their directions differ."""
+    stack = np.stack(gradients)  # member, view, component
+    return 1000.0 * step_gain * np.sqrt(((stack - stack.mean(axis=0)) ** 2).sum(axis=2).mean(axis=0))
 
 
 def ensemble_spread(gradients: list[np.ndarray]) -> np.ndarray:
