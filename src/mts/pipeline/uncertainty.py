@@ -214,23 +214,24 @@ def spearman(a: np.ndarray, b: np.ndarray) -> float:
     return float(pd.Series(a).corr(pd.Series(b), method="spearman"))
 
 
+def fitted_threshold(uncertainty: np.ndarray, error: np.ndarray, tolerance: float) -> tuple:
+    """(threshold, quantile, Spearman rho, share of the views above the threshold): what every
+    calibration records, by the threshold rule."""
+    threshold, quantile = threshold_by_rule(uncertainty, error, tolerance)
+    return threshold, quantile, spearman(uncertainty, error), float((uncertainty > threshold).mean())
+
+
 def laplace_calibration(train_features: np.ndarray, val_features: np.ndarray, error: np.ndarray, tolerance: float,
                         prior: float = 1.0) -> LaplaceCalibration:
     from mts.models.laplace import fit_last_layer_laplace
 
     laplace = fit_last_layer_laplace(train_features, prior)
-    uncertainty = laplace.uncertainty(val_features)
-    threshold, quantile = threshold_by_rule(uncertainty, error, tolerance)
-    return LaplaceCalibration(threshold, quantile, spearman(uncertainty, error),
-                              float((uncertainty > threshold).mean()),
-                              laplace)
+    return LaplaceCalibration(*fitted_threshold(laplace.uncertainty(val_features), error, tolerance), laplace)
 
 
 def ensemble_calibration(spread: np.ndarray, error: np.ndarray, tolerance: float,
                          members: list[Path]) -> EnsembleCalibration:
-    threshold, quantile = threshold_by_rule(spread, error, tolerance)
-    return EnsembleCalibration(threshold, quantile, spearman(spread, error), float((spread > threshold).mean()),
-                               tuple(str(m) for m in members))
+    return EnsembleCalibration(*fitted_threshold(spread, error, tolerance), tuple(str(m) for m in members))
 
 
 def calibrate(checkpoint: Path, dataset_dir: Path, tolerance: float, prior: float = 1.0) -> Calibration:
@@ -239,20 +240,24 @@ def calibrate(checkpoint: Path, dataset_dir: Path, tolerance: float, prior: floa
     return laplace_calibration(train_features, features, cosine_error(grads, true), tolerance, prior)
 
 
-def calibrate_ensemble(checkpoint: Path, members: list[Path], dataset_dir: Path, tolerance: float) -> Calibration:
+def validation_gradients(checkpoint: Path, members: list[Path], dataset_dir: Path) -> tuple[list[np.ndarray],
+                                                                                              np.ndarray]:
+    """Every member's gradients on the validation views, the network's first, and the true ones."""
     grads, _, true = split_outputs(checkpoint, dataset_dir, "val")
-    spread = ensemble_spread([grads, *(split_outputs(m, dataset_dir, "val")[0] for m in members)])
-    return ensemble_calibration(spread, cosine_error(grads, true), tolerance, members)
+    return [grads, *(split_outputs(m, dataset_dir, "val")[0] for m in members)], true
+
+
+def calibrate_ensemble(checkpoint: Path, members: list[Path], dataset_dir: Path, tolerance: float) -> Calibration:
+    gradients, true = validation_gradients(checkpoint, members, dataset_dir)
+    return ensemble_calibration(ensemble_spread(gradients), cosine_error(gradients[0], true), tolerance, members)
 
 
 def calibrate_ensemble_steps(checkpoint: Path, members: list[Path], dataset_dir: Path, tolerance_mm: float,
                              step_gain: float) -> EnsembleStepCalibration:
-    grads, _, true = split_outputs(checkpoint, dataset_dir, "val")
-    spread = ensemble_step_spread([grads, *(split_outputs(m, dataset_dir, "val")[0] for m in members)], step_gain)
-    error = step_error(grads, true, step_gain)
-    threshold, quantile = threshold_by_rule(spread, error, tolerance_mm)
-    return EnsembleStepCalibration(threshold, quantile, spearman(spread, error), float((spread > threshold).mean()),
-                                   tuple(str(m) for m in members), step_gain)
+    gradients, true = validation_gradients(checkpoint, members, dataset_dir)
+    fit = fitted_threshold(ensemble_step_spread(gradients, step_gain), step_error(gradients[0], true, step_gain),
+                           tolerance_mm)
+    return EnsembleStepCalibration(*fit, tuple(str(m) for m in members), step_gain)
 
 
 def _trained_on(cfg, spec, checkpoint: Path) -> Path:
@@ -269,7 +274,7 @@ def _trained_on(cfg, spec, checkpoint: Path) -> Path:
 def laplace_for(cfg, spec, checkpoint: Path) -> Calibration:
     """A method file's `prepare` hook: a last-layer Laplace fit of the hybrid's network and its
     threshold, on the dataset it was trained on (from the cache)."""
-    return calibrate(checkpoint, _trained_on(cfg, spec, checkpoint), float(require_key(spec, "error_tolerance")))
+    return calibrate(checkpoint, _trained_on(cfg, spec, checkpoint), float(spec.node["error_tolerance"]))
 
 
 laplace_for.check = lambda cfg, spec: require_key(spec, "error_tolerance")
@@ -305,7 +310,7 @@ def ensemble_for(cfg, spec, checkpoint: Path) -> Calibration:
     """A method file's `prepare` hook: a deep ensemble of the hybrid's network and the members
     (ensemble_members), and its threshold on the spread of their directions."""
     return calibrate_ensemble(checkpoint, ensemble_members(cfg, spec), _trained_on(cfg, spec, checkpoint),
-                              float(require_key(spec, "error_tolerance")))
+                              float(spec.node["error_tolerance"]))
 
 
 def ensemble_steps_for(cfg, spec, checkpoint: Path) -> Calibration:
@@ -313,11 +318,12 @@ def ensemble_steps_for(cfg, spec, checkpoint: Path) -> Calibration:
     both in millimetres of the step (controller.step_gain), its threshold where the steps above
     it miss the array's by `step_tolerance_mm` on average."""
     return calibrate_ensemble_steps(checkpoint, ensemble_members(cfg, spec), _trained_on(cfg, spec, checkpoint),
-                                    float(require_key(spec, "step_tolerance_mm")), cfg.controller.step_gain)
+                                    float(spec.node["step_tolerance_mm"]), cfg.controller.step_gain)
 
 
 def require_key(spec, key: str):
-    """A tolerance the hook reads; the factory lets each estimator's file carry only its own."""
+    """A tolerance the hook reads, required by its load-time check: the factory lets each
+    estimator's file carry only its own."""
     value = spec.node.get(key)
     if value is None:
         raise ConfigError(f"method.{spec.name}.{key} is missing: {spec.prepare} needs it")
