@@ -24,7 +24,10 @@ TINY = ["camera.image_size=128", "progress=false"]
 # A tiny dataset: three trajectories of six samples each (13 train / 5 validation), serial
 # (at this size starting worker processes costs more than it saves).
 TINY_DATA = [*TINY, "dataset.workers=1", "dataset.n_trajectories=3", "dataset.samples_per_trajectory=6",
-             "dataset.n_early=2", "dataset.n_middle=1", "dataset.n_last=2"]
+             "dataset.n_early=2", "dataset.n_middle=1", "dataset.n_last=2",
+             # the hybrids' calibration views are such a dataset too
+             "method.hybrid.calibration_trajectories=3", "method.hybrid_laplace.calibration_trajectories=3",
+             "method.hybrid_steps.calibration_trajectories=3"]
 # A tiny training run on it: small CNN input, small batches, one epoch.
 TINY_TRAIN = ["model.input_size=64", "train.batch_size=4", "train.epochs=1", "train.lr_decay_epoch=1"]
 

@@ -139,6 +139,14 @@ CONFIG = [  # (overrides, key the message names); all refused with status 2, che
     ([f"hydra.searchpath=[file://{USER_METHODS}]", "+method@method.one_seed=one_seed",
       "evaluation.methods=[3dmts,one_seed]"],
      "method.one_seed.ensemble_seeds=1 is invalid: must be a list of integers or null"),  # its factory's type
+    (["evaluation.methods=[3dmts,hybrid]", "method.hybrid.calibration_seed=100500"],
+     "method.hybrid.calibration_seed=100500 is invalid: its candidate seeds"),  # among the training data's scenes
+    (["evaluation.methods=[3dmts,hybrid_laplace]", "method.hybrid_laplace.calibration_seed=1000"],
+     "method.hybrid_laplace.calibration_seed=1000 is invalid: its candidate seeds"),  # among the trials'
+    (["evaluation.methods=[3dmts,hybrid]", "method.hybrid.calibration_trajectories=0"],
+     "method.hybrid.calibration_trajectories"),
+    (["evaluation.methods=[3dmts,hybrid_steps]", "method.hybrid_steps.calibration_seed=100500"],
+     "method.hybrid_steps.calibration_seed=100500 is invalid: its candidate seeds"),
 ]
 
 COMPOSITION = [  # Hydra's own errors, in one line too: (overrides, fragment)

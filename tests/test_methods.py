@@ -351,23 +351,28 @@ def test_a_run_of_the_reference_alone_is_reported_against_itself(tmp_path):
         assert all(p.stat().st_size > 0 for p in drawn)
 
 
-def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_dataset, tiny_model):
-    """laplace_for fits on the network's training split; ensemble_for trains the recipe at its
-    ensemble seeds (cached models) first; each records its threshold and rank correlation, and
-    each built hybrid reports per step whether it fell back."""
+def test_the_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_dataset, tiny_model):
+    """laplace_for fits on the network's training split; ensemble_for and ensemble_steps_for train
+    the recipe at their ensemble seeds (cached models, shared) first; all set their threshold on
+    the calibration paths (3DMTS on fresh scenes, made once); each records its threshold and rank
+    correlation, and each built hybrid reports per step whether it fell back."""
     from mts.control.episode import run_episode
     from mts.pipeline.methods import RunMethods, prepared_record, run_methods
+    from mts.pipeline.uncertainty import calibration_views, path_views
     from mts.sim.scenarios import scene_for_seed
 
     cache = _tiny_cache(tmp_path, tiny_dataset, tiny_model)
     cfg = compose_config([*TINY_DATA, *TINY_TRAIN, f"paths.cache_dir={cache}",
-                          "evaluation.methods=[3dmts,hybrid_laplace,hybrid]"])
+                          "evaluation.methods=[3dmts,hybrid_laplace,hybrid,hybrid_steps]"])
     run = run_methods(cfg, {})
     assert len(list((cache / "models").glob("[!.]*"))) == 3  # the network, and the recipe at seeds 1 and 2
-    for name in ("hybrid_laplace", "hybrid"):
+    assert len(list((cache / "datasets").glob("[!.]*"))) == 2  # the training data, and one set of calibration paths
+    for name in ("hybrid_laplace", "hybrid", "hybrid_steps"):
         record = prepared_record(run.prepared[name])
+        spec = next(s for s in run.specs if s.name == name)
+        views = len(path_views(calibration_views(cfg, spec)))  # every path step of its fresh scenes, cached
         # at most the views above the 0.75-quantile: a quarter, give or take one view
-        assert -1 <= record["spearman"] <= 1 and 0 <= record["validation_fallback"] <= 0.26
+        assert -1 <= record["spearman"] <= 1 and 0 <= record["calibration_fallback"] <= 0.25 + 1 / views
         assert record["quantile"] in (None, 0.75, 0.8, 0.85, 0.9, 0.95)
     # A trial worker builds them from the run folder alone: what the run wrote there, read back.
     (tmp_path / "run").mkdir()
@@ -378,11 +383,12 @@ def test_both_hybrids_calibrate_before_any_trial_and_record_it(tmp_path, tiny_da
     assert prepared_record(back.prepared["hybrid_laplace"]) == prepared_record(run.prepared["hybrid_laplace"])
     assert np.array_equal(back.prepared["hybrid_laplace"].laplace.covariance,
                           run.prepared["hybrid_laplace"].laplace.covariance)
-    _, laplace, ensemble = back.build(cfg, data_setting(cfg), "cpu")
+    assert back.prepared["hybrid_steps"] == run.prepared["hybrid_steps"]
+    _, laplace, ensemble, steps = back.build(cfg, data_setting(cfg), "cpu")
     # short episodes: the step limit is the episode's alone (the data servo's enters the dataset key)
     controller = OmegaConf.merge(cfg.controller, {"max_steps": 8})
     with scene_for_seed(data_setting(cfg), 5) as scene:
-        for method in (laplace, ensemble):
+        for method in (laplace, ensemble, steps):
             result = run_episode(scene.render, method, scene.layout.start, controller, cfg.camera)
             assert all(r.extras["fell_back"] in (0.0, 1.0) for r in result.records)
             assert result.renders == [9 if r.extras["fell_back"] else 1 for r in result.records]

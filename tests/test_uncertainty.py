@@ -1,7 +1,10 @@
 """The hybrid controller's parts: the last-layer Laplace uncertainty, the threshold rule, and the
 fallback to the array on exactly the uncertain steps."""
 
+import re
+
 import numpy as np
+import pandas as pd
 import pytest
 
 from conftest import compose_config
@@ -156,3 +159,42 @@ def test_the_uncertainty_study_refuses_a_checkpoint_outside_a_cache_in_one_line(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"mts: {tmp_path / 'best.ckpt'}: not a checkpoint in a cache"), err
     assert not (tmp_path / "out").exists()
+
+
+def test_the_calibration_paths_are_fresh_scenes_drawn_as_the_trials_are():
+    """The threshold's views: 3DMTS's paths on scenes from calibration_seed, drawn from the
+    evaluation's start offset in its scene, under a dataset key of their own; the run's config is
+    left as it was recorded."""
+    from mts.config.methods import method_specs
+    from mts.config.setting import data_setting, evaluation_setting
+    from mts.pipeline.dataset import dataset_fingerprint
+    from mts.pipeline.uncertainty import calibration_config
+
+    cfg = compose_config(["+experiment=table3_series2", "evaluation.methods=[3dmts,hybrid]",
+                          "method.hybrid.calibration_trajectories=7"])
+    spec = next(s for s in method_specs(cfg) if s.name == "hybrid")
+    views = calibration_config(cfg, spec)
+    assert (views.dataset.seed, views.dataset.n_trajectories) == (spec.node["calibration_seed"], 7)
+    assert views.dataset.beyond_best_view == cfg.dataset.beyond_best_view  # the training data's other keys
+    drawn, trials = data_setting(views), evaluation_setting(cfg)
+    assert drawn.start_offset == trials.start_offset == (-0.05, 0.05)
+    assert type(drawn.scene) is type(trials.scene) and drawn.segmentation == trials.segmentation
+    assert cfg.scene.start_offset == [0.0, 0.0] and data_setting(cfg).start_offset == (0.0, 0.0)  # untouched
+    assert dataset_fingerprint(views) != dataset_fingerprint(cfg)
+
+
+def test_the_calibration_views_are_every_path_step_the_array_measured(tmp_path):
+    """Every row of trajectories.csv with a gradient, in order (a step where the fruit was lost has
+    none); a file without the columns, or without a measured step, is one line naming it."""
+    from mts.pipeline.uncertainty import path_views
+
+    rows = pd.DataFrame({"trajectory_id": [0, 0, 1], "step": [0, 1, 0], "image": ["a.png", "b.png", "c.png"],
+                         "grad_x": [1.0, np.nan, 2.0], "grad_y": [0.0, np.nan, 1.0], "grad_z": [3.0, np.nan, 0.5]})
+    rows.to_csv(tmp_path / "trajectories.csv", index=False)
+    assert path_views(tmp_path).image.tolist() == ["a.png", "c.png"]
+    for bad, fragment in ((rows.drop(columns="grad_y"), "lacks the column(s) grad_y"),
+                          (rows.iloc[1:2], "has no step with a measured gradient")):
+        bad.to_csv(tmp_path / "trajectories.csv", index=False)
+        with pytest.raises(UserError, match=re.escape(fragment)) as err:
+            path_views(tmp_path)
+        assert "\n" not in str(err.value) and "trajectories.csv" in str(err.value)

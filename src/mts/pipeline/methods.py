@@ -152,13 +152,16 @@ def run_methods(cfg: RootConfig, stages: dict, key: str = "evaluation.methods") 
 
 
 def hybrid_method(context: MethodContext, name: str, label: str, grad_window: int, checkpoint: str | None,
-                  recipe: str | None, error_tolerance: Annotated[float, Within(0.0, 2.0)] | None = None,
+                  recipe: str | None, calibration_seed: Annotated[int, Within(0, integer=True)],
+                  calibration_trajectories: Annotated[int, Within(1, 1000, integer=True)],
+                  error_tolerance: Annotated[float, Within(0.0, 2.0)] | None = None,
                   step_tolerance_mm: Annotated[float, Within(0.0, 100.0)] | None = None,
                   ensemble_seeds: Annotated[list[int], NonEmpty()] | None = None) -> Method:
     """Deep-3DMTS that knows when it does not know: where the network's uncertainty (the estimator
-    its `prepare` hook fitted, context.prepared) passes the threshold calibrated on validation
-    data, the step is the 3DMTS array's instead. The tolerances are the hooks' (each hook
-    requires its own): error_tolerance a mean cosine error, step_tolerance_mm a mean step error."""
+    its `prepare` hook fitted, context.prepared) passes the threshold set on 3DMTS's paths in
+    `calibration_trajectories` fresh scenes from `calibration_seed` (mts.pipeline.uncertainty),
+    the step is the 3DMTS array's instead. The tolerances are the hooks' (each hook requires its
+    own): error_tolerance a mean cosine error, step_tolerance_mm a mean step error."""
     from mts.models.predictor import CnnPredictor
 
     calibration = context.prepared

@@ -1,28 +1,37 @@
 """The hybrid controller's uncertainty: fitted on its network's training split, its fallback
-threshold set on the validation split, before any trial (the study that measures one estimator
-against the other: mts.pipeline.uncertainty_study).
+threshold set on calibration paths, before any trial (the study that measures one estimator
+against the other on a validation split: mts.pipeline.uncertainty_study).
 
 Estimators, each a method file's `prepare` hook: a last-layer Laplace approximation
 (mts.models.laplace) on the network's 512 head features (`laplace_for`: no retraining, one matrix
 product a step), or a deep ensemble of the network and the same recipe trained with other seeds
 (`ensemble_for`: 1 - |mean of the members' unit gradients|, a forward per member a step). The
 error they are judged by is the cosine error of the predicted gradient, e = 1 - cos(predicted,
-array's), on the validation views. `ensemble_steps_for` measures the same ensemble in millimetres
+array's), on the calibration views. `ensemble_steps_for` measures the same ensemble in millimetres
 of the step instead: the members' disagreement about where the step lands, and the network's
 step error against the array's, so that short steps near the best view, whose direction is
 uncertain and harmless, are trusted.
 
-Threshold rule: sort the validation views by uncertainty; for q = 0.75, 0.80, ..., 0.95 take the
+Calibration views (`calibration_views`): every step of 3DMTS's paths on `calibration_trajectories`
+fresh scenes from scene seed `calibration_seed`, drawn as the trials draw them (the evaluation's
+scene, start offset and segmentation), so that they are the views a servo visits, as often as it
+visits them. Neither the training data's validation split (split by sample: its views sit
+between training views of the same trajectories, where the members agree more than on a new
+scene) nor the training data's sampling of fresh scenes (weighted to the best view and past it)
+is (docs/methods.md, 2026-12-24 and 2026-12-25).
+
+Threshold rule: sort the calibration views by uncertainty; for q = 0.75, 0.80, ..., 0.95 take the
 views above the q-quantile; the threshold is the quantile of the first q whose views have a mean
-cosine error of at least `error_tolerance`. So the hybrid falls back on the views where the
-network is, on average, wrong by more than the tolerance, and on at most a quarter of the
-validation views; if no q qualifies it never falls back.
+error of at least the tolerance. So the hybrid falls back on the views where the network is, on
+average, wrong by more than the tolerance, and on at most a quarter of the calibration views; if
+no q qualifies it never falls back.
 """
 
 from __future__ import annotations
 
 import io
 import json
+import logging
 import time
 import zipfile
 from dataclasses import dataclass
@@ -31,10 +40,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from mts.core.checks import ConfigError
+from mts.core.checks import ConfigError, require
 from mts.core.errors import UserError
 from mts.core.files import write_bytes, write_text
 
+log = logging.getLogger(__name__)
+
+GRADIENT = ("grad_x", "grad_y", "grad_z")
 QUANTILES = (0.75, 0.80, 0.85, 0.90, 0.95)
 
 
@@ -50,14 +62,14 @@ class Calibration:
     step function: rgb -> (outputs, uncertainty, seconds per stage)."""
 
     threshold: float  # fall back where the uncertainty exceeds this (inf: never)
-    quantile: float | None  # the validation quantile it sits at
-    spearman: float  # rank correlation of uncertainty and cosine error on validation
-    validation_fallback: float  # share of the validation views above the threshold
+    quantile: float | None  # the calibration views' quantile it sits at
+    spearman: float  # rank correlation of uncertainty and error on the calibration views
+    calibration_fallback: float  # share of the calibration views above the threshold
 
     def record(self) -> dict:
         """What settings.json keeps of it."""
         return {"estimator": type(self).__name__, "threshold": self.threshold, "quantile": self.quantile,
-                "spearman": self.spearman, "validation_fallback": self.validation_fallback}
+                "spearman": self.spearman, "calibration_fallback": self.calibration_fallback}
 
     def write(self, path: Path) -> None:
         """`path`.json (and the estimator's arrays in `path`.npz): what trial workers read back
@@ -137,7 +149,7 @@ def read_calibration(path: Path) -> Calibration:
 
     try:
         fields = json.loads(beside(path, ".json").read_text())
-        common = {k: fields[k] for k in ("threshold", "quantile", "spearman", "validation_fallback")}
+        common = {k: fields[k] for k in ("threshold", "quantile", "spearman", "calibration_fallback")}
         for key, value in common.items():  # a wrong type would fail only inside a trial
             if not (isinstance(value, (int, float)) and not isinstance(value, bool)
                     or value is None and key in ("quantile", "spearman")):
@@ -166,29 +178,59 @@ def _read_ensemble(fields: dict, common: dict, bad) -> EnsembleCalibration:
     return EnsembleStepCalibration(**common, members=tuple(fields["members"]), step_gain=float(gain))
 
 
-def split_outputs(checkpoint: Path, dataset_dir: Path, split: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The network's gradients and head features on one split, and the split's true gradients."""
+def network_outputs(checkpoint: Path, dataset_dir: Path, images: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """The network's gradients and head features on the images (paths in `dataset_dir`)."""
     import torch
 
     from mts.models.checkpoint import load_regressor
-    from mts.models.data import TARGETS, load_images, read_samples
+    from mts.models.data import load_images
     from mts.models.network import normalise
-
     from mts.models.predictor import INFERENCE_THREADS, intra_op_threads
 
     net, run_config = load_regressor(checkpoint)
-    samples = read_samples(dataset_dir / "samples.csv", ("split", "image", *TARGETS[:3]))
-    rows = samples[samples.split == split]
-    images = load_images(dataset_dir, rows.image.tolist(), run_config["model"]["input_size"])
+    pixels = load_images(dataset_dir, images, run_config["model"]["input_size"])
     grads, features = [], []
     # One thread, as the servo's forward: the threshold must not depend on the cores.
     with torch.inference_mode(), intra_op_threads(INFERENCE_THREADS):
-        for start in range(0, len(images), 64):
-            batch = normalise(images[start:start + 64]).contiguous(memory_format=torch.channels_last)
+        for start in range(0, len(pixels), 64):
+            batch = normalise(pixels[start:start + 64]).contiguous(memory_format=torch.channels_last)
             phi = net.features(batch)
             grads.append(net.backbone.fc(phi)[:, :3].double().numpy())
             features.append(phi.double().numpy())
-    return np.vstack(grads), np.vstack(features), rows[list(TARGETS[:3])].to_numpy(float)
+    return np.vstack(grads), np.vstack(features)
+
+
+def split_outputs(checkpoint: Path, dataset_dir: Path, split: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The network's gradients and head features on one split, and the split's true gradients."""
+    from mts.models.data import TARGETS, read_samples
+
+    samples = read_samples(dataset_dir / "samples.csv", ("split", "image", *TARGETS[:3]))
+    rows = samples[samples.split == split]
+    return *network_outputs(checkpoint, dataset_dir, rows.image.tolist()), rows[list(TARGETS[:3])].to_numpy(float)
+
+
+def path_views(views_dir: Path) -> pd.DataFrame:
+    """Every step of a dataset's 3DMTS paths (its trajectories.csv) where the array measured a
+    gradient, or one line naming what the file lacks."""
+    path = views_dir / "trajectories.csv"
+    try:
+        steps = pd.read_csv(path)
+    except (OSError, ValueError) as err:
+        raise UserError(f"cannot read {path}: {str(err).splitlines()[0]}") from None
+    missing = [c for c in ("image", *GRADIENT) if c not in steps.columns]
+    if missing:
+        raise UserError(f"{path} lacks the column(s) {', '.join(missing)}")
+    measured = steps[np.isfinite(steps[list(GRADIENT)].to_numpy(float)).all(axis=1)]
+    if measured.empty:
+        raise UserError(f"{path} has no step with a measured gradient to calibrate on")
+    return measured
+
+
+def path_outputs(checkpoint: Path, views_dir: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The network's gradients and head features on every path step of `views_dir`, and the
+    array's gradients there."""
+    steps = path_views(views_dir)
+    return *network_outputs(checkpoint, views_dir, steps.image.tolist()), steps[list(GRADIENT)].to_numpy(float)
 
 
 def cosine_error(pred: np.ndarray, true: np.ndarray) -> np.ndarray:
@@ -234,30 +276,68 @@ def ensemble_calibration(spread: np.ndarray, error: np.ndarray, tolerance: float
     return EnsembleCalibration(*fitted_threshold(spread, error, tolerance), tuple(str(m) for m in members))
 
 
-def calibrate(checkpoint: Path, dataset_dir: Path, tolerance: float, prior: float = 1.0) -> Calibration:
+def calibrate(checkpoint: Path, dataset_dir: Path, views_dir: Path, tolerance: float,
+              prior: float = 1.0) -> Calibration:
+    """The Laplace fit on `dataset_dir`'s training split, its threshold on `views_dir`'s path steps."""
     _, train_features, _ = split_outputs(checkpoint, dataset_dir, "train")
-    grads, features, true = split_outputs(checkpoint, dataset_dir, "val")
+    grads, features, true = path_outputs(checkpoint, views_dir)
     return laplace_calibration(train_features, features, cosine_error(grads, true), tolerance, prior)
 
 
-def validation_gradients(checkpoint: Path, members: list[Path], dataset_dir: Path) -> tuple[list[np.ndarray],
-                                                                                              np.ndarray]:
-    """Every member's gradients on the validation views, the network's first, and the true ones."""
-    grads, _, true = split_outputs(checkpoint, dataset_dir, "val")
-    return [grads, *(split_outputs(m, dataset_dir, "val")[0] for m in members)], true
+def calibration_gradients(checkpoint: Path, members: list[Path], views_dir: Path) -> tuple[list[np.ndarray],
+                                                                                           np.ndarray]:
+    """Every member's gradients on the path steps of `views_dir`, the network's first, and the array's."""
+    grads, _, true = path_outputs(checkpoint, views_dir)
+    return [grads, *(path_outputs(m, views_dir)[0] for m in members)], true
 
 
-def calibrate_ensemble(checkpoint: Path, members: list[Path], dataset_dir: Path, tolerance: float) -> Calibration:
-    gradients, true = validation_gradients(checkpoint, members, dataset_dir)
+def calibrate_ensemble(checkpoint: Path, members: list[Path], views_dir: Path, tolerance: float) -> Calibration:
+    gradients, true = calibration_gradients(checkpoint, members, views_dir)
     return ensemble_calibration(ensemble_spread(gradients), cosine_error(gradients[0], true), tolerance, members)
 
 
-def calibrate_ensemble_steps(checkpoint: Path, members: list[Path], dataset_dir: Path, tolerance_mm: float,
+def calibrate_ensemble_steps(checkpoint: Path, members: list[Path], views_dir: Path, tolerance_mm: float,
                              step_gain: float) -> EnsembleStepCalibration:
-    gradients, true = validation_gradients(checkpoint, members, dataset_dir)
+    gradients, true = calibration_gradients(checkpoint, members, views_dir)
     fit = fitted_threshold(ensemble_step_spread(gradients, step_gain), step_error(gradients[0], true, step_gain),
                            tolerance_mm)
     return EnsembleStepCalibration(*fit, tuple(str(m) for m in members), step_gain)
+
+
+def check_calibration(cfg, spec) -> None:
+    """The calibration scenes' seeds off the training data's and the trials' (each a span of
+    trials.max_candidates candidate seeds), before anything is built: a member that trained on a
+    calibration scene, or a trial on one, would make the threshold too trusting."""
+    first, span = int(spec.node["calibration_seed"]), cfg.trials.max_candidates
+    for other, key in ((cfg.dataset.seed, "dataset.seed"), (cfg.trials.seed, "trials.seed")):
+        require(first + span <= other or other + span <= first, f"method.{spec.name}.calibration_seed", first,
+                f"its candidate seeds [{first}, {first + span}) reach {key}'s [{other}, {other + span}) "
+                "(trials.max_candidates wide): the calibration scenes must be fresh")
+
+
+def calibration_config(cfg, spec):
+    """The run's config with the calibration paths as its dataset: 3DMTS on `calibration_trajectories`
+    scenes from seed `calibration_seed`, drawn in the evaluation's scene from its start offset and
+    servoed with its segmentation, as the trials will be (the training data's other keys kept)."""
+    from dataclasses import replace
+
+    from mts.config.setting import evaluation_setting
+
+    setting = evaluation_setting(cfg)
+    views = replace(cfg.dataset, seed=int(spec.node["calibration_seed"]),
+                    n_trajectories=int(spec.node["calibration_trajectories"]),
+                    scene=replace(setting.scene, start_offset=list(setting.start_offset)),
+                    segmentation=setting.segmentation)
+    return replace(cfg, dataset=views)
+
+
+def calibration_views(cfg, spec) -> Path:
+    """The calibration paths' dataset folder (cached like any dataset)."""
+    from mts.pipeline.dataset import ensure_dataset
+
+    folder, hit = ensure_dataset(calibration_config(cfg, spec))
+    log.info("method %s: calibration paths %s (%s)", spec.name, folder, "cache hit" if hit else "built")
+    return folder
 
 
 def _trained_on(cfg, spec, checkpoint: Path) -> Path:
@@ -272,20 +352,28 @@ def _trained_on(cfg, spec, checkpoint: Path) -> Path:
 
 
 def laplace_for(cfg, spec, checkpoint: Path) -> Calibration:
-    """A method file's `prepare` hook: a last-layer Laplace fit of the hybrid's network and its
-    threshold, on the dataset it was trained on (from the cache)."""
-    return calibrate(checkpoint, _trained_on(cfg, spec, checkpoint), float(spec.node["error_tolerance"]))
+    """A method file's `prepare` hook: a last-layer Laplace fit of the hybrid's network on the
+    dataset it was trained on (from the cache), its threshold on the calibration paths."""
+    return calibrate(checkpoint, _trained_on(cfg, spec, checkpoint), calibration_views(cfg, spec),
+                     float(spec.node["error_tolerance"]))
 
 
-laplace_for.check = lambda cfg, spec: require_key(spec, "error_tolerance")
+def check_laplace(cfg, spec) -> None:
+    check_calibration(cfg, spec)
+    require_key(spec, "error_tolerance")
+
+
+laplace_for.check = check_laplace  # read with the method file, before anything is built
 
 
 def check_ensemble(cfg, spec) -> None:
     """ensemble_for's own check, run with the method file before anything (a `prepare` hook's
     `check`, mts.config.methods): the other members need train.seed values of their own, each
-    once and none the first member's, or the ensemble holds one network twice and never doubts."""
+    once and none the first member's, or the ensemble holds one network twice and never doubts;
+    and the calibration scenes fresh (check_calibration)."""
     from mts.config.methods import recipe_changes
 
+    check_calibration(cfg, spec)
     seeds = spec.node.get("ensemble_seeds")  # its type was checked with the file (hybrid_method's annotation)
     first = recipe_changes(spec.node, cfg, f"method.{spec.name}").get("train", {}).get("seed", cfg.train.seed)
     if seeds is None or len(set(seeds)) < len(seeds) or first in seeds:
@@ -309,7 +397,7 @@ def ensemble_members(cfg, spec) -> list[Path]:
 def ensemble_for(cfg, spec, checkpoint: Path) -> Calibration:
     """A method file's `prepare` hook: a deep ensemble of the hybrid's network and the members
     (ensemble_members), and its threshold on the spread of their directions."""
-    return calibrate_ensemble(checkpoint, ensemble_members(cfg, spec), _trained_on(cfg, spec, checkpoint),
+    return calibrate_ensemble(checkpoint, ensemble_members(cfg, spec), calibration_views(cfg, spec),
                               float(spec.node["error_tolerance"]))
 
 
@@ -317,7 +405,7 @@ def ensemble_steps_for(cfg, spec, checkpoint: Path) -> Calibration:
     """A method file's `prepare` hook: the same ensemble, its disagreement and the network's error
     both in millimetres of the step (controller.step_gain), its threshold where the steps above
     it miss the array's by `step_tolerance_mm` on average."""
-    return calibrate_ensemble_steps(checkpoint, ensemble_members(cfg, spec), _trained_on(cfg, spec, checkpoint),
+    return calibrate_ensemble_steps(checkpoint, ensemble_members(cfg, spec), calibration_views(cfg, spec),
                                     float(spec.node["step_tolerance_mm"]), cfg.controller.step_gain)
 
 

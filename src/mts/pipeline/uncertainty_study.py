@@ -65,8 +65,8 @@ def run_study(out_dir: Path, checkpoint: Path, members: list[Path], tolerance: f
         curve = risk_coverage(table[name].to_numpy(), error)
         line, = ax.plot(curve.coverage, curve.risk, label=f"{name} (Spearman {calibration.spearman:.2f})")
         if np.isfinite(calibration.threshold):
-            ax.axvline(1 - calibration.validation_fallback, color=line.get_color(), linewidth=0.8, linestyle=":",
-                       label=f"{name}'s threshold ({100 * calibration.validation_fallback:.0f} % fall back)")
+            ax.axvline(1 - calibration.calibration_fallback, color=line.get_color(), linewidth=0.8, linestyle=":",
+                       label=f"{name}'s threshold ({100 * calibration.calibration_fallback:.0f} % fall back)")
     oracle = risk_coverage(error, error)
     ax.plot(oracle.coverage, oracle.risk, ":", color="grey", label="oracle (sorted by the error)")
     ax.axhline(error.mean(), color="black", linewidth=0.8, linestyle="--", label="no fallback")

@@ -24,6 +24,10 @@ trials:
   seed: 1000
 controller:
   max_steps: 60
+method:                 # the hybrids' calibration views: as few trajectories as the data
+  hybrid: {calibration_trajectories: 3}
+  hybrid_laplace: {calibration_trajectories: 3}
+  hybrid_steps: {calibration_trajectories: 3}
 evaluation:
   series: series1
   workers: 1            # the test runs it again with two workers and compares

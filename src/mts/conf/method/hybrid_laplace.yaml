@@ -11,3 +11,5 @@ grad_window: 3
 checkpoint: null          # the Deep-3DMTS network: null = evaluation.checkpoint, else the recipe
 recipe: run
 error_tolerance: 0.05     # mean cosine error (1 - cos, ≈18°) above which the network is not trusted
+calibration_seed: 300000  # the calibration scenes, as in hybrid.yaml
+calibration_trajectories: 12

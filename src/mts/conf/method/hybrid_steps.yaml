@@ -13,3 +13,5 @@ checkpoint: null
 recipe: run
 ensemble_seeds: [1, 2]
 step_tolerance_mm: 3.0    # 18° (hybrid.yaml's 0.05 cosine error) of a 1 cm step, 2 sin(9°) x 10 mm
+calibration_seed: 300000  # the calibration scenes, as in hybrid.yaml
+calibration_trajectories: 12

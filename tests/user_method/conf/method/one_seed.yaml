@@ -10,3 +10,5 @@ checkpoint: null
 recipe: run
 ensemble_seeds: 1
 error_tolerance: 0.05
+calibration_seed: 300000  # the calibration scenes, as in hybrid.yaml
+calibration_trajectories: 12
