@@ -43,10 +43,11 @@ import pandas as pd
 from mts.core.checks import ConfigError, require
 from mts.core.errors import UserError
 from mts.core.files import write_bytes, write_text
+from mts.models.targets import TARGETS
 
 log = logging.getLogger(__name__)
 
-GRADIENT = ("grad_x", "grad_y", "grad_z")
+GRADIENT = TARGETS[:3]  # the array's gradient, the columns every dataset file names it by
 QUANTILES = (0.75, 0.80, 0.85, 0.90, 0.95)
 
 
@@ -202,11 +203,11 @@ def network_outputs(checkpoint: Path, dataset_dir: Path, images: list[str]) -> t
 
 def split_outputs(checkpoint: Path, dataset_dir: Path, split: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The network's gradients and head features on one split, and the split's true gradients."""
-    from mts.models.data import TARGETS, read_samples
+    from mts.models.data import read_samples
 
-    samples = read_samples(dataset_dir / "samples.csv", ("split", "image", *TARGETS[:3]))
+    samples = read_samples(dataset_dir / "samples.csv", ("split", "image", *GRADIENT))
     rows = samples[samples.split == split]
-    return *network_outputs(checkpoint, dataset_dir, rows.image.tolist()), rows[list(TARGETS[:3])].to_numpy(float)
+    return *network_outputs(checkpoint, dataset_dir, rows.image.tolist()), rows[list(GRADIENT)].to_numpy(float)
 
 
 def path_views(views_dir: Path) -> pd.DataFrame:
@@ -287,8 +288,10 @@ def calibrate(checkpoint: Path, dataset_dir: Path, views_dir: Path, tolerance: f
 def calibration_gradients(checkpoint: Path, members: list[Path], views_dir: Path) -> tuple[list[np.ndarray],
                                                                                            np.ndarray]:
     """Every member's gradients on the path steps of `views_dir`, the network's first, and the array's."""
-    grads, _, true = path_outputs(checkpoint, views_dir)
-    return [grads, *(path_outputs(m, views_dir)[0] for m in members)], true
+    steps = path_views(views_dir)  # read once for every member
+    images = steps.image.tolist()
+    return ([network_outputs(m, views_dir, images)[0] for m in (checkpoint, *members)],
+            steps[list(GRADIENT)].to_numpy(float))
 
 
 def calibrate_ensemble(checkpoint: Path, members: list[Path], views_dir: Path, tolerance: float) -> Calibration:
